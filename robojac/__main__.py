@@ -1,0 +1,5 @@
+import sys
+
+from robojac.cli import main
+
+sys.exit(main())

@@ -1,0 +1,211 @@
+"""Small shared helpers: numbers written as expressions of pi, JSON of numpy values,
+readable tables, and atomic file writes. Used by the CLI and by every writer of files."""
+
+from __future__ import annotations
+
+import ast
+import json
+import math
+import operator
+import os
+import tempfile
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from robojac.exceptions import InvalidArgument
+
+_BINARY = {
+    ast.Add: operator.add,
+    ast.Sub: operator.sub,
+    ast.Mult: operator.mul,
+    ast.Div: operator.truediv,
+    ast.Pow: operator.pow,
+}
+_UNARY = {ast.UAdd: operator.pos, ast.USub: operator.neg}
+_NAMES = {"pi": math.pi, "tau": math.tau, "e": math.e, "inf": math.inf}
+_FUNCS = {"sqrt": math.sqrt, "deg": math.radians, "radians": math.radians}
+
+
+def parse_number(text: str) -> float:
+    """Evaluate a simple arithmetic expression such as ``pi/3``, ``-pi/2``, ``2*pi/3``, ``1e-3``.
+
+    Only numbers, ``pi``, ``tau``, ``e``, ``+ - * / **``, parentheses and ``sqrt(...)`` /
+    ``deg(...)`` are allowed; anything else raises :class:`InvalidArgument`.
+    """
+    source = text.strip()
+    if not source:
+        raise InvalidArgument("empty number")
+    try:
+        tree = ast.parse(source, mode="eval")
+    except SyntaxError:
+        raise InvalidArgument(f"not a number or expression of pi: {text!r}") from None
+
+    def ev(node: ast.AST) -> float:
+        if isinstance(node, ast.Expression):
+            return ev(node.body)
+        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)):
+            return float(node.value)
+        if isinstance(node, ast.Name) and node.id.lower() in _NAMES:
+            return _NAMES[node.id.lower()]
+        if isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
+            return _BINARY[type(node.op)](ev(node.left), ev(node.right))
+        if isinstance(node, ast.UnaryOp) and type(node.op) in _UNARY:
+            return _UNARY[type(node.op)](ev(node.operand))
+        if (
+            isinstance(node, ast.Call)
+            and isinstance(node.func, ast.Name)
+            and node.func.id in _FUNCS
+            and len(node.args) == 1
+            and not node.keywords
+        ):
+            return _FUNCS[node.func.id](ev(node.args[0]))
+        raise InvalidArgument(f"not a number or expression of pi: {text!r}")
+
+    try:
+        return float(ev(tree))
+    except ZeroDivisionError:
+        raise InvalidArgument(f"division by zero in {text!r}") from None
+
+
+def parse_vector(text: str, *, length: int | None = None, what: str = "vector") -> np.ndarray:
+    """Parse ``"0.5, 3.0, pi/3"`` into a float array, checking the length when given."""
+    parts = [p for p in text.replace(";", ",").split(",")]
+    if any(not p.strip() for p in parts):
+        raise InvalidArgument(f"{what}: empty entry in {text!r}")
+    values = np.array([parse_number(p) for p in parts], dtype=float)
+    if length is not None and values.size != length:
+        raise InvalidArgument(f"{what}: expected {length} numbers, got {values.size} in {text!r}")
+    return values
+
+
+def parse_joint_values(text: str) -> list[float] | dict[str, float]:
+    """Parse joint positions: ``"0, pi/2, 0"`` (positional) or ``"j1=0.1, j3=pi"`` (by name).
+
+    Returns a list for positional values and a dict for ``name=value`` pairs (mixing is an
+    error).
+    """
+    parts = [p.strip() for p in text.split(",")]
+    if not text.strip() or any(not p for p in parts):
+        raise InvalidArgument(f"joint positions: empty entry in {text!r}")
+    named = ["=" in p for p in parts]
+    if all(named):
+        out: dict[str, float] = {}
+        for p in parts:
+            name, _, value = p.partition("=")
+            name = name.strip()
+            if name in out:
+                raise InvalidArgument(f"joint positions: {name!r} given twice")
+            out[name] = parse_number(value)
+        return out
+    if any(named):
+        raise InvalidArgument(
+            f"joint positions: mix of positional values and name=value pairs in {text!r}"
+        )
+    return [parse_number(p) for p in parts]
+
+
+def to_jsonable(value: Any) -> Any:
+    """Convert numpy arrays/scalars, tuples, dataclasses with ``to_dict`` and paths to JSON."""
+    if hasattr(value, "to_dict") and callable(value.to_dict):
+        return to_jsonable(value.to_dict())
+    if isinstance(value, dict):
+        return {str(k): to_jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [to_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return to_jsonable(value.tolist())
+    if isinstance(value, (np.bool_,)):
+        return bool(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        f = float(value)
+        if math.isnan(f) or math.isinf(f):
+            return None if math.isnan(f) else (1e308 if f > 0 else -1e308)
+        return f
+    if isinstance(value, Path):
+        return str(value)
+    return value
+
+
+def dumps_json(value: Any) -> str:
+    """JSON text of ``value`` (numpy-aware, non-finite floats made JSON-safe)."""
+    return json.dumps(to_jsonable(value), indent=2)
+
+
+def atomic_write_text(path: str | os.PathLike, text: str) -> None:
+    """Write ``text`` to ``path`` atomically: a temporary file in the same folder, then rename.
+
+    A reader never sees a half-written file and a failure leaves the old file untouched.
+    """
+    atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
+    """Binary variant of :func:`atomic_write_text`."""
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, target)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+def format_number(x: float, digits: int = 4) -> str:
+    """A number for tables: fixed point, ``-0`` shown as ``0``, huge/tiny in scientific."""
+    if x is None:
+        return "-"
+    x = float(x)
+    if math.isnan(x):
+        return "nan"
+    if math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    if x != 0 and (abs(x) >= 1e6 or abs(x) < 10 ** (-digits)):
+        return f"{x:.{max(digits - 1, 1)}e}"
+    s = f"{x:.{digits}f}"
+    if float(s) == 0:
+        s = f"{0:.{digits}f}"
+    return s
+
+
+def format_table(
+    rows: Iterable[Sequence[Any]], header: Sequence[str] | None = None, *, digits: int = 4
+) -> str:
+    """Plain-text table with aligned columns; numbers right-aligned, text left-aligned."""
+    cells: list[list[str]] = []
+    numeric: list[list[bool]] = []
+    for row in rows:
+        cells.append([format_number(v, digits) if _is_number(v) else str(v) for v in row])
+        numeric.append([_is_number(v) for v in row])
+    all_rows = ([list(header)] if header else []) + cells
+    if not all_rows:
+        return ""
+    ncol = max(len(r) for r in all_rows)
+    widths = [max((len(r[i]) for r in all_rows if i < len(r)), default=0) for i in range(ncol)]
+    lines = []
+    if header:
+        lines.append("  ".join(h.ljust(widths[i]) for i, h in enumerate(header)).rstrip())
+        lines.append("  ".join("-" * w for w in widths))
+    for r, isnum in zip(cells, numeric):
+        lines.append(
+            "  ".join(
+                (c.rjust(widths[i]) if isnum[i] else c.ljust(widths[i])) for i, c in enumerate(r)
+            ).rstrip()
+        )
+    return "\n".join(lines)
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)

@@ -1,0 +1,80 @@
+"""Shared pieces of the sub-commands: robot arguments, joint positions, output."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+from robojac._io import dumps_json, parse_joint_values, parse_vector
+from robojac.exceptions import InvalidArgument
+
+
+def add_robot_args(p: argparse.ArgumentParser, *, frame: bool = True) -> None:
+    """ROBOT positional plus --floating-base, --package-dir, --xacro-arg (and --frame)."""
+    p.add_argument(
+        "robot",
+        metavar="ROBOT",
+        help="a .urdf/.xacro file, a bundled or an "
+        "example-robot-data robot name (see `robojac list`)",
+    )
+    p.add_argument("--floating-base", action="store_true", help="add a free-flyer root joint")
+    p.add_argument(
+        "--package-dir",
+        action="append",
+        default=[],
+        metavar="DIR",
+        help="extra folder for package:// URIs (repeatable)",
+    )
+    p.add_argument(
+        "--xacro-arg",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="argument for a .xacro file (repeatable)",
+    )
+    if frame:
+        p.add_argument("--frame", default=None, help="frame to analyse (default: the tool)")
+
+
+def add_json_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+
+
+def load_robot(args: argparse.Namespace, **kwargs: Any):
+    """Load the robot named by ``args.robot`` with the common options."""
+    from robojac.model import load
+
+    xargs = {}
+    for item in getattr(args, "xacro_arg", []) or []:
+        name, sep, value = item.partition("=")
+        if not sep or not name:
+            raise InvalidArgument(f"--xacro-arg expects NAME=VALUE, got {item!r}")
+        xargs[name] = value
+    return load(
+        args.robot,
+        floating_base=getattr(args, "floating_base", False),
+        package_dirs=getattr(args, "package_dir", []) or [],
+        xacro_args=xargs or None,
+        **kwargs,
+    )
+
+
+def joint_positions(robot, text: str | None):
+    """``--q`` text -> user joint positions (dof,). ``None`` means the zero configuration.
+    Accepts ``0,pi/2,0`` and ``j1=0.1,j2=pi/3`` (others 0)."""
+    if text is None:
+        return robot.neutral()
+    return robot.as_array(parse_joint_values(text))
+
+
+def vector(text: str, length: int | None, what: str):
+    return parse_vector(text, length=length, what=what)
+
+
+def print_json(value: Any) -> None:
+    sys.stdout.write(dumps_json(value) + "\n")
+
+
+def warn(msg: str) -> None:
+    print(f"warning: {msg}", file=sys.stderr)

@@ -1,0 +1,136 @@
+"""``robojac list``, ``robojac inspect``, ``robojac check``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from robojac._io import format_number, format_table
+from robojac.cli._common import add_json_arg, add_robot_args, load_robot, print_json
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("list", help="the robot names `load` accepts")
+    add_json_arg(p)
+    p.set_defaults(handler=cmd_list)
+
+    p = sub.add_parser("inspect", help="joints, frames, sizes and tool frame of a robot")
+    add_robot_args(p, frame=False)
+    p.add_argument("--tool", default=None, help="override the default tool frame")
+    p.add_argument("--all-frames", action="store_true", help="list every frame, not only links")
+    add_json_arg(p)
+    p.set_defaults(handler=cmd_inspect)
+
+    p = sub.add_parser("check", help="preflight URDF files; exit 1 if any is unusable")
+    p.add_argument("files", nargs="+", metavar="FILE")
+    p.add_argument("--package-dir", action="append", default=[], metavar="DIR")
+    add_json_arg(p)
+    p.set_defaults(handler=cmd_check)
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    from robojac.model import available_robots
+
+    robots = available_robots()
+    if args.json:
+        print_json([r.to_dict() for r in robots])
+        return 0
+    rows = [(r.name, r.origin, r.description) for r in robots]
+    print(format_table(rows, ["name", "origin", "description"]))
+    return 0
+
+
+def _limits(j) -> str:
+    if j.type in ("revolute", "prismatic"):
+        return f"[{format_number(j.lower[0], 3)}, {format_number(j.upper[0], 3)}]"
+    return "-"
+
+
+def cmd_inspect(args: argparse.Namespace) -> int:
+    robot = load_robot(args, tool=args.tool)
+    if args.json:
+        print_json(robot.summary())
+        return 0
+    print(f"robot {robot.name}  ({robot.source})")
+    print(
+        f"nq = {robot.nq}, nv = {robot.nv}, dof = {robot.dof}, "
+        f"floating base: {'yes' if robot.floating_base else 'no'}, tool frame: {robot.tool_frame}"
+    )
+    print()
+    rows = []
+    for j in robot.joints:
+        axis = (
+            " ".join(format_number(a, 3) for a in j.axis)
+            if j.type not in ("floating", "planar")
+            else "-"
+        )
+        mimic = f"{j.mimic.multiplier:g}*{j.mimic.leader}{j.mimic.offset:+g}" if j.mimic else ""
+        rows.append(
+            (
+                "-" if j.dof_index is None else str(j.dof_index),
+                j.name,
+                j.type,
+                f"{j.parent} -> {j.child}",
+                axis,
+                _limits(j),
+                f"{j.idx_q}:{j.idx_q + j.nq}",
+                f"{j.idx_v}:{j.idx_v + j.nv}",
+                mimic,
+            )
+        )
+    print(
+        format_table(
+            rows, ["#", "joint", "type", "parent -> child", "axis", "limits", "q", "v", "mimic"]
+        )
+    )
+    print()
+    frames = [f for f in robot.frames if args.all_frames or f.type == "body"]
+    kind = "frames" if args.all_frames else "link frames (--all-frames for all)"
+    print(f"{kind}: " + ", ".join(f.name for f in frames))
+    for w in robot.warnings:
+        print(f"warning: {w}", file=sys.stderr)
+    return 0
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    from robojac.preflight import check_urdf
+
+    results = []
+    for f in args.files:
+        path = Path(f)
+        if not path.is_file():
+            from robojac.preflight import CheckResult, Problem
+
+            results.append(
+                CheckResult(
+                    file=f, errors=(Problem(f"{f}: no such file", None, None),), warnings=()
+                )
+            )
+            continue
+        text = None
+        if path.suffix == ".xacro":
+            from robojac.exceptions import URDFError
+            from robojac.model import _expand_xacro
+
+            try:
+                text = _expand_xacro(path.resolve(), None)
+            except URDFError as exc:
+                from robojac.preflight import CheckResult, Problem
+
+                results.append(
+                    CheckResult(file=f, errors=(Problem(str(exc), None, None),), warnings=())
+                )
+                continue
+        results.append(check_urdf(path, text=text, package_dirs=args.package_dir))
+    if args.json:
+        print_json([r.to_dict() for r in results])
+    else:
+        for r in results:
+            status = "ok" if r.ok else "FAILED"
+            print(f"{r.file}: {status} ({len(r.errors)} errors, {len(r.warnings)} warnings)")
+            for kind, problems in (("error", r.errors), ("warning", r.warnings)):
+                for pr in problems:
+                    line = f"{r.file}:{pr.line}" if pr.line else r.file
+                    print(f"  {line}: {kind}: {pr.message}")
+    return 0 if all(r.ok for r in results) else 1

@@ -1,0 +1,928 @@
+"""Loading robots: ``load(source) -> Robot``.
+
+A :class:`Robot` owns the Pinocchio model and data, the (expanded) URDF text, the joint table
+as users know it, and the tool frame. It converts between *user joint positions* (one number per
+degree of freedom: a continuous joint is one angle, a mimic follower has none) and Pinocchio's
+``q`` (cos/sin for continuous joints, a quaternion for a free-flyer), and it runs the forward
+kinematics once per configuration so that no analysis reads stale ``pin.Data``.
+
+Data flows one way: source -> preflight -> Robot -> analyses.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import difflib
+import math
+import os
+import re
+import tempfile
+import xml.etree.ElementTree as ET
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from robojac.exceptions import (
+    FrameNotFound,
+    InvalidConfiguration,
+    JointNotFound,
+    RobojacError,
+    RobotNotFound,
+    URDFError,
+)
+
+ROBOTS_DIR = Path(__file__).resolve().parent.parent / "robots"
+"""Folder of the bundled robots (the book's robots)."""
+
+FREE_FLYER_NAME = "root_joint"
+
+JointPositions = Sequence[float] | np.ndarray | Mapping[str, float]
+
+
+# --------------------------------------------------------------------------------------------
+# The joint table
+
+
+@dataclass(frozen=True)
+class Mimic:
+    """A mimic joint follows ``leader``: ``q = multiplier * q_leader + offset``."""
+
+    leader: str
+    multiplier: float = 1.0
+    offset: float = 0.0
+
+    def to_dict(self) -> dict:
+        return {"leader": self.leader, "multiplier": self.multiplier, "offset": self.offset}
+
+
+@dataclass(frozen=True)
+class Joint:
+    """One moving joint of the Pinocchio model, as ``inspect`` lists it.
+
+    Attributes:
+        name: joint name (the URDF's; ``root_joint`` for an added free-flyer).
+        type: ``revolute``, ``continuous``, ``prismatic``, ``floating`` or ``planar``.
+        parent: parent link name (``world`` for an added free-flyer).
+        child: child link name.
+        axis: (3,) unit joint axis in the joint frame (zeros for multi-DoF joints).
+        lower: (ndof,) lower position limits [rad or m] in user coordinates (-inf if none).
+        upper: (ndof,) upper position limits [rad or m] in user coordinates (+inf if none).
+        idx_q: first index in Pinocchio's ``q``; nq: its size there.
+        idx_v: first index in Pinocchio's velocity ``v``; nv: its size there.
+        dof_index: first index in user joint positions, or None for a mimic follower.
+        mimic: the leader, for a mimic follower.
+        pin_id: the Pinocchio joint index.
+    """
+
+    name: str
+    type: str
+    parent: str
+    child: str
+    axis: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    idx_q: int
+    nq: int
+    idx_v: int
+    nv: int
+    dof_index: int | None
+    mimic: Mimic | None
+    pin_id: int
+
+    @property
+    def ndof(self) -> int:
+        """Number of user degrees of freedom (0 for a mimic follower)."""
+        return 0 if self.mimic is not None else self.nv
+
+    def to_dict(self) -> dict:
+        return {
+            "name": self.name,
+            "type": self.type,
+            "parent": self.parent,
+            "child": self.child,
+            "axis": self.axis.tolist(),
+            "lower": _limit_list(self.lower),
+            "upper": _limit_list(self.upper),
+            "idx_q": self.idx_q,
+            "idx_v": self.idx_v,
+            "dof_index": self.dof_index,
+            "mimic": self.mimic.to_dict() if self.mimic else None,
+        }
+
+
+def _limit_list(values: np.ndarray) -> float | list | None:
+    out = [None if not math.isfinite(v) else float(v) for v in values]
+    return out[0] if len(out) == 1 else out
+
+
+@dataclass(frozen=True)
+class FrameInfo:
+    """A Pinocchio frame: ``name``, ``type`` (body, joint, fixed_joint, op_frame) and the joint
+    that carries it."""
+
+    name: str
+    type: str
+    joint: str
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "type": self.type, "joint": self.joint}
+
+
+# --------------------------------------------------------------------------------------------
+# The robot
+
+
+@dataclass
+class Robot:
+    """A loaded robot. Build it with :func:`load`.
+
+    Attributes:
+        name: the robot's name (URDF ``<robot name>``).
+        source: what was loaded (path, bundled name, example-robot-data name or ``<string>``).
+        path: the URDF/xacro file, when there is one (meshes are resolved from its folder).
+        urdf: the URDF XML text Pinocchio was built from (xacro expanded).
+        model: the Pinocchio model (mimic followers are ordinary joints there).
+        joints: the moving joints in Pinocchio order (which is the user order).
+        tool_frame: the default frame of every analysis.
+        floating_base: whether a free-flyer root joint was added.
+        warnings: what preflight and loading noticed (missing meshes, non-unit axes, ...).
+        package_dirs: the folders ``package://`` URIs are resolved from, in order.
+    """
+
+    name: str
+    source: str
+    path: Path | None
+    urdf: str
+    model: pin.Model
+    joints: tuple[Joint, ...]
+    tool_frame: str
+    floating_base: bool = False
+    warnings: tuple[str, ...] = ()
+    package_dirs: tuple[Path, ...] = ()
+    _data: pin.Data = field(default=None, repr=False)  # type: ignore[assignment]
+    _q_cached: np.ndarray | None = field(default=None, repr=False)
+    _jacobians_cached: bool = field(default=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if self._data is None:
+            self._data = self.model.createData()
+        self._build_maps()
+
+    # -- sizes and names ------------------------------------------------------------------------
+
+    @property
+    def nq(self) -> int:
+        """Size of Pinocchio's configuration vector."""
+        return self.model.nq
+
+    @property
+    def nv(self) -> int:
+        """Size of Pinocchio's velocity vector."""
+        return self.model.nv
+
+    @property
+    def dof(self) -> int:
+        """Number of user degrees of freedom (mimic followers excluded)."""
+        return self._dof
+
+    @property
+    def data(self) -> pin.Data:
+        """Pinocchio data. Read it only after :meth:`update` (analyses do that for you)."""
+        return self._data
+
+    @property
+    def dof_names(self) -> list[str]:
+        """One label per user degree of freedom (``root_joint.x`` ... for a free-flyer)."""
+        return list(self._dof_names)
+
+    @property
+    def joint_names(self) -> list[str]:
+        """Names of the joints that own degrees of freedom, in user order."""
+        return [j.name for j in self.joints if j.mimic is None]
+
+    @property
+    def frame_names(self) -> list[str]:
+        return [f.name for f in self.model.frames]
+
+    @cached_property
+    def frames(self) -> tuple[FrameInfo, ...]:
+        """All Pinocchio frames."""
+        out = []
+        for f in self.model.frames:
+            out.append(
+                FrameInfo(
+                    name=f.name,
+                    type=str(f.type).split(".")[-1].lower(),
+                    joint=self.model.names[f.parentJoint],
+                )
+            )
+        return tuple(out)
+
+    @property
+    def lower(self) -> np.ndarray:
+        """(dof,) lower limits in user coordinates [rad or m]; -inf where unlimited."""
+        return self._lower.copy()
+
+    @property
+    def upper(self) -> np.ndarray:
+        """(dof,) upper limits in user coordinates [rad or m]; +inf where unlimited."""
+        return self._upper.copy()
+
+    @property
+    def velocity_map(self) -> np.ndarray:
+        """(nv, dof) matrix M with ``v = M @ dtheta``: identity for independent joints and
+        the mimic multiplier in a follower's row. A Pinocchio Jacobian ``J_pin`` (6, nv) becomes
+        the user Jacobian ``J_pin @ M`` (6, dof), so a leader's column includes its followers."""
+        return self._M.copy()
+
+    def joint(self, name: str) -> Joint:
+        """The joint called ``name``; :class:`JointNotFound` lists close matches."""
+        for j in self.joints:
+            if j.name == name:
+                return j
+        raise JointNotFound(name, self.name, [j.name for j in self.joints])
+
+    def frame_id(self, frame: str | None = None) -> int:
+        """Pinocchio index of ``frame`` (default: the tool frame).
+
+        Raises:
+            FrameNotFound: unknown name (Pinocchio itself would return ``nframes``).
+        """
+        name = self.tool_frame if frame is None else frame
+        if not isinstance(name, str) or not self.model.existFrame(name):
+            raise FrameNotFound(str(name), self.name, self.frame_names)
+        return self.model.getFrameId(name)
+
+    def with_tool(self, frame: str) -> Robot:
+        """A copy of this robot whose default tool frame is ``frame``."""
+        self.frame_id(frame)
+        return Robot(
+            name=self.name,
+            source=self.source,
+            path=self.path,
+            urdf=self.urdf,
+            model=self.model,
+            joints=self.joints,
+            tool_frame=frame,
+            floating_base=self.floating_base,
+            warnings=self.warnings,
+            package_dirs=self.package_dirs,
+        )
+
+    # -- joint positions ------------------------------------------------------------------------
+
+    def _build_maps(self) -> None:
+        dof = 0
+        names: list[str] = []
+        lower: list[float] = []
+        upper: list[float] = []
+        for j in self.joints:
+            if j.mimic is not None:
+                continue
+            dof += j.nv
+            if j.type == "floating":
+                names += [f"{j.name}.{c}" for c in ("x", "y", "z", "rx", "ry", "rz")]
+            elif j.type == "planar":
+                names += [f"{j.name}.{c}" for c in ("x", "y", "theta")]
+            else:
+                names.append(j.name)
+            lower += list(j.lower)
+            upper += list(j.upper)
+        self._dof = dof
+        self._dof_names = tuple(names)
+        self._lower = np.array(lower, dtype=float)
+        self._upper = np.array(upper, dtype=float)
+        by_name = {j.name: j for j in self.joints}
+        M = np.zeros((self.model.nv, dof))
+        for j in self.joints:
+            if j.mimic is None:
+                M[j.idx_v : j.idx_v + j.nv, j.dof_index : j.dof_index + j.nv] = np.eye(j.nv)
+            else:
+                leader = by_name[j.mimic.leader]
+                M[j.idx_v, leader.dof_index] = j.mimic.multiplier
+        self._M = M
+        self._by_name = by_name
+
+    def as_array(self, q: JointPositions) -> np.ndarray:
+        """User joint positions as a (dof,) float array, validated.
+
+        ``q`` is a sequence of ``dof`` numbers in ``inspect`` order or a dict keyed by joint
+        name (missing joints take 0; a free-flyer takes ``root_joint.x`` ... keys).
+
+        Raises:
+            InvalidConfiguration: wrong length, unknown names, NaN or inf.
+        """
+        if isinstance(q, Mapping):
+            out = np.zeros(self.dof)
+            index = {n: i for i, n in enumerate(self._dof_names)}
+            for key, value in q.items():
+                if key not in index:
+                    if key in self._by_name and self._by_name[key].mimic is not None:
+                        raise InvalidConfiguration(
+                            f"joint {key!r} of robot {self.name!r} is a mimic joint following "
+                            f"{self._by_name[key].mimic.leader!r}; set its leader instead"
+                        )
+                    close = difflib.get_close_matches(str(key), list(index), n=3, cutoff=0.5)
+                    hint = f" Did you mean: {', '.join(close)}?" if close else ""
+                    raise InvalidConfiguration(
+                        f"robot {self.name!r} has no joint {key!r}.{hint} "
+                        f"Valid: {', '.join(self._dof_names)}"
+                    )
+                out[index[key]] = _finite_number(value, key, self.name)
+            return out
+        try:
+            arr = np.asarray(q, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise InvalidConfiguration(
+                f"joint positions for robot {self.name!r} must be numbers, got {q!r}"
+            ) from None
+        if arr.size != self.dof:
+            raise InvalidConfiguration(
+                f"robot {self.name!r} has {self.dof} degrees of freedom "
+                f"({', '.join(self._dof_names)}), got {arr.size} joint positions"
+            )
+        bad = np.flatnonzero(~np.isfinite(arr))
+        if bad.size:
+            i = int(bad[0])
+            raise InvalidConfiguration(
+                f"joint position {self._dof_names[i]!r} of robot {self.name!r} is {arr[i]}: "
+                "joint positions must be finite"
+            )
+        return arr
+
+    def to_pinocchio(self, q: JointPositions) -> np.ndarray:
+        """User joint positions -> Pinocchio ``q`` (nq,)."""
+        theta = self.as_array(q)
+        qp = np.zeros(self.model.nq)
+        for j in self.joints:
+            if j.mimic is None:
+                x = theta[j.dof_index : j.dof_index + j.nv]
+            else:
+                lead = self._by_name[j.mimic.leader]
+                x = np.array([j.mimic.multiplier * theta[lead.dof_index] + j.mimic.offset])
+            qp[j.idx_q : j.idx_q + j.nq] = _joint_q(j.type, x)
+        return qp
+
+    def from_pinocchio(self, q_pin: Sequence[float] | np.ndarray) -> np.ndarray:
+        """Pinocchio ``q`` (nq,) -> user joint positions (dof,). Mimic followers are dropped
+        (their value is implied by the leader)."""
+        qp = np.asarray(q_pin, dtype=float).reshape(-1)
+        if qp.size != self.model.nq:
+            raise InvalidConfiguration(
+                f"Pinocchio q of robot {self.name!r} has {self.model.nq} entries, got {qp.size}"
+            )
+        theta = np.zeros(self.dof)
+        for j in self.joints:
+            if j.mimic is None:
+                theta[j.dof_index : j.dof_index + j.nv] = _joint_theta(
+                    j.type, qp[j.idx_q : j.idx_q + j.nq]
+                )
+        return theta
+
+    def neutral(self) -> np.ndarray:
+        """User zero configuration (all joint positions 0, identity base)."""
+        return np.zeros(self.dof)
+
+    def random_configuration(self, rng: np.random.Generator | int | None = None) -> np.ndarray:
+        """A uniformly random user configuration within the limits. Unlimited revolute
+        (continuous) joints sample [-pi, pi]; a free-flyer samples translation in [-1, 1] m and a
+        uniformly random rotation."""
+        return self.random_configurations(1, rng)[0]
+
+    def random_configurations(
+        self, n: int, rng: np.random.Generator | int | None = None
+    ) -> np.ndarray:
+        """(n, dof) random user configurations, see :meth:`random_configuration`."""
+        rng = np.random.default_rng(rng)
+        lo = self._lower.copy()
+        hi = self._upper.copy()
+        for j in self.joints:
+            if j.mimic is not None:
+                continue
+            s = slice(j.dof_index, j.dof_index + j.nv)
+            if j.type == "floating":
+                lo[s] = [-1, -1, -1, 0, 0, 0]
+                hi[s] = [1, 1, 1, 0, 0, 0]
+            elif j.type == "planar":
+                lo[s] = np.where(np.isfinite(lo[s]), lo[s], [-1, -1, -math.pi])
+                hi[s] = np.where(np.isfinite(hi[s]), hi[s], [1, 1, math.pi])
+            else:
+                lo[s] = np.where(np.isfinite(lo[s]), lo[s], -math.pi)
+                hi[s] = np.where(np.isfinite(hi[s]), hi[s], math.pi)
+        out = lo + (hi - lo) * rng.random((n, self.dof))
+        for j in self.joints:
+            if j.type == "floating" and j.mimic is None:
+                quat = rng.normal(size=(n, 4))
+                quat /= np.linalg.norm(quat, axis=1, keepdims=True)
+                for k in range(n):
+                    R = pin.Quaternion(quat[k, 0], *quat[k, 1:]).toRotationMatrix()
+                    out[k, j.dof_index + 3 : j.dof_index + 6] = pin.log3(R)
+        return out
+
+    def within_limits(self, q: JointPositions, tol: float = 0.0) -> bool:
+        """Whether user joint positions respect the joint limits (within ``tol``)."""
+        theta = self.as_array(q)
+        return bool(np.all(theta >= self._lower - tol) and np.all(theta <= self._upper + tol))
+
+    # -- kinematics -----------------------------------------------------------------------------
+
+    def update(self, q: JointPositions, *, jacobians: bool = True) -> np.ndarray:
+        """Run the forward kinematics for ``q`` once (frame placements and, by default, joint
+        Jacobians) and return Pinocchio's ``q``. Repeated calls with the same ``q`` are free."""
+        qp = self.to_pinocchio(q)
+        if self._q_cached is None or not np.array_equal(qp, self._q_cached):
+            if jacobians:
+                pin.computeJointJacobians(self.model, self._data, qp)
+            else:
+                pin.forwardKinematics(self.model, self._data, qp)
+            pin.updateFramePlacements(self.model, self._data)
+            self._q_cached = qp
+            self._jacobians_cached = jacobians
+        elif jacobians and not self._jacobians_cached:
+            pin.computeJointJacobians(self.model, self._data, qp)
+            pin.updateFramePlacements(self.model, self._data)
+            self._jacobians_cached = True
+        return qp
+
+    def invalidate(self) -> None:
+        """Forget the cached kinematics (call after writing into ``robot.data`` yourself)."""
+        self._q_cached = None
+        self._jacobians_cached = False
+
+    def transform_frame_to_world(self, q: JointPositions, frame: str | None = None) -> pin.SE3:
+        """Pose of ``frame`` (default: the tool) in the world at ``q``."""
+        fid = self.frame_id(frame)
+        self.update(q, jacobians=False)
+        return pin.SE3(self._data.oMf[fid])
+
+    def frame_position(self, q: JointPositions, frame: str | None = None) -> np.ndarray:
+        """(3,) position [m] of ``frame`` (default: the tool) in the world at ``q``."""
+        return self.transform_frame_to_world(q, frame).translation.copy()
+
+    # -- geometry (for the viewer) ---------------------------------------------------------------
+
+    def mesh_resolver(self):
+        """A :class:`robojac.resources.MeshResolver` for this robot's meshes."""
+        from robojac.resources import MeshResolver
+
+        return MeshResolver(self.path, self.package_dirs)
+
+    # -- reporting ------------------------------------------------------------------------------
+
+    def summary(self) -> dict:
+        """What ``robojac inspect --json`` prints."""
+        return {
+            "name": self.name,
+            "source": self.source,
+            "nq": self.nq,
+            "nv": self.nv,
+            "dof": self.dof,
+            "floating_base": self.floating_base,
+            "tool_frame": self.tool_frame,
+            "joints": [j.to_dict() for j in self.joints],
+            "frames": [f.to_dict() for f in self.frames],
+            "warnings": list(self.warnings),
+        }
+
+
+def _finite_number(value: Any, key: str, robot: str) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise InvalidConfiguration(
+            f"joint position {key!r} of robot {robot!r} is not a number: {value!r}"
+        ) from None
+    if not math.isfinite(x):
+        raise InvalidConfiguration(
+            f"joint position {key!r} of robot {robot!r} is {x}: joint positions must be finite"
+        )
+    return x
+
+
+def _joint_q(kind: str, x: np.ndarray) -> np.ndarray:
+    if kind == "continuous":
+        return np.array([math.cos(x[0]), math.sin(x[0])])
+    if kind == "floating":
+        quat = pin.Quaternion(pin.exp3(np.asarray(x[3:6], dtype=float)))
+        return np.concatenate([x[:3], quat.coeffs()])  # coeffs: (x, y, z, w)
+    if kind == "planar":
+        return np.array([x[0], x[1], math.cos(x[2]), math.sin(x[2])])
+    return np.asarray(x, dtype=float)
+
+
+def _joint_theta(kind: str, q: np.ndarray) -> np.ndarray:
+    if kind == "continuous":
+        return np.array([math.atan2(q[1], q[0])])
+    if kind == "floating":
+        quat = pin.Quaternion(q[6], q[3], q[4], q[5])
+        quat.normalize()
+        return np.concatenate([q[:3], pin.log3(quat.toRotationMatrix())])
+    if kind == "planar":
+        return np.array([q[0], q[1], math.atan2(q[3], q[2])])
+    return np.asarray(q, dtype=float)
+
+
+# --------------------------------------------------------------------------------------------
+# Sources
+
+
+@dataclass(frozen=True)
+class RobotSource:
+    """A robot ``robojac list`` knows: ``name``, where it comes from, and its file."""
+
+    name: str
+    origin: str  # "bundled" or "example-robot-data"
+    path: Path
+    description: str = ""
+
+    def to_dict(self) -> dict:
+        return {
+            "name": self.name,
+            "origin": self.origin,
+            "path": str(self.path),
+            "description": self.description,
+        }
+
+
+def bundled_robots() -> list[RobotSource]:
+    """The robots in ``robots/`` (the book's robots)."""
+    out = []
+    if ROBOTS_DIR.is_dir():
+        for p in sorted(ROBOTS_DIR.glob("*.urdf")):
+            out.append(RobotSource(p.stem, "bundled", p, _first_comment_line(p)))
+    return out
+
+
+def _first_comment_line(path: Path) -> str:
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError:
+        return ""
+    start = text.find("<!--")
+    if start < 0:
+        return ""
+    end = text.find("-->", start)
+    body = text[start + 4 : end].strip().splitlines()
+    return body[0].strip() if body else ""
+
+
+def example_robot_data_robots() -> list[RobotSource]:
+    """The example-robot-data robots that have a URDF on disk."""
+    try:
+        from example_robot_data import robots_loader
+    except ImportError:  # pragma: no cover - a core dependency
+        return []
+    share = _erd_share()
+    out = []
+    for name, cls in sorted(getattr(robots_loader, "ROBOTS", {}).items()):
+        fname = getattr(cls, "urdf_filename", "")
+        if not fname:
+            continue
+        path = share / cls.path / cls.urdf_subpath / fname
+        if path.is_file():
+            out.append(RobotSource(name, "example-robot-data", path, f"{cls.path}/{fname}"))
+    return out
+
+
+def _erd_share() -> Path:
+    import example_robot_data
+
+    return Path(example_robot_data.getModelPath("")).resolve()
+
+
+def available_robots() -> list[RobotSource]:
+    """Every name :func:`load` accepts besides files and strings."""
+    return bundled_robots() + example_robot_data_robots()
+
+
+def _find_named(name: str) -> RobotSource:
+    for p in bundled_robots():
+        if p.name == name:
+            return p
+    erd = example_robot_data_robots()
+    for p in erd:
+        if p.name == name:
+            return p
+    names = [p.name for p in bundled_robots()] + [p.name for p in erd]
+    close = difflib.get_close_matches(name, names, n=5, cutoff=0.5)
+    hint = f" Did you mean: {', '.join(close)}?" if close else ""
+    raise RobotNotFound(
+        f"{name!r} is not a file, a URDF string, a bundled robot or an example-robot-data "
+        f"robot.{hint} (`robojac list` shows the names)"
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# load()
+
+
+def load(
+    source: str | os.PathLike,
+    *,
+    floating_base: bool = False,
+    package_dirs: Sequence[str | os.PathLike] = (),
+    tool: str | None = None,
+    xacro_args: Mapping[str, str] | None = None,
+) -> Robot:
+    """Load a robot into Pinocchio.
+
+    Args:
+        source: a ``.urdf`` path, a ``.xacro`` path, a URDF XML string, a bundled robot name
+            (``planar_3r``, ``puma560``, ... from ``robots/``) or an example-robot-data name
+            (``ur5``, ``panda``, ...).
+        floating_base: add a free-flyer root joint (6 DoF) named ``root_joint``.
+        package_dirs: extra folders to resolve ``package://`` mesh URIs from.
+        tool: the default tool frame; by default ``tool`` when the robot has one, else the
+            end of the longest kinematic chain.
+        xacro_args: ``name: value`` arguments for a ``.xacro`` file.
+
+    Raises:
+        RobotNotFound: unknown name or missing file.
+        URDFError: the file fails preflight (names file, line and element) or Pinocchio
+            refuses it (with the parser's own reason).
+    """
+    text, path, label = _read_source(source, xacro_args)
+    from robojac.preflight import check_urdf
+
+    result = check_urdf(path if path is not None else label, text=text, package_dirs=package_dirs)
+    result.raise_for_errors()
+    warnings = [_warning_text(result.file, w) for w in result.warnings]
+
+    from robojac.resources import package_search_roots
+
+    roots = tuple(Path(p) for p in package_search_roots(path, package_dirs))
+    try:
+        with _capture_stderr() as err:
+            if floating_base:
+                model = pin.buildModelFromXML(text, pin.JointModelFreeFlyer())
+            else:
+                model = pin.buildModelFromXML(text)
+    except Exception as exc:  # Pinocchio raises RuntimeError/ValueError with little context
+        reason = err.text().strip()
+        raise URDFError(
+            f"{label}: Pinocchio could not build the model: {exc}"
+            + (f" (parser said: {reason})" if reason else ""),
+            file=label,
+        ) from None
+
+    root = ET.fromstring(text)
+    joints = _joint_table(model, root, floating_base)
+    robot_name = root.get("name") or Path(label).stem
+    names = {f.name for f in model.frames}
+    if tool is not None:
+        if tool not in names:
+            raise FrameNotFound(tool, robot_name, [f.name for f in model.frames])
+        tool_frame = tool
+    elif "tool" in names:
+        tool_frame = "tool"
+    else:
+        tool_frame = _default_tool(root, names)
+    return Robot(
+        name=robot_name,
+        source=label,
+        path=path,
+        urdf=text,
+        model=model,
+        joints=joints,
+        tool_frame=tool_frame,
+        floating_base=floating_base,
+        warnings=tuple(warnings),
+        package_dirs=roots,
+    )
+
+
+def _warning_text(file: str, problem: Any) -> str:
+    where = f"{file}:{problem.line}" if problem.line else file
+    return f"{where}: {problem.message}"
+
+
+def _read_source(
+    source: str | os.PathLike, xacro_args: Mapping[str, str] | None
+) -> tuple[str, Path | None, str]:
+    """-> (URDF text, file path or None, label for messages)."""
+    if isinstance(source, str) and source.lstrip().startswith("<"):
+        return source, None, "<string>"
+    p = Path(source).expanduser()
+    looks_like_path = isinstance(source, os.PathLike) or any(
+        s in str(source) for s in ("/", "\\", ".urdf", ".xacro", ".xml")
+    )
+    if p.is_file():
+        p = p.resolve()
+        if p.suffix == ".xacro" or p.name.endswith(".urdf.xacro"):
+            return _expand_xacro(p, xacro_args), p, str(p)
+        try:
+            return p.read_text(encoding="utf-8"), p, str(p)
+        except UnicodeDecodeError as exc:
+            raise URDFError(f"{p}: not a text file ({exc})", file=str(p)) from None
+        except OSError as exc:
+            raise RobotNotFound(f"{p}: cannot read: {exc.strerror}") from None
+    if p.is_dir():
+        raise RobotNotFound(f"{p} is a folder, not a URDF file")
+    if looks_like_path:
+        raise RobotNotFound(f"{source}: no such file")
+    found = _find_named(str(source))
+    return found.path.read_text(encoding="utf-8"), found.path, found.name
+
+
+def _expand_xacro(path: Path, args: Mapping[str, str] | None) -> str:
+    try:
+        import xacro
+    except ImportError:  # pragma: no cover - a core dependency
+        raise RobojacError("expanding .xacro files needs the 'xacro' package") from None
+    try:
+        with _capture_stderr() as err:
+            doc = xacro.process_file(str(path), mappings=dict(args or {}))
+    except Exception as exc:  # xacro raises XacroException and friends
+        reason = err.text().strip()
+        raise URDFError(
+            f"{path}: xacro expansion failed: {exc}" + (f" ({reason})" if reason else ""),
+            file=str(path),
+        ) from None
+    return doc.toprettyxml(indent="  ")
+
+
+class _Captured:
+    def __init__(self) -> None:
+        self._text = ""
+
+    def text(self) -> str:
+        return self._text
+
+
+@contextlib.contextmanager
+def _capture_stderr():
+    """Capture what C++ code writes to file descriptor 2 (urdfdom's reasons go there)."""
+    captured = _Captured()
+    try:
+        fd = 2
+        saved = os.dup(fd)
+    except OSError:  # pragma: no cover - no stderr at all
+        yield captured
+        return
+    with tempfile.TemporaryFile() as tmp:
+        os.dup2(tmp.fileno(), fd)
+        try:
+            yield captured
+        finally:
+            os.dup2(saved, fd)
+            os.close(saved)
+            tmp.seek(0)
+            captured._text = tmp.read().decode("utf-8", "replace")
+
+
+# --------------------------------------------------------------------------------------------
+# Joint table and the default tool frame
+
+
+def _urdf_joints(root: ET.Element) -> dict[str, ET.Element]:
+    return {j.get("name", ""): j for j in root.findall("joint")}
+
+
+def _joint_table(model: pin.Model, root: ET.Element, floating_base: bool) -> tuple[Joint, ...]:
+    xml_joints = _urdf_joints(root)
+    out: list[Joint] = []
+    dof = 0
+    mimic_of: dict[str, Mimic] = {}
+    for name, el in xml_joints.items():
+        m = el.find("mimic")
+        if m is not None:
+            mimic_of[name] = Mimic(
+                leader=m.get("joint", ""),
+                multiplier=float(m.get("multiplier", "1") or 1),
+                offset=float(m.get("offset", "0") or 0),
+            )
+    for jid in range(1, model.njoints):
+        jm = model.joints[jid]
+        name = model.names[jid]
+        el = xml_joints.get(name)
+        if el is None:  # the added free-flyer
+            kind, parent, child = "floating", "world", _root_link(root)
+            axis = np.zeros(3)
+        else:
+            kind = el.get("type", "")
+            parent = el.find("parent").get("link")
+            child = el.find("child").get("link")
+            axis_el = el.find("axis")
+            axis = (
+                np.array([float(v) for v in axis_el.get("xyz", "1 0 0").split()])
+                if axis_el is not None
+                else np.array([1.0, 0.0, 0.0])
+            )
+            if kind in ("floating", "planar"):
+                axis = np.zeros(3)
+            elif np.linalg.norm(axis) > 0:
+                axis = axis / np.linalg.norm(axis)
+        lo = np.array(model.lowerPositionLimit[jm.idx_q : jm.idx_q + jm.nq])
+        hi = np.array(model.upperPositionLimit[jm.idx_q : jm.idx_q + jm.nq])
+        if kind in ("revolute", "prismatic"):
+            lower, upper = lo[:1], hi[:1]
+            if lower[0] > upper[0]:  # preflight warned; an empty range would sample nonsense
+                lower, upper = upper, lower
+        else:
+            lower = np.full(jm.nv, -np.inf)
+            upper = np.full(jm.nv, np.inf)
+        mimic = mimic_of.get(name)
+        out.append(
+            Joint(
+                name=name,
+                type=kind,
+                parent=parent,
+                child=child,
+                axis=axis,
+                lower=lower,
+                upper=upper,
+                idx_q=jm.idx_q,
+                nq=jm.nq,
+                idx_v=jm.idx_v,
+                nv=jm.nv,
+                dof_index=None if mimic else dof,
+                mimic=mimic,
+                pin_id=jid,
+            )
+        )
+        if mimic is None:
+            dof += jm.nv
+    names = {j.name for j in out}
+    for j in out:
+        if j.mimic is not None and j.mimic.leader not in names:
+            raise URDFError(
+                f"mimic joint {j.name!r} follows {j.mimic.leader!r}, which is not moving"
+            )
+        if j.mimic is not None and out[[k.name for k in out].index(j.mimic.leader)].mimic:
+            raise URDFError(
+                f"mimic joint {j.name!r} follows {j.mimic.leader!r}, itself a mimic joint"
+            )
+    return tuple(out)
+
+
+def _root_link(root: ET.Element) -> str:
+    children = {j.find("child").get("link") for j in root.findall("joint")}
+    for link in root.findall("link"):
+        if link.get("name") not in children:
+            return link.get("name", "")
+    return ""
+
+
+_TOOL_HINTS = ("tcp", "tool", "end_effector", "endeffector", "eef", "ee", "flange", "grasp")
+_GRIPPER_JOINT = re.compile(r"finger|gripper|jaw|knuckle|thumb|palm", re.IGNORECASE)
+
+
+def _default_tool(root: ET.Element, frame_names: set[str]) -> str:
+    """End of the longest chain. Follow the subtree with moving joints from the root (gripper
+    and finger joints do not extend the arm), stop where it branches into several moving
+    subtrees, then prefer a fixed-attached descendant named like a tool (``tcp``, ``tool0``,
+    ``ee_link``), else the deepest fixed-attached one (a flange), else the last link."""
+    edges = [
+        (
+            j.find("parent").get("link"),
+            j.find("child").get("link"),
+            j.get("type") != "fixed",
+            j.get("name", ""),
+        )
+        for j in root.findall("joint")
+    ]
+    arm = [e for e in edges if not (e[2] and _GRIPPER_JOINT.search(e[3]))]
+    if not any(e[2] for e in arm):  # a hand: every joint is a finger joint
+        arm = edges
+    children: dict[str, list[tuple[str, bool]]] = {}
+    for parent, child, moving, _ in arm:
+        children.setdefault(parent, []).append((child, moving))
+    moving_depth: dict[str, int] = {}
+    link = _root_link(root)
+    stack = [(link, False)]
+    while stack:  # iterative post-order: URDFs can be deep
+        node, done = stack.pop()
+        if done:
+            moving_depth[node] = max(
+                (moving_depth[c] + int(mv) for c, mv in children.get(node, [])), default=0
+            )
+        elif node not in moving_depth:
+            stack.append((node, True))
+            stack.extend((c, False) for c, _ in children.get(node, []))
+    while True:
+        moving = [(c, mv) for c, mv in children.get(link, []) if moving_depth[c] + int(mv) > 0]
+        if len(moving) != 1:
+            break
+        link = moving[0][0]
+    fixed: list[tuple[str, int]] = []  # fixed-attached descendants of the last link
+    stack2 = [(link, 0)]
+    while stack2:
+        node, d = stack2.pop()
+        for c, mv in children.get(node, []):
+            if not mv:
+                fixed.append((c, d + 1))
+                stack2.append((c, d + 1))
+    for hint in _TOOL_HINTS:
+        for c, _ in fixed:
+            if hint in c.lower() and c in frame_names:
+                return c
+    if fixed and not moving:  # a plain chain: its deepest fixed link is the flange
+        best = max(fixed, key=lambda t: t[1])[0]
+        if best in frame_names:
+            return best
+    return link
