@@ -11,7 +11,7 @@ The public API is flat and imported lazily, so ``import robojac`` stays fast::
 from __future__ import annotations
 
 import importlib
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from robojac.exceptions import (
     FrameNotFound,
@@ -87,17 +87,3 @@ def __getattr__(name: str) -> Any:
 def __dir__() -> list[str]:
     return sorted(__all__)
 
-
-if TYPE_CHECKING:  # pragma: no cover
-    from robojac.audit import AuditResult, audit
-    from robojac.ik import IKResult, solve_ik, solve_ik_batch
-    from robojac.jacobian import jacobian, jacobian_time_variation, numerical_jacobian
-    from robojac.model import Joint, Mimic, Robot, available_robots, load
-    from robojac.preflight import CheckResult, Problem, check_urdf
-    from robojac.propagation import ErrorReport, propagate_errors
-    from robojac.regress import diff_robots, regress, snapshot
-    from robojac.report import write_report
-    from robojac.screws import angular_jacobian, joint_screws, planar_jacobian, screw_jacobian
-    from robojac.singularity import SingularityReport, singularity
-    from robojac.sweep import SweepResult, sweep
-    from robojac.viewer import Viewer
