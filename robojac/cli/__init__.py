@@ -18,7 +18,8 @@ _COMMAND_MODULES = (
     "robojac.cli.model",  # list, inspect, check
     "robojac.cli.jacobian",  # jacobian, audit
     "robojac.cli.ik",  # ik
-    "robojac.cli.analysis",  # singularity, errors, sweep, report
+    "robojac.cli.analysis",  # singularity, errors
+    "robojac.cli.sweep",  # sweep, report
     "robojac.cli.viewer",  # serve
     "robojac.cli.regress",  # snapshot, regress, diff
 )
