@@ -207,7 +207,8 @@ class Robot:
 
     @property
     def frame_names(self) -> list[str]:
-        return [f.name for f in self.model.frames]
+        """Distinct frame names (links, joints, fixed joints), in Pinocchio order."""
+        return list(self._frame_index)
 
     @cached_property
     def frames(self) -> tuple[FrameInfo, ...]:
@@ -254,9 +255,22 @@ class Robot:
             FrameNotFound: unknown name (Pinocchio itself would return ``nframes``).
         """
         name = self.tool_frame if frame is None else frame
-        if not isinstance(name, str) or not self.model.existFrame(name):
+        fid = self._frame_index.get(name) if isinstance(name, str) else None
+        if fid is None:
             raise FrameNotFound(str(name), self.name, self.frame_names)
-        return self.model.getFrameId(name)
+        return fid
+
+    @cached_property
+    def _frame_index(self) -> dict[str, int]:
+        # A link and a joint may share a name (z1's gripperStator): Pinocchio's getFrameId
+        # then raises; prefer the link (body) frame, then operational, joint, fixed-joint.
+        rank = {pin.FrameType.BODY: 0, pin.FrameType.OP_FRAME: 1, pin.FrameType.JOINT: 2}
+        best: dict[str, tuple[int, int]] = {}
+        for i, f in enumerate(self.model.frames):
+            key = (rank.get(f.type, 3), i)
+            if f.name not in best or key < best[f.name]:
+                best[f.name] = key
+        return {name: i for name, (_, i) in best.items()}
 
     def with_tool(self, frame: str) -> Robot:
         """A copy of this robot whose default tool frame is ``frame``."""

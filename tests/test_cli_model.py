@@ -1,0 +1,88 @@
+"""`robojac list`, `robojac inspect`, `robojac check` as a user and a CI pipeline see them."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+from conftest import DATA, ROBOTS
+
+from robojac.cli import main
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_list_names_bundled_and_example_robots(capsys):
+    code, out, _ = run(capsys, "list", "--json")
+    names = {r["name"]: r["origin"] for r in json.loads(out)}
+    assert code == 0 and names["puma560"] == "bundled" and names["ur5"] == "example-robot-data"
+
+
+def test_inspect_table(capsys):
+    code, out, _ = run(capsys, "inspect", "puma560")
+    assert code == 0
+    assert "nq = 6, nv = 6, dof = 6" in out and "tool frame: tool" in out
+    assert "j1" in out and "base_link -> link1" in out and "wrist_centre" in out
+
+
+def test_inspect_json_schema(capsys):
+    code, out, _ = run(capsys, "inspect", str(DATA / "mimic_gripper.urdf"), "--json")
+    data = json.loads(out)
+    assert code == 0
+    assert {"name", "nq", "nv", "dof", "tool_frame", "joints", "frames", "warnings"} <= set(data)
+    joint = data["joints"][0]
+    assert {
+        "name",
+        "type",
+        "parent",
+        "child",
+        "axis",
+        "lower",
+        "upper",
+        "idx_q",
+        "idx_v",
+        "mimic",
+    } <= set(joint)
+    followers = {j["name"]: j["mimic"] for j in data["joints"] if j["mimic"]}
+    assert followers["j3"] == {"leader": "j1", "multiplier": 0.5, "offset": 0.1}
+    assert data["dof"] == 3
+
+
+def test_inspect_unknown_robot_exits_1(capsys):
+    code, _, err = run(capsys, "inspect", "pumma560")
+    assert code == 1 and "Did you mean: puma560" in err
+
+
+def test_check_good_and_bad_files(capsys):
+    code, out, _ = run(capsys, "check", str(ROBOTS / "puma560.urdf"), "--json")
+    assert code == 0 and json.loads(out)[0]["ok"] is True
+    bad = DATA / "bad" / "missing_child_link.urdf"
+    code, out, _ = run(capsys, "check", str(ROBOTS / "puma560.urdf"), str(bad), "--json")
+    results = json.loads(out)
+    assert code == 1 and [r["ok"] for r in results] == [True, False]
+    error = results[1]["errors"][0]
+    assert {"message", "line", "element"} <= set(error) and error["line"]
+    code, out, _ = run(capsys, "check", str(bad))
+    assert code == 1 and f"{bad}:{error['line']}: error:" in out
+
+
+def test_check_missing_file(capsys):
+    code, out, _ = run(capsys, "check", "nope.urdf")
+    assert code == 1 and "no such file" in out
+
+
+def test_console_script_runs():
+    # the installed entry point, as a user types it
+    proc = subprocess.run(
+        [sys.executable, "-m", "robojac", "inspect", "planar_3r", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["dof"] == 3

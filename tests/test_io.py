@@ -1,0 +1,88 @@
+"""Numbers written as expressions of pi, joint-position parsing, tables, atomic writes."""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+import pytest
+
+from robojac._io import (
+    atomic_write_text,
+    dumps_json,
+    format_table,
+    parse_joint_values,
+    parse_number,
+    parse_vector,
+)
+from robojac.exceptions import InvalidArgument
+
+
+@pytest.mark.parametrize(
+    ("text", "value"),
+    [
+        ("pi", math.pi),
+        ("pi/3", math.pi / 3),
+        ("-pi/2", -math.pi / 2),
+        ("2*pi/3", 2 * math.pi / 3),
+        ("1e-3", 1e-3),
+        (" 0.5 ", 0.5),
+        ("deg(90)", math.pi / 2),
+        ("sqrt(2)/2", math.sqrt(2) / 2),
+        ("-(pi - 1)", 1 - math.pi),
+    ],
+)
+def test_parse_number(text, value):
+    assert parse_number(text) == pytest.approx(value, abs=1e-15)
+
+
+@pytest.mark.parametrize("text", ["", "pie", "__import__('os')", "1/0", "pi pi", "x"])
+def test_parse_number_rejects(text):
+    with pytest.raises(InvalidArgument):
+        parse_number(text)
+
+
+def test_parse_vector_checks_length():
+    np.testing.assert_allclose(parse_vector("0.5,3.0,pi"), [0.5, 3.0, math.pi])
+    with pytest.raises(InvalidArgument, match="expected 3 numbers, got 2"):
+        parse_vector("1,2", length=3)
+    with pytest.raises(InvalidArgument, match="empty entry"):
+        parse_vector("1,,2")
+
+
+def test_parse_joint_values_positional_and_named():
+    assert parse_joint_values("0, pi/2, 0") == [0, math.pi / 2, 0]
+    assert parse_joint_values("j1=0.1, j3=pi") == {"j1": 0.1, "j3": math.pi}
+    with pytest.raises(InvalidArgument, match="mix"):
+        parse_joint_values("0.1, j2=3")
+    with pytest.raises(InvalidArgument, match="twice"):
+        parse_joint_values("j1=1, j1=2")
+
+
+def test_json_handles_numpy_and_non_finite():
+    text = dumps_json({"a": np.arange(3), "b": np.float64(np.inf), "c": np.nan, "d": (1, 2)})
+    assert '"a": [\n    0,' in text
+    assert "null" in text and "Infinity" not in text and "NaN" not in text
+
+
+def test_format_table_aligns_columns():
+    text = format_table([("j1", 1.0), ("joint_two", -0.25)], ["joint", "value"])
+    lines = text.splitlines()
+    assert lines[0].startswith("joint")
+    assert lines[2].endswith("1.0000") and lines[3].endswith("-0.2500")
+    assert len({len(line) for line in lines[2:]}) == 1
+
+
+def test_atomic_write_leaves_old_file_on_failure(tmp_path, monkeypatch):
+    target = tmp_path / "out.json"
+    target.write_text("old")
+
+    def boom(*args):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(os, "replace", boom)
+    with pytest.raises(OSError):
+        atomic_write_text(target, "new")
+    assert target.read_text() == "old"
+    assert [p.name for p in tmp_path.iterdir()] == ["out.json"]  # no temporary left behind

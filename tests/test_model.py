@@ -1,0 +1,273 @@
+"""Loading robots, user joint positions <-> Pinocchio q, frames and the tool frame."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from conftest import BOOK_ROBOTS, CONTINUOUS, DATA, ERD_ARMS, MIMIC, ROBOTS, cached_robot
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import robojac
+from robojac.exceptions import (
+    FrameNotFound,
+    InvalidConfiguration,
+    RobojacError,
+    RobotNotFound,
+    URDFError,
+)
+from robojac.model import available_robots
+
+# -- loading ----------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", BOOK_ROBOTS + ERD_ARMS)
+def test_robot_loads_with_pinocchio_sizes(name):
+    robot = cached_robot(name)
+    # independent reference: Pinocchio's own parser on the same file
+    path = next(r.path for r in available_robots() if r.name == name)
+    reference = pin.buildModelFromUrdf(str(path))
+    assert (robot.nq, robot.nv) == (reference.nq, reference.nv)
+    assert robot.model.njoints == reference.njoints
+    robot.frame_id()  # the tool frame exists
+    if name in BOOK_ROBOTS:
+        assert robot.tool_frame == "tool"
+
+
+def test_bundled_robots_are_listed():
+    names = {r.name for r in available_robots()}
+    assert set(BOOK_ROBOTS) <= names
+    assert set(ERD_ARMS) <= names
+
+
+def test_default_tool_frames_of_real_arms():
+    # end of the longest chain, gripper/finger joints excluded, tool-like names preferred
+    assert cached_robot("ur5").tool_frame == "tool0"
+    assert cached_robot("panda").tool_frame == "panda_hand_tcp"
+    assert robojac.load("ur5", tool="wrist_3_link").tool_frame == "wrist_3_link"
+
+
+def test_load_from_string_and_path_agree():
+    path = ROBOTS / "planar_3r.urdf"
+    a = robojac.load(path)
+    b = robojac.load(path.read_text())
+    assert a.source == str(path) and b.source == "<string>"
+    q = [0.3, -0.2, 0.5]
+    np.testing.assert_allclose(a.frame_position(q), b.frame_position(q), atol=1e-15)
+
+
+def test_puma560_zero_pose_matches_dh_table():
+    # Corke's standard DH table: all-zero angles are the DH zero pose
+    robot = cached_robot("puma560")
+    np.testing.assert_allclose(
+        robot.frame_position(np.zeros(6)), [0.4521, -0.15005, 0.6718 + 0.4318], atol=1e-12
+    )
+
+
+def test_floating_base_adds_six_dof():
+    robot = robojac.load("ur5", floating_base=True)
+    assert robot.dof == 12 and robot.nq == 13 and robot.nv == 12
+    assert robot.joints[0].name == "root_joint" and robot.joints[0].type == "floating"
+    assert robot.dof_names[:6] == [f"root_joint.{c}" for c in ("x", "y", "z", "rx", "ry", "rz")]
+
+
+def test_xacro_with_arguments(tmp_path):
+    xacro = tmp_path / "arm.urdf.xacro"
+    xacro.write_text(
+        """<?xml version="1.0"?>
+<robot name="arm" xmlns:xacro="http://www.ros.org/wiki/xacro">
+  <xacro:arg name="length" default="1.0"/>
+  <xacro:property name="l" value="$(arg length)"/>
+  <link name="base"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1"
+    iyz="0" izz="1"/></inertial></link>
+  <link name="tool"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1"
+    iyz="0" izz="1"/></inertial></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="tool"/>
+    <origin xyz="${l} 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+</robot>"""
+    )
+    assert robojac.load(xacro).frame_position([0])[0] == pytest.approx(1.0)
+    robot = robojac.load(xacro, xacro_args={"length": "2.5"})
+    assert robot.frame_position([0])[0] == pytest.approx(2.5)
+
+
+def test_bad_xacro_names_the_file(tmp_path):
+    bad = tmp_path / "bad.xacro"
+    bad.write_text(
+        '<robot xmlns:xacro="http://www.ros.org/wiki/xacro" name="r">'
+        "<xacro:undefined_macro/></robot>"
+    )
+    with pytest.raises(URDFError, match="bad.xacro"):
+        robojac.load(bad)
+
+
+def test_unknown_sources():
+    with pytest.raises(RobotNotFound, match="Did you mean: ur5"):
+        robojac.load("ur55")
+    with pytest.raises(RobotNotFound, match="no such file"):
+        robojac.load("missing/robot.urdf")
+    with pytest.raises(RobotNotFound, match="folder"):
+        robojac.load(DATA)
+
+
+def test_errors_share_one_root():
+    for exc in (URDFError, RobotNotFound, FrameNotFound, InvalidConfiguration):
+        assert issubclass(exc, RobojacError)
+
+
+def test_cyclic_urdf_is_rejected_fast():
+    start = time.perf_counter()
+    with pytest.raises(URDFError, match="cycle"):
+        robojac.load(DATA / "bad" / "cycle.urdf")
+    assert time.perf_counter() - start < 1.0  # hang guard: urdfdom loops forever on some
+
+
+def test_bad_file_error_names_file_line_and_element():
+    with pytest.raises(URDFError) as info:
+        robojac.load(DATA / "bad" / "missing_child_link.urdf")
+    text = str(info.value)
+    assert "missing_child_link.urdf:" in text and "joint" in text and info.value.problems
+
+
+def test_missing_mesh_loads_with_warning(tmp_path):
+    urdf = (ROBOTS / "planar_3r.urdf").read_text()
+    urdf = urdf.replace(
+        "<visual>",
+        '<visual><geometry><mesh filename="package://nowhere/m.stl"/></geometry></visual><visual>',
+        1,
+    )
+    path = tmp_path / "planar_mesh.urdf"
+    path.write_text(urdf)
+    robot = robojac.load(path)
+    assert robot.dof == 3
+    assert any("nowhere/m.stl" in w for w in robot.warnings)
+
+
+def test_example_robot_data_meshes_resolve():
+    robot = cached_robot("ur5")
+    resolver = robot.mesh_resolver()
+    assert resolver.resolve("package://ur_description/meshes/ur5/visual/base.dae") is not None
+    assert not [w for w in robot.warnings if "mesh" in w]
+
+
+# -- joint positions --------------------------------------------------------------------------
+
+angles = st.floats(-math.pi + 1e-6, math.pi - 1e-6)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(angles, min_size=4, max_size=4))
+def test_continuous_round_trip(theta):
+    robot = cached_robot(CONTINUOUS)
+    theta = np.array(theta)
+    theta[3] = theta[3] / 20 + 0.1  # the prismatic joint, within [0, 0.2] m
+    q = robot.to_pinocchio(theta)
+    assert q.size == robot.nq == robot.dof + 2  # two continuous joints take (cos, sin)
+    c1 = robot.joint("c1")
+    assert q[c1.idx_q : c1.idx_q + 2] == pytest.approx([math.cos(theta[0]), math.sin(theta[0])])
+    np.testing.assert_allclose(robot.from_pinocchio(q), theta, atol=1e-12)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3))
+def test_mimic_followers_follow_their_leader(theta):
+    robot = cached_robot(MIMIC)
+    assert robot.dof == 3 and robot.nv == 5
+    q = robot.to_pinocchio(theta)
+    j1, j3 = robot.joint("j1"), robot.joint("j3")
+    assert j3.mimic.leader == "j1" and j3.dof_index is None
+    assert q[j3.idx_q] == pytest.approx(0.5 * q[j1.idx_q] + 0.1)
+    left, right = robot.joint("finger_left"), robot.joint("finger_right")
+    assert q[right.idx_q] == pytest.approx(-q[left.idx_q])
+    np.testing.assert_allclose(robot.from_pinocchio(q), theta, atol=1e-15)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.lists(st.floats(-2, 2), min_size=3, max_size=3),
+    st.lists(st.floats(-1, 1), min_size=3, max_size=3).filter(
+        lambda r: 1e-6 < np.linalg.norm(r) < 1
+    ),
+    st.lists(angles, min_size=6, max_size=6),
+)
+def test_floating_base_round_trip(xyz, rotvec, arm):
+    robot = cached_robot("ur5", True)
+    theta = np.concatenate([xyz, np.array(rotvec) * 3.0, arm])
+    q = robot.to_pinocchio(theta)
+    assert np.linalg.norm(q[3:7]) == pytest.approx(1.0)
+    # the base pose is (exp3(r), t), checked against Pinocchio's own placement of the base
+    robot.update(theta, jacobians=False)
+    base = robot.data.oMi[1]
+    np.testing.assert_allclose(base.translation, xyz, atol=1e-12)
+    np.testing.assert_allclose(base.rotation, pin.exp3(np.array(rotvec) * 3.0), atol=1e-12)
+    np.testing.assert_allclose(robot.from_pinocchio(q), theta, atol=1e-9)
+
+
+def test_dict_positions_by_name():
+    robot = cached_robot("planar_3r")
+    np.testing.assert_allclose(robot.as_array({"j2": 0.5}), [0, 0.5, 0])
+    with pytest.raises(InvalidConfiguration, match="no joint 'j4'"):
+        robot.as_array({"j4": 1.0})
+    with pytest.raises(InvalidConfiguration, match="mimic joint following 'j1'"):
+        cached_robot(MIMIC).as_array({"j3": 1.0})
+
+
+@pytest.mark.parametrize(
+    ("q", "message"),
+    [
+        ([0, 0], "has 3 degrees of freedom .* got 2"),
+        ([0, math.nan, 0], "'j2' .* is nan"),
+        ([0, 0, math.inf], "'j3' .* is inf"),
+        ("abc", "must be numbers"),
+    ],
+)
+def test_bad_positions_raise(q, message):
+    with pytest.raises(InvalidConfiguration, match=message):
+        cached_robot("planar_3r").as_array(q)
+
+
+def test_user_jacobian_includes_mimic_followers():
+    # independent of pin.integrate and of the velocity map: finite differences of the tool
+    # position in user coordinates, where moving j1 also moves its follower j3
+    robot = cached_robot(MIMIC)
+    q = np.array([0.3, -0.4, 0.02])
+    J = robojac.jacobian(robot, q)
+    eps = 1e-6
+    for k in range(robot.dof):
+        dq = np.zeros(robot.dof)
+        dq[k] = eps
+        fd = (robot.frame_position(q + dq) - robot.frame_position(q - dq)) / (2 * eps)
+        np.testing.assert_allclose(J[:3, k], fd, atol=1e-8)
+
+
+def test_random_configurations_respect_limits():
+    robot = cached_robot("panda")
+    qs = robot.random_configurations(200, rng=1)
+    assert qs.shape == (200, robot.dof)
+    assert np.all(qs >= robot.lower) and np.all(qs <= robot.upper)
+    np.testing.assert_array_equal(qs, robot.random_configurations(200, rng=1))  # seeded
+
+
+# -- frames -----------------------------------------------------------------------------------
+
+
+def test_unknown_frame_lists_close_matches():
+    robot = cached_robot("ur5")
+    with pytest.raises(FrameNotFound, match="Did you mean: tool0"):
+        robot.frame_id("tool1")
+    assert robot.frame_id("tool0") < robot.model.nframes
+
+
+def test_stale_data_is_never_read():
+    robot = robojac.load("planar_3r")
+    a = robot.frame_position([0, 0, 0])
+    b = robot.frame_position([math.pi / 2, 0, 0])
+    np.testing.assert_allclose(a, [4, 0, 0], atol=1e-12)
+    np.testing.assert_allclose(b, [0, 4, 0], atol=1e-12)
+    J = robojac.jacobian(robot, [0, math.pi / 2, 0])  # after an FK-only update
+    np.testing.assert_allclose(J[:2], [[-2, -2, -1], [2, 0, 0]], atol=1e-12)
