@@ -1,0 +1,14 @@
+<?xml version="1.0"?>
+<robot name="bad">
+  <link name="base"/>
+  <link name="tip">
+    <inertial>
+      <mass value="heavy"/>
+      <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/>
+    </inertial>
+  </link>
+  <joint name="j1" type="fixed">
+    <parent link="base"/>
+    <child link="tip"/>
+  </joint>
+</robot>
