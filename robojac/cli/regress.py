@@ -1,9 +1,175 @@
-"""Sub-commands (placeholder until implemented)."""
+"""``robojac snapshot``, ``robojac regress``, ``robojac diff``: kinematic regression tests."""
 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
+
+from robojac._io import parse_number
+from robojac.cli._common import add_json_arg, print_json
+from robojac.exceptions import InvalidArgument
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add this module's sub-commands to ``robojac``."""
+    p = sub.add_parser(
+        "snapshot",
+        help="record robots' kinematics to a JSON file for `robojac regress`",
+        description="Record, for each robot, the joint table and, at the zero configuration "
+        "and N seeded samples, every link frame's pose and the tool Jacobian. An existing file "
+        "that differs is not overwritten without --update.",
+    )
+    p.add_argument("robots", nargs="+", metavar="ROBOT", help="robot sources (files or names)")
+    p.add_argument("-o", "--output", required=True, metavar="FILE", help="snapshot file to write")
+    _add_sampling_args(p)
+    p.add_argument("--update", action="store_true", help="replace an existing, different file")
+    _add_load_args(p)
+    _add_tolerance_args(p)
+    add_json_arg(p)
+    p.set_defaults(handler=cmd_snapshot)
+
+    p = sub.add_parser(
+        "regress",
+        help="recompute a snapshot and explain what changed; exit 1 on change",
+        description="Reload every robot of a snapshot file, evaluate it at the recorded "
+        "configurations and compare within the file's tolerances.",
+    )
+    p.add_argument("file", metavar="FILE.json", help="snapshot written by `robojac snapshot`")
+    p.add_argument(
+        "--robot",
+        action="append",
+        default=[],
+        metavar="NAME=SOURCE",
+        help="compare robot NAME of the file against SOURCE instead of its recorded source "
+        "(repeatable)",
+    )
+    add_json_arg(p)
+    p.set_defaults(handler=cmd_regress)
+
+    p = sub.add_parser(
+        "diff",
+        help="semantic kinematic diff between two robot versions; exit 1 if they differ",
+        description="Compare two versions of a robot at the same seeded configurations "
+        "(drawn within OLD's limits, carried over to NEW by joint name).",
+    )
+    p.add_argument("old", metavar="OLD", help="the reference robot (file or name)")
+    p.add_argument("new", metavar="NEW", help="the version to compare (file or name)")
+    _add_sampling_args(p)
+    p.add_argument("--floating-base", action="store_true", help="add a free-flyer root joint")
+    _add_tolerance_args(p)
+    add_json_arg(p)
+    p.set_defaults(handler=cmd_diff)
+
+
+# robojac.regress.DEFAULT_SAMPLES / DEFAULT_SEED, repeated so that building the parser does not
+# import Pinocchio (tests/test_cli_regress.py keeps them equal)
+DEFAULT_SAMPLES = 8
+DEFAULT_SEED = 0
+
+
+def _add_sampling_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--samples",
+        type=int,
+        default=DEFAULT_SAMPLES,
+        metavar="N",
+        help=f"seeded random configurations besides zero (default {DEFAULT_SAMPLES})",
+    )
+    p.add_argument(
+        "--seed", type=int, default=DEFAULT_SEED, help=f"random seed (default {DEFAULT_SEED})"
+    )
+
+
+def _add_load_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--floating-base", action="store_true", help="add a free-flyer root joint")
+    p.add_argument(
+        "--xacro-arg",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="argument for .xacro files (repeatable; recorded in the file)",
+    )
+
+
+def _add_tolerance_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--position-tol", default="1e-6", metavar="M", help="[m] (default 1e-6)")
+    p.add_argument("--rotation-tol", default="1e-6", metavar="RAD", help="[rad] (default 1e-6)")
+    p.add_argument(
+        "--jacobian-tol", default="1e-6", metavar="X", help="Jacobian entries (default 1e-6)"
+    )
+
+
+def _tolerances(args: argparse.Namespace):
+    from robojac.regress import Tolerances
+
+    return Tolerances(
+        position=parse_number(args.position_tol),
+        rotation=parse_number(args.rotation_tol),
+        jacobian=parse_number(args.jacobian_tol),
+    )
+
+
+def _pairs(items: list[str], option: str) -> dict[str, str]:
+    out: dict[str, str] = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or not name or not value:
+            raise InvalidArgument(f"{option} expects NAME=VALUE, got {item!r}")
+        out[name] = value
+    return out
+
+
+def cmd_snapshot(args: argparse.Namespace) -> int:
+    from robojac.regress import snapshot, write_snapshot
+
+    if args.samples < 0:
+        raise InvalidArgument(f"--samples must be >= 0, got {args.samples}")
+    snap = snapshot(
+        args.robots,
+        samples=args.samples,
+        seed=args.seed,
+        tolerances=_tolerances(args),
+        floating_base=args.floating_base,
+        xacro_args=_pairs(args.xacro_arg, "--xacro-arg") or None,
+    )
+    status = write_snapshot(args.output, snap, update=args.update)
+    size = Path(args.output).stat().st_size
+    if args.json:
+        print_json({"path": args.output, "status": status, "bytes": size, "robots": snap.names})
+        return 0
+    n = args.samples + 1
+    what = {"created": "wrote", "updated": "updated", "unchanged": "unchanged:"}[status]
+    print(
+        f"{what} {args.output} ({len(snap.robots)} robot{'s' if len(snap.robots) != 1 else ''}: "
+        f"{', '.join(snap.names)}; {n} configurations each; {size / 1024:.1f} KiB)"
+    )
+    return 0
+
+
+def cmd_regress(args: argparse.Namespace) -> int:
+    from robojac.regress import regress
+
+    result = regress(args.file, _pairs(args.robot, "--robot") or None)
+    if args.json:
+        print_json(result.to_dict())
+    else:
+        print(result.describe())
+    return 0 if result.ok else 1
+
+
+def cmd_diff(args: argparse.Namespace) -> int:
+    from robojac.regress import diff_robots
+
+    result = diff_robots(
+        args.old,
+        args.new,
+        samples=args.samples,
+        seed=args.seed,
+        tolerances=_tolerances(args),
+        floating_base=args.floating_base,
+    )
+    if args.json:
+        print_json(result.to_dict())
+    else:
+        print(result.describe())
+    return 0 if result.ok else 1
