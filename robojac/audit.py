@@ -47,6 +47,8 @@ __all__ = [
 PAIRS: tuple[str, ...] = ("screw_vs_pinocchio", "finite_difference_vs_pinocchio")
 """The compared pairs, as named in :class:`AuditResult` and the JSON output."""
 
+_ROUNDING = 1e-12  # [-] relative size of differences that are rounding, not convention
+
 LABELS = {
     "world": "WORLD",
     "local": "LOCAL",
@@ -248,6 +250,20 @@ def diagnose(
             None,
             (),
             (f"agrees with the expected {LABELS[ref]} matrix within {tol:g} (largest {err:.2g}).",),
+        )
+
+    scale = max(1.0, float(np.abs(expected).max()))
+    if err <= _ROUNDING * scale:
+        return Diagnosis(
+            ref,
+            err,
+            worst,
+            None,
+            bad,
+            (
+                f"the differences (up to {err:.2g}) are at floating-point rounding level: the "
+                f"tolerance {tol:g} is tighter than double precision allows.",
+            ),
         )
 
     def close(a: np.ndarray, b: np.ndarray) -> bool:
