@@ -513,7 +513,8 @@ class RegressionResult:
         else:
             parts.append(
                 f"FAILED: {len(self.changed)} of {n} robots changed ({', '.join(self.changed)}); "
-                "if the change is intended, refresh the file with `robojac snapshot ... --update`"
+                "if the change is intended, refresh the file with "
+                f"`robojac snapshot ROBOT... -o {self.path} --update`"
             )
         return "\n".join(parts)
 
@@ -647,7 +648,8 @@ def read_snapshot(path: str | os.PathLike) -> Snapshot:
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
-        hint = " (the file ends early: truncated?)" if exc.pos >= len(text.rstrip()) - 1 else ""
+        # every snapshot ends with its closing brace; one that does not was cut short
+        hint = "" if text.rstrip().endswith("}") else " (the file ends early: truncated?)"
         raise SnapshotError(
             f"{p}: not valid JSON at line {exc.lineno} column {exc.colno}: {exc.msg}{hint}"
         ) from None
