@@ -509,7 +509,7 @@ class RegressionResult:
         parts += [r.describe() for r in self.results]
         n = len(self.results)
         if self.ok:
-            parts.append(f"OK: {n} robot{'s' if n != 1 else ''} match the snapshot")
+            parts.append(f"OK: {n} robot{'s match' if n != 1 else ' matches'} the snapshot")
         else:
             parts.append(
                 f"FAILED: {len(self.changed)} of {n} robots changed ({', '.join(self.changed)}); "
@@ -863,8 +863,9 @@ def _record(
     seed: int,
     xacro_args: Mapping[str, str] | None = None,
 ) -> RobotSnapshot:
-    frames = tuple(f.name for f in robot.frames if f.type == "body")
-    fids = [robot.model.getFrameId(f) for f in frames]
+    # link frames by index: a link and a joint may share a name (z1's gripperStator)
+    fids = [i for i, f in enumerate(robot.model.frames) if f.type == pin.FrameType.BODY]
+    frames = tuple(robot.model.frames[i].name for i in fids)
     tool = robot.frame_id()
     n = configurations.shape[0]
     k = min(6, robot.dof)
