@@ -1,9 +1,275 @@
-"""Sub-commands (placeholder until implemented)."""
+"""``robojac singularity`` and ``robojac errors``: chapter 6.2 at one configuration.
+
+Both parse, call :func:`robojac.singularity` / :func:`robojac.propagate_errors`, and print a
+table for people or the result's ``to_dict()`` for machines (``--json``).
+"""
 
 from __future__ import annotations
 
 import argparse
 
+from robojac._io import format_number, format_table, parse_joint_values
+from robojac.cli._common import (
+    add_json_arg,
+    add_robot_args,
+    joint_positions,
+    load_robot,
+    print_json,
+)
+from robojac.jacobian import REFERENCES
+
 
 def register(sub: argparse._SubParsersAction) -> None:
-    """Add this module's sub-commands to ``robojac``."""
+    """Add ``singularity`` and ``errors`` to ``robojac``."""
+    p = sub.add_parser(
+        "singularity",
+        help="singular values, rank, manipulability, lost directions, 6R classification",
+        description="How singular a configuration is and what it loses: singular values, "
+        "rank, Yoshikawa manipulability, condition number, the lost task directions in words, "
+        "the joint motions that do not move the tool and, for 6R arms, a wrist / elbow / "
+        "shoulder classification from the joint axes.",
+    )
+    add_robot_args(p)
+    p.add_argument("--q", default=None, help="joint positions, e.g. 0,pi/2,0 (default: zeros)")
+    p.add_argument(
+        "--reference",
+        default="local_world_aligned",
+        choices=REFERENCES,
+        help="Jacobian reference (default: local_world_aligned)",
+    )
+    p.add_argument(
+        "--axes",
+        default=None,
+        metavar="AXES",
+        help="task rows, a subset of x,y,z,rx,ry,rz (e.g. x,y,rz for a planar arm; "
+        "default: all six)",
+    )
+    p.add_argument(
+        "--rtol",
+        type=float,
+        default=1e-9,
+        help="relative rank tolerance: sigma < rtol * sigma_max counts as 0 (default: 1e-9)",
+    )
+    add_json_arg(p)
+    p.set_defaults(handler=cmd_singularity)
+
+    p = sub.add_parser(
+        "errors",
+        help="tool errors from joint errors: first order, covariance, Monte Carlo",
+        description="Propagate joint errors to the tool: the first-order worst case "
+        "(--joint-error bounds) or covariance and error ellipsoids (--joint-sigma standard "
+        "deviations), a per-joint sensitivity table, and a Monte Carlo check through the true "
+        "forward kinematics. One value applies to every joint.",
+    )
+    add_robot_args(p)
+    p.add_argument("--q", default=None, help="joint positions, e.g. 0,pi/2,0 (default: zeros)")
+    group = p.add_mutually_exclusive_group(required=True)
+    group.add_argument(
+        "--joint-error",
+        metavar="E,...",
+        help="error bounds per joint [rad or m] (one value for all, or one per joint, or "
+        "name=value pairs)",
+    )
+    group.add_argument(
+        "--joint-sigma",
+        metavar="S,...",
+        help="standard deviations per joint [rad or m] (one value for all, or one per joint)",
+    )
+    p.add_argument(
+        "--monte-carlo",
+        type=int,
+        default=1000,
+        metavar="N",
+        help="samples through the true forward kinematics (0: none; default: 1000)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="Monte Carlo seed (default: 0)")
+    add_json_arg(p)
+    p.set_defaults(handler=cmd_errors)
+
+
+# --------------------------------------------------------------------------------------------
+# singularity
+
+
+def _q_text(q) -> str:
+    return "(" + ", ".join(format_number(v, 4) for v in q) + ")"
+
+
+def cmd_singularity(args: argparse.Namespace) -> int:
+    from robojac.singularity import singularity
+
+    robot = load_robot(args)
+    q = joint_positions(robot, args.q)
+    report = singularity(
+        robot, q, frame=args.frame, reference=args.reference, axes=args.axes, rtol=args.rtol
+    )
+    if args.json:
+        print_json(report.to_dict())
+        return 0
+    k = report.singular_values.size
+    print(
+        f"singularity of {report.robot} at q = {_q_text(report.q)}, frame {report.frame}, "
+        f"reference {report.reference}, task rows {' '.join(report.labels)}"
+    )
+    state = "SINGULAR" if report.singular else "regular"
+    print(f"rank {report.rank} of {k}: {state} (rtol {report.rtol:g})")
+    print()
+    rows = [(str(i + 1), float(s)) for i, s in enumerate(report.singular_values)]
+    print(format_table(rows, ["#", "singular value"], digits=6))
+    print()
+    metrics = [
+        ("manipulability", report.manipulability),
+        ("manipulability (translation)", report.manipulability_translation),
+        ("manipulability (rotation)", report.manipulability_rotation),
+        ("condition number", report.condition_number),
+        ("inverse condition", report.inverse_condition),
+        ("distance to singularity (sigma_min)", report.distance_to_singularity),
+    ]
+    if report.determinant is not None:
+        metrics.append(("det J", report.determinant))
+    print(format_table([(n, "-" if v is None else v) for n, v in metrics], digits=6))
+    print()
+    if report.lost_directions:
+        print("lost directions:")
+        for d in report.lost_directions:
+            print(f"  - {d.text}  (sigma = {format_number(d.singular_value, 3)})")
+    else:
+        print("lost directions: none")
+    if report.null_space:
+        print("joint motions that do not move the tool:")
+        for m in report.null_space:
+            print(f"  - {m.text}")
+    c = report.classification
+    if c is not None:
+        print()
+        if c.architecture is None:
+            print(f"classification: none ({c.note})")
+        else:
+            verdict = ", ".join(c.kinds) if c.kinds else f"regular (nearest: {c.nearest})"
+            print(f"classification ({c.architecture}): {verdict}")
+            for d in c.details:
+                if d.singular:
+                    print(f"  {d.description}; dependent joints {', '.join(d.joints)}")
+            rows = [
+                (d.kind, d.measure, d.unit, d.normalised, "yes" if d.singular else "no")
+                for d in c.details
+            ]
+            print(format_table(rows, ["kind", "measure", "unit", "normalised", "singular"]))
+    return 0
+
+
+# --------------------------------------------------------------------------------------------
+# errors
+
+
+def _clean(x: float) -> float:
+    """Round-off (|x| < 1e-9 in a unit vector) shown as 0."""
+    return 0.0 if abs(x) < 1e-9 else float(x)
+
+
+def cmd_errors(args: argparse.Namespace) -> int:
+    from robojac.propagation import LABELS, propagate_errors
+
+    robot = load_robot(args)
+    q = joint_positions(robot, args.q)
+    kind = "bound" if args.joint_error is not None else "sigma"
+    text = args.joint_error if kind == "bound" else args.joint_sigma
+    values = parse_joint_values(text)
+    report = propagate_errors(
+        robot, q, values, frame=args.frame, kind=kind, monte_carlo=args.monte_carlo, seed=args.seed
+    )
+    if args.json:
+        print_json(report.to_dict())
+        return 0
+    what = "error bounds" if kind == "bound" else "standard deviations"
+    print(f"errors of {report.robot} at q = {_q_text(report.q)}, frame {report.frame}")
+    print(
+        f"joint {what} [rad or m]: "
+        + ", ".join(
+            f"{n} {format_number(e, 4)}" for n, e in zip(report.joint_names, report.joint_errors)
+        )
+    )
+    print()
+    if kind == "bound":
+        how = "" if report.exact else " (stack-up bound)"
+        print(
+            f"first order, worst case over the box{how}: |dp| <= "
+            f"{format_number(report.position_error, 6)} m, |dr| <= "
+            f"{format_number(report.orientation_error, 6)} rad"
+        )
+    else:
+        print(
+            f"first order, RMS: |dp| = {format_number(report.position_error, 6)} m, "
+            f"|dr| = {format_number(report.orientation_error, 6)} rad"
+        )
+    print()
+    print("per-axis worst case sum_j |J_ij| e_j (m, rad):")
+    print(format_table([[float(v) for v in report.worst_case]], list(LABELS), digits=6))
+    if report.ellipsoid_position is not None and report.ellipsoid_orientation is not None:
+        print()
+        print("1-sigma error ellipsoids (x 2.7955 for 95 %):")
+        rows = []
+        for name, ell, unit in (
+            ("position", report.ellipsoid_position, "m"),
+            ("orientation", report.ellipsoid_orientation, "rad"),
+        ):
+            for i in range(3):
+                axis = "(" + ", ".join(format_number(_clean(a), 3) for a in ell.axes[:, i]) + ")"
+                rows.append((name if i == 0 else "", float(ell.semi_axes[i]), unit, axis))
+        print(format_table(rows, ["block", "semi-axis", "unit", "direction"], digits=6))
+    print()
+    share = "variance share" if kind == "sigma" else "share"
+    rows = [
+        (s.joint, s.error, s.position, s.position_share, s.orientation, s.orientation_share)
+        for s in report.sensitivity
+    ]
+    print(
+        format_table(
+            rows,
+            ["joint", "error", "position [m]", share, "orientation [rad]", share],
+            digits=6,
+        )
+    )
+    print(
+        f"most influential: {report.most_influential_position} (position), "
+        f"{report.most_influential_orientation} (orientation)"
+    )
+    mc = report.monte_carlo
+    if mc is not None:
+        stat = "max" if kind == "bound" else "RMS"
+        print()
+        print(
+            "Monte Carlo through the true forward kinematics "
+            f"({mc.samples} samples, seed {mc.seed}):"
+        )
+        rows = [
+            (
+                "position [m]",
+                mc.position_error,
+                mc.first_order_position_error,
+                mc.max_position_deviation,
+            ),
+            (
+                "orientation [rad]",
+                mc.orientation_error,
+                mc.first_order_orientation_error,
+                mc.max_orientation_deviation,
+            ),
+        ]
+        print(
+            format_table(
+                rows,
+                ["", f"true {stat}", f"first order {stat}", "max |true - first order|"],
+                digits=6,
+            )
+        )
+        print(
+            f"first order holds to {100 * mc.relative_deviation:.3g} % of the deviation "
+            "(largest |true - first order| / largest |first order|)"
+        )
+        if mc.covariance_relative_error is not None:
+            print(
+                f"sample covariance vs J Sigma J^T: {100 * mc.covariance_relative_error:.3g} % "
+                "(Frobenius, includes sampling error)"
+            )
+    return 0
