@@ -1377,7 +1377,7 @@ def _snapshot_from_dict(data: Any, path: Path) -> Snapshot:
 
 
 def _robot_from_dict(name: str, d: Any, r: _Reader) -> RobotSnapshot:
-    w = f"robot {name!r}"
+    w = f"robots.{name}"
     if not isinstance(d, dict):
         raise r.fail(w, "expected a JSON object")
     dof_names = r.get(d, "dof_names", list, w)
