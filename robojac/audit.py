@@ -315,12 +315,14 @@ def diagnose(
             "linear_sign",
             f"the linear rows have the opposite sign ({what}); the angular rows agree.",
         )
+    if expected.shape[0] == expected.shape[1] and close(actual, expected.T):
+        return found("transposed", "the matrix is transposed (rows are joints).")
     if close(actual, -cand[ref]):
         return found("negated", "every entry is negated (all joint axes flipped?).")
     if ref != "local" and close(actual[ang], cand[ref][ang]):
         # linear rows of the point c instead: v_c - v_ref = omega x (c - c_ref)
         W = cand[ref][ang]
-        A = np.vstack([-skew(W[:, k]) for k in range(W.shape[1])])
+        A = np.vstack([skew(W[:, k]) for k in range(W.shape[1])])
         d = (actual[lin] - cand[ref][lin]).T.reshape(-1)
         sol, *_ = np.linalg.lstsq(A, d, rcond=None)
         if np.abs(A @ sol - d).max() <= tol and np.linalg.norm(sol) > tol:
