@@ -46,7 +46,8 @@ whose axes 4 and 5 meet at a point ``e`` and axes 5 and 6 at a point ``w``, and 
 has a spherical wrist (axes 4, 5, 6 concurrent: ``e = w``, the Puma) or has axes 2, 3 and 4
 parallel (the UR family), the determinant factors exactly as::
 
-    det J = -C * t_wrist * d_elbow * d_shoulder,      C = |u3 - u2|_perp * |v1 x v2|  [m]
+    det J = -sign(v2 . v3) * C * t_wrist * d_elbow * d_shoulder,
+    C = |u3 - u2|_perp * |v1 x v2|  [m]
 
 * ``t_wrist = v4 . (v5 x v6)`` [-]: the wrist axes are coplanar; with axis 5 perpendicular to 4
   and 6 this is the sine of the angle between axes 4 and 6, 0 when they are aligned
@@ -237,8 +238,8 @@ class Classification:
         nearest: the kind with the smallest normalised measure (None if unclassified).
         details: the three :class:`SingularKind` measures, wrist, elbow, shoulder.
         length_scale: the arm's length scale used to normalise distances [m].
-        factor: ``C`` of ``det J = -C t_wrist d_elbow d_shoulder`` [m].
-        factorization_error: |det J + C t d_e d_s| / (C * length_scale^2) at this
+        factor: ``C`` of ``det J = -sign(v2 . v3) C t_wrist d_elbow d_shoulder`` [m].
+        factorization_error: |det J - that product| / (C * length_scale^2) at this
             configuration [-]: about 1e-16 when the architecture is right.
         note: explanation when unclassified, else "".
     """
@@ -736,7 +737,7 @@ def classify(
     V, P = _joint_lines(robot, theta)
     names = [j.name for j in robot.joints]
     scale = _length_scale(robot, P, fid)
-    ang_tol = 1e-9
+    ang_tol = 1e-6  # [rad] structural: URDFs round pi/2
 
     def parallel(i: int, j: int) -> bool:
         return float(np.linalg.norm(_cross(V[i], V[j]))) < ang_tol
@@ -751,7 +752,7 @@ def classify(
         )
     e, d45 = _closest_points(P[3], V[3], P[4], V[4])
     w, d56 = _closest_points(P[4], V[4], P[5], V[5])
-    len_tol = 1e-9 * scale
+    len_tol = 1e-6 * scale
     if d45 > len_tol or d56 > len_tol:
         return Classification(
             None,
@@ -787,7 +788,9 @@ def classify(
 
     J6 = jacobian(robot, theta, robot.model.frames[fid].name, "world")
     det = float(np.linalg.det(J6))
-    product = -factor * t_wrist * d_elbow * d_shoulder
+    # axis 3 may point against axis 2 (e.g. Kinova): column 3 then changes sign
+    sign23 = 1.0 if float(V[1] @ V[2]) > 0 else -1.0
+    product = -sign23 * factor * t_wrist * d_elbow * d_shoulder
     fact_err = abs(det - product) / (factor * scale**2)
     if singular is None:
         s = np.linalg.svd(J6, compute_uv=False)
