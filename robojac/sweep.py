@@ -41,7 +41,7 @@ import numpy as np
 import pinocchio as pin
 
 from robojac.exceptions import InvalidArgument, InvalidConfiguration, RobojacError
-from robojac.jacobian import _PIN_REFERENCE, ROW_LABELS, check_reference
+from robojac.jacobian import _PIN_REFERENCE, check_reference
 from robojac.model import Robot
 
 DEFAULT_SAMPLES = 10_000
@@ -55,16 +55,6 @@ _EPS = float(np.finfo(float).eps)
 _AUTO_PROGRESS_SAMPLES = 50_000
 
 Progress = bool | Callable[[int, int], None] | None
-
-_AXIS_GROUPS = {
-    "linear": ("vx", "vy", "vz"),
-    "translation": ("vx", "vy", "vz"),
-    "position": ("vx", "vy", "vz"),
-    "angular": ("wx", "wy", "wz"),
-    "rotation": ("wx", "wy", "wz"),
-    "orientation": ("wx", "wy", "wz"),
-}
-
 
 # --------------------------------------------------------------------------------------------
 # Results
@@ -364,6 +354,8 @@ def batch_singular_values(
     s = np.sqrt(np.maximum(lam[:, ::-1], 0.0))
     smax = s[:, 0]
     smin = s[:, -1]
+    if math.isinf(accuracy):
+        return s, np.zeros(N, dtype=bool)
     # eps * kappa^2 > accuracy, written without dividing (smin may be 0)
     refined = _EPS * smax * smax > accuracy * smin * smin
     if refined.any():
@@ -458,15 +450,19 @@ class _Plan:
     m: int
     dof: int
     nv: int
+    # Singular values straight from Pinocchio's columns (no fold): true when no mimic follower
+    # moves the frame (its column is then zero, so J_pin has the user J's nonzero singular
+    # values) and min(m, nv) = min(m, dof).
+    direct: bool
 
 
 def _plan(robot: Robot, frame: str | None, reference: str, axes: Any) -> tuple[_Plan, tuple]:
+    from robojac.singularity import task_rows  # one spelling of task axes across robojac
+
     ref = check_reference(reference)
     fid = robot.frame_id(frame)
-    labels = ROW_LABELS[ref]
-    chosen = _parse_axes(axes, labels)
+    pin_rows, chosen = task_rows(ref, axes)
     # Pinocchio rows are (v; omega); the book's screw order is (omega; s) of the WORLD twist
-    pin_rows = [labels.index(a) for a in chosen]
     if ref == "screw":
         pin_rows = [(i + 3) % 6 for i in pin_rows]
     rows = None if pin_rows == list(range(6)) else np.array(pin_rows)
@@ -484,34 +480,12 @@ def _plan(robot: Robot, frame: str | None, reference: str, axes: Any) -> tuple[_
                 leader = by_name[j.mimic.leader]
                 mimic.append((leader.dof_index, j.idx_v, float(j.mimic.multiplier)))
         columns = cols
+    support = set(robot.model.supports[robot.model.frames[fid].parentJoint])
+    follower_moves_frame = any(j.mimic is not None and j.pin_id in support for j in robot.joints)
+    direct = columns is None or (not follower_moves_frame and len(chosen) <= dof)
     pin_ref = _PIN_REFERENCE["world" if ref == "screw" else ref]
-    plan = _Plan(fid, pin_ref, rows, columns, tuple(mimic), len(chosen), dof, nv)
+    plan = _Plan(fid, pin_ref, rows, columns, tuple(mimic), len(chosen), dof, nv, direct)
     return plan, tuple(chosen)
-
-
-def _parse_axes(axes: Any, labels: tuple[str, ...]) -> list[str]:
-    if axes is None:
-        return list(labels)
-    items = [a.strip() for a in axes.split(",")] if isinstance(axes, str) else list(axes)
-    out: list[str] = []
-    for a in items:
-        key = str(a).lower()
-        group = _AXIS_GROUPS.get(key)
-        if group is not None and labels[0] == "wx":  # screw order: (omega; s)
-            group = tuple("s" + g[1] if g[0] == "v" else g for g in group)
-        names = group if group is not None else (key,)
-        for name in names:
-            if name not in labels:
-                raise InvalidArgument(
-                    f"unknown Jacobian row {a!r}; use {', '.join(labels)} "
-                    f"or one of {', '.join(sorted(_AXIS_GROUPS))}"
-                )
-            if name in out:
-                raise InvalidArgument(f"Jacobian row {name!r} given twice")
-            out.append(name)
-    if not out:
-        raise InvalidArgument("no Jacobian rows selected")
-    return out
 
 
 def _fill_block(
@@ -553,6 +527,10 @@ def _run_block(model, data, plan: _Plan, QP, J_pin, P, keep: bool, accuracy: flo
     Returns (singular values, refined, user Jacobians or None)."""
     Jb = J_pin[: QP.shape[0]]
     _fill_block(model, data, plan, QP, Jb, P)
+    if plan.direct:
+        J_rows = Jb if plan.rows is None else Jb[:, plan.rows, :]
+        s, refined = batch_singular_values(J_rows, accuracy)
+        return s, refined, (_user_jacobians(plan, Jb) if keep else None)
     J = _user_jacobians(plan, Jb)
     s, refined = batch_singular_values(J, accuracy)
     return s, refined, (J if keep else None)
@@ -591,8 +569,8 @@ def sweep(
             draws it when stderr is a terminal and the sweep is long; a callable gets
             ``(done, total)``.
         configurations: (N, dof) user joint positions to analyse instead of sampling.
-        axes: Jacobian rows to keep, e.g. ``"vx,vy,vz"`` or ``"translation"`` (the position
-            Jacobian), ``"rotation"``; default all six.
+        axes: task rows to keep, spelled as in :func:`robojac.singularity`: ``"x,y,z"`` (the
+            position Jacobian), ``"rx,ry,rz"``, ``"x,y,rz"`` ...; default all six.
         near_singular: threshold on ``sigma_min / sigma_max`` for the summary.
         accuracy: relative accuracy of the singular values (module docstring).
         keep_jacobians: also return the (N, rows, dof) Jacobians.
