@@ -826,9 +826,11 @@ class Viewer:
             The :class:`CameraView` set.
         """
         theta = self._q if q is None else self.robot.as_array(q)
+        return self._frame(self._robot_points(theta), direction)
+
+    def _frame(self, points: np.ndarray, direction: Sequence[float] | None) -> CameraView:
         view = _fit_camera(
-            self._robot_points(theta),
-            _VIEW_DIRECTION if direction is None else np.asarray(direction, dtype=float),
+            points, _VIEW_DIRECTION if direction is None else np.asarray(direction, dtype=float)
         )
         self.robot.update(self._q, jacobians=False)
         # meshcat 0.3.2 orbits the scene origin: shift the scene instead of the target
@@ -1123,7 +1125,9 @@ class Viewer:
         self._overlays["lost"] = {"tol": tol}
         return lost
 
-    def animate(self, trace: Any, fps: float = 4.0, repetitions: int = 1) -> list[np.ndarray]:
+    def animate(
+        self, trace: Any, fps: float = 4.0, repetitions: int = 1, *, frame_camera: bool = True
+    ) -> list[np.ndarray]:
         """Play configurations as an animation and draw the tool's path through them.
 
         Args:
@@ -1131,6 +1135,7 @@ class Viewer:
                 an object with ``.trace`` (an IK result solved with ``trace=True``).
             fps: configurations per second.
             repetitions: how many times the browser plays it.
+            frame_camera: point the camera at the whole motion (not only the shown pose).
 
         Returns:
             The configurations played. The robot is left at the last one.
@@ -1140,6 +1145,8 @@ class Viewer:
         configs = [self.robot.as_array(q) for q in _configurations(trace)]
         if fps <= 0:
             raise InvalidArgument(f"animate(): fps must be positive, got {fps}")
+        if frame_camera:
+            self._frame(np.vstack([self._robot_points(q) for q in configs]), None)
         tool = [self.robot.frame_position(q, self.frame) for q in configs]
         size = self._size()
         self._delete("trace")
