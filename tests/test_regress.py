@@ -131,6 +131,21 @@ def test_origin_moved_1mm(planar_snapshot, tmp_path):
     assert re.search(r"link2\s+1\.0000\s+0\.0000", text_out)
 
 
+def test_frame_drift_alone_fails(planar_snapshot, tmp_path):
+    """A recorded pose that no longer matches, with the joint table and the tool Jacobian
+    intact (what a Pinocchio change would look like), fails on the frame alone and names the
+    sample."""
+    data = json.loads(planar_snapshot.read_text())
+    data["robots"]["planar_3r"]["frames"]["link1"][3][0] += 1e-5
+    path = tmp_path / "drift.json"
+    path.write_text(json.dumps(data))
+    (robot,) = regress(path).results
+    assert not robot.ok and robot.joint_changes == () and robot.jacobian_change == 0
+    (drift,) = robot.moved_frames
+    assert (drift.frame, drift.sample) == ("link1", 3)
+    assert drift.displacement == pytest.approx(1e-5, rel=1e-6)
+
+
 def test_origin_rotated(planar_snapshot, tmp_path):
     """j3's origin turned 0.01 rad about z: link3 turns 0.01 rad and the tool, 1 m out,
     moves by the chord 2 l3 sin(0.005) in every configuration."""
