@@ -8,6 +8,8 @@ the exact value and says so in a comment; docs/errata.md lists the misprints.
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pinocchio as pin
@@ -103,6 +105,47 @@ def test_newton_example_jacobian_at_theta1_exact_values():
     f = planar_fk(theta0) - [0.5, 3.0, 2 * PI / 3]
     theta1 = theta0 - np.linalg.solve(newton_rows(theta0), f)
     np.testing.assert_allclose(newton_rows(theta1), exact, atol=1e-4)
+
+
+def test_newton_example_iterates_with_robojacs_jacobian():
+    # 6.3's Newton-Raphson run with robojac's Jacobian equals the run with the closed-form J
+    # (the chapter's formula with its signs corrected) step by step, and converges.
+    # ERRATUM (docs/errata.md): the printed h(1) = (-0.1606, 0.5493, -0.3887) and theta(3) =
+    # (0.6789, 1.4106, 0.0049) do not follow from the previous printed iterate; exact Newton
+    # steps give h(1) = (-0.2010, 0.6586, -0.4576) and theta(3) = (0.6987, 1.4345, -0.0387).
+    target = np.array([0.5, 3.0, 2 * PI / 3])
+
+    def closed_form(t):
+        t1, t12, t123 = t[0], t[0] + t[1], t[0] + t[1] + t[2]
+        return np.array(
+            [
+                [
+                    -2 * math.sin(t1) - math.sin(t12) - math.sin(t123),
+                    -math.sin(t12) - math.sin(t123),
+                    -math.sin(t123),
+                ],
+                [
+                    2 * math.cos(t1) + math.cos(t12) + math.cos(t123),
+                    math.cos(t12) + math.cos(t123),
+                    math.cos(t123),
+                ],
+                [1.0, 1.0, 1.0],
+            ]
+        )
+
+    theta = np.array([PI / 3, PI / 6, PI / 6])
+    steps = []
+    for _ in range(6):
+        f = planar_fk(theta) - target
+        np.testing.assert_allclose(newton_rows(theta), closed_form(theta), atol=1e-12)
+        h = np.linalg.solve(newton_rows(theta), f)
+        steps.append(h)
+        theta = theta - h
+    np.testing.assert_allclose(planar_fk(theta), target, atol=1e-12)
+    np.testing.assert_allclose(steps[1], [-0.2010, 0.6586, -0.4576], atol=1e-4)
+    assert abs(steps[1][0] - (-0.1606)) > 0.04  # the printed h(1) is not a Newton step
+    # the printed theta(4) = (0.6984, 1.4329, -0.0369) is close to the exact root
+    np.testing.assert_allclose(theta, [0.6984, 1.4329, -0.0369], atol=1.5e-3)
 
 
 @given(t1=angles, t2=angles, t3=angles)
@@ -294,3 +337,23 @@ def test_time_variation_rejects_a_wrong_velocity_length():
     robot = cached_robot("planar_3r")
     with pytest.raises(InvalidArgument, match="expected 3 numbers, got 2"):
         jacobian_time_variation(robot, [0, 0, 0], [1, 2])
+
+
+# -- the flat API ---------------------------------------------------------------------------------
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="robojac/__init__.py: importing the submodule robojac.jacobian (robojac.audit does) "
+    "binds the package attribute `jacobian` to the module, shadowing the lazy flat function; "
+    "the same holds for audit, singularity, sweep and regress. Remove this mark when fixed.",
+)
+def test_flat_jacobian_survives_an_import_of_the_submodule():
+    code = (
+        "import robojac\n"
+        "robot = robojac.load('planar_3r')\n"
+        "robojac.audit(robot, samples=0)\n"  # imports robojac.jacobian as a dependency
+        "robojac.jacobian(robot, [0, 0, 0])\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr

@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 
 import robojac
 from robojac.exceptions import FrameNotFound, InvalidArgument
+from robojac.jacobian import jacobian
 from robojac.screws import (
     _tree,
     adjoint_screw,
@@ -280,7 +281,7 @@ def test_planar_form_equals_pinocchio_local_world_aligned(name):
     robot = cached_robot(name)
     for q in robot.random_configurations(5, 2):
         P = planar_jacobian(robot, q)
-        J = robojac.jacobian(robot, q, reference="local_world_aligned")
+        J = jacobian(robot, q, reference="local_world_aligned")
         np.testing.assert_allclose(P, J[:2], atol=1e-12)
 
 
@@ -296,7 +297,7 @@ def test_planar_form_negates_columns_of_a_minus_z_axis():
     robot = robojac.load(flipped)
     q = [0.2, 0.3, -0.4]
     P = planar_jacobian(robot, q)
-    np.testing.assert_allclose(P, robojac.jacobian(robot, q)[:2], atol=1e-12)
+    np.testing.assert_allclose(P, jacobian(robot, q)[:2], atol=1e-12)
     # turning j2 by -0.3 about -z is turning it by +0.3 about +z
     P_up = planar_jacobian(cached_robot("planar_3r"), [0.2, -0.3, -0.4])
     np.testing.assert_allclose(P[:, 1], -P_up[:, 1], atol=1e-12)
@@ -389,3 +390,31 @@ def test_rodrigues_rotation_is_a_rotation_about_its_axis(axis, angle):
     np.testing.assert_allclose(np.linalg.det(R), 1.0, atol=1e-14)
     np.testing.assert_allclose(np.trace(R), 1 + 2 * math.cos(angle), atol=1e-13)
     np.testing.assert_allclose(R, pin.exp3(angle * a), atol=1e-14)  # an independent formula
+
+
+@given(
+    v=unit_vectors,
+    u=points,
+    pitch=st.floats(-2, 2),
+    theta=angles,
+    rate=st.floats(-3, 3),
+)
+@SETTINGS
+def test_section_6_6_s_is_tdot_only_at_theta_zero(v, u, pitch, theta, rate):
+    # A screw motion T(theta) = (R, t), t = theta p/2pi v + (I - R) u (section 2.6). Every point
+    # moves as xdot = omega x x + s with the joint screw's s = u x omega + p/2pi v thetadot.
+    # The chapter writes s = tdot, true at theta = 0 (where it evaluates it); elsewhere
+    # s = tdot - omega x t (docs/errata.md, a clarification).
+    v = np.asarray(v) / np.linalg.norm(v)
+    u = np.asarray(u)
+
+    def t_of(th):
+        return th * pitch / (2 * math.pi) * v + (np.eye(3) - rotation_about_axis(v, th)) @ u
+
+    h = 1e-6
+    tdot = (t_of(theta + h * rate) - t_of(theta - h * rate)) / (2 * h)
+    omega = rate * v
+    s = np.cross(u, omega) + rate * pitch / (2 * math.pi) * v
+    np.testing.assert_allclose(s, tdot - np.cross(omega, t_of(theta)), atol=1e-8)
+    tdot0 = (t_of(h * rate) - t_of(-h * rate)) / (2 * h)
+    np.testing.assert_allclose(s, tdot0, atol=1e-8)
