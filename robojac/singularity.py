@@ -60,8 +60,9 @@ parallel (the UR family), the determinant factors exactly as::
   q3 = 0 or pi. Dependent joints: 2, 3 (and 4 for the UR).
 * ``d_shoulder`` [m]: signed distance of ``w`` from the plane through axis 1 parallel to axis 2
   (the plane containing axes 1 and 2 when they meet, as on the UR). Without a shoulder offset
-  this is "the wrist centre on the joint-1 axis"; with the Puma's offset d3 the wrist centre
-  lies on the line through axis 1 parallel to axis 2. Dependent joints: 1, 2, 3 (and 4).
+  this is "the wrist centre on the joint-1 axis"; the Puma's offset d3 keeps the wrist centre
+  d3 away from axis 1, so there it lies in that plane, beside the axis. Dependent joints:
+  1, 2, 3 (and 4).
 
 Derivation: take the Jacobian as twists about ``w``. For the spherical wrist the wrist columns
 are pure rotations ``(0; v_i)``, so det J = det(A) det[v4 v5 v6] with A the wrist-centre
@@ -810,8 +811,8 @@ def classify(
         )
         shoulder_joints = (j[0], j[1], j[2])
         shoulder_text = (
-            f"shoulder: the wrist centre on the line through the {j[0]} axis parallel to "
-            f"{j[1]} (on the {j[0]} axis when there is no shoulder offset)"
+            f"shoulder: the wrist centre in the plane through the {j[0]} axis parallel to the "
+            f"{j[1]} axis (on the {j[0]} axis when there is no shoulder offset)"
         )
     else:
         wrist_joints = (j[1], j[2], j[3], j[5])
