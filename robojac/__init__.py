@@ -1,11 +1,16 @@
 """robojac: Jacobians, singularities, inverse kinematics and kinematic regression tests for
 URDF robots, with Pinocchio's Jacobians audited against the textbook's joint screws.
 
-The public API is flat and imported lazily, so ``import robojac`` stays fast::
+The public API is flat::
 
     import robojac
     robot = robojac.load("puma560")
     J = robojac.jacobian(robot, [0, 0.3, 0, 0, 0.5, 0])
+
+Core analyses are imported eagerly: several share their module's name (``robojac.jacobian`` is
+a module and a function), and an eager ``from ... import`` binds the function for good, where a
+lazy attribute would be replaced by the module as soon as anyone imports the submodule. The
+viewer (meshcat) and the report (matplotlib) load on first use.
 """
 
 from __future__ import annotations
@@ -13,6 +18,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
+from robojac.audit import AuditResult, audit
 from robojac.exceptions import (
     FrameNotFound,
     InvalidArgument,
@@ -23,60 +29,71 @@ from robojac.exceptions import (
     SnapshotError,
     URDFError,
 )
+from robojac.jacobian import jacobian, jacobian_time_variation, numerical_jacobian
+from robojac.model import Joint, Mimic, Robot, available_robots, load
+from robojac.preflight import CheckResult, Problem, check_urdf
+from robojac.propagation import ErrorReport, propagate_errors
+from robojac.regress import diff_robots, regress, snapshot
+from robojac.screws import angular_jacobian, joint_screws, planar_jacobian, screw_jacobian
+from robojac.singularity import SingularityReport, singularity
+from robojac.sweep import SweepResult, sweep
 
 __version__ = "0.1.0"
 
-# public name -> module that defines it
-_EXPORTS = {
-    "load": "robojac.model",
-    "Robot": "robojac.model",
-    "Joint": "robojac.model",
-    "Mimic": "robojac.model",
-    "available_robots": "robojac.model",
-    "check_urdf": "robojac.preflight",
-    "CheckResult": "robojac.preflight",
-    "Problem": "robojac.preflight",
-    "jacobian": "robojac.jacobian",
-    "numerical_jacobian": "robojac.jacobian",
-    "jacobian_time_variation": "robojac.jacobian",
-    "screw_jacobian": "robojac.screws",
-    "planar_jacobian": "robojac.screws",
-    "angular_jacobian": "robojac.screws",
-    "joint_screws": "robojac.screws",
-    "audit": "robojac.audit",
-    "AuditResult": "robojac.audit",
+_LAZY = {
     "solve_ik": "robojac.ik",
     "solve_ik_batch": "robojac.ik",
     "IKResult": "robojac.ik",
-    "singularity": "robojac.singularity",
-    "SingularityReport": "robojac.singularity",
-    "propagate_errors": "robojac.propagation",
-    "ErrorReport": "robojac.propagation",
-    "sweep": "robojac.sweep",
-    "SweepResult": "robojac.sweep",
     "write_report": "robojac.report",
     "Viewer": "robojac.viewer",
-    "snapshot": "robojac.regress",
-    "regress": "robojac.regress",
-    "diff_robots": "robojac.regress",
 }
 
 __all__ = [
+    "AuditResult",
+    "CheckResult",
+    "ErrorReport",
     "FrameNotFound",
+    "IKResult",
     "InvalidArgument",
     "InvalidConfiguration",
+    "Joint",
     "JointNotFound",
+    "Mimic",
+    "Problem",
     "RobojacError",
+    "Robot",
     "RobotNotFound",
+    "SingularityReport",
     "SnapshotError",
+    "SweepResult",
     "URDFError",
+    "Viewer",
     "__version__",
-    *_EXPORTS,
+    "angular_jacobian",
+    "audit",
+    "available_robots",
+    "check_urdf",
+    "diff_robots",
+    "jacobian",
+    "jacobian_time_variation",
+    "joint_screws",
+    "load",
+    "numerical_jacobian",
+    "planar_jacobian",
+    "propagate_errors",
+    "regress",
+    "screw_jacobian",
+    "singularity",
+    "snapshot",
+    "solve_ik",
+    "solve_ik_batch",
+    "sweep",
+    "write_report",
 ]
 
 
 def __getattr__(name: str) -> Any:
-    module = _EXPORTS.get(name)
+    module = _LAZY.get(name)
     if module is None:
         raise AttributeError(f"module 'robojac' has no attribute {name!r}")
     value = getattr(importlib.import_module(module), name)
@@ -86,4 +103,3 @@ def __getattr__(name: str) -> Any:
 
 def __dir__() -> list[str]:
     return sorted(__all__)
-

@@ -34,8 +34,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import sys
-import types
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -1464,18 +1462,3 @@ def _joint_from_dict(d: Any, r: _Reader, w: str) -> JointRecord:
         mimic=mim,
     )
 
-
-class _CallableModule(types.ModuleType):
-    """``robojac.regress`` names both this module and its function :func:`regress`.
-
-    The lazy ``robojac/__init__.py`` binds the function, but importing the submodule first
-    (``from robojac.regress import snapshot``) makes the import system rebind the package
-    attribute to the module. Calling the module calls the function, so ``robojac.regress(path)``
-    works whichever import came first.
-    """
-
-    def __call__(self, *args: Any, **kwargs: Any) -> RegressionResult:
-        return regress(*args, **kwargs)
-
-
-sys.modules[__name__].__class__ = _CallableModule
