@@ -332,11 +332,23 @@ def _bind(host: str, port: int, search: int) -> tuple[list[socket.socket], int]:
     raise RobojacError(f"port {span} on {host} is not available ({reason}); {hint}")
 
 
+def _import_meshcat() -> Any:
+    """``import meshcat``, quietly: it imports ``zmq.eventloop.ioloop``, deprecated since
+    pyzmq 17 (the warning is meshcat's, not the user's)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        import meshcat
+        import meshcat.servers.zmqserver
+    return meshcat
+
+
 def _bridge_class() -> type:
     """meshcat's ZMQWebSocketBridge, bound to one interface (defined lazily: imports meshcat)."""
     import tornado.httpserver
     import tornado.ioloop
     import zmq
+
+    _import_meshcat()
     from meshcat.servers.tree import SceneTree
     from meshcat.servers.zmqserver import ZMQWebSocketBridge
 
@@ -413,6 +425,7 @@ class MeshcatServer:
         self._ready = threading.Event()
         self._lock = threading.Lock()
         self._closed = False
+        _import_meshcat()  # here, not in the server thread: warning filters are global
         self._thread = threading.Thread(
             target=self._run, name=f"robojac-meshcat-{host}:{port}", daemon=True
         )
@@ -588,6 +601,8 @@ def _nice_step(x: float) -> float:
 def _configurations(trace: Any) -> list[Any]:
     """Configurations of an IK result (``.trace``), of iterates (``.q``) or plain vectors."""
     items = getattr(trace, "trace", trace)
+    if callable(items):  # numpy arrays have a trace() method: they are the configurations
+        items = trace
     if items is None:
         raise InvalidArgument("animate(): the result has no trace (solve with trace=True)")
     if isinstance(items, np.ndarray) and items.ndim == 1:
@@ -650,8 +665,7 @@ class Viewer:
         self.server = MeshcatServer(host, port, strict_port=strict_port)
         self._finalizer = weakref.finalize(self, self.server.close)
         try:
-            import meshcat
-
+            meshcat = _import_meshcat()
             self._window = _connect_window(self.server)
             self._vis = meshcat.Visualizer(window=self._window)
             self._root = self._vis[ROOT_NODE]
@@ -774,15 +788,18 @@ class Viewer:
         for w in caught:
             self.warnings.append(str(w.message).replace("\n", " "))
 
-    def _visual_transforms(self, q: np.ndarray) -> dict[str, np.ndarray]:
-        """Node path (under the root) -> 4x4 transform of every visual at user q."""
+    def _visual_transforms(self, q: np.ndarray, scaled: bool = True) -> dict[str, np.ndarray]:
+        """Node path (under the root) -> 4x4 transform of every visual at user q (times the
+        mesh scale, unless ``scaled`` is false: animation keyframes hold no scale)."""
         self.robot.update(q, jacobians=False)
         pin.updateGeometryPlacements(
             self.robot.model, self.robot.data, self._visual_model, self._visual_data
         )
         out = {}
         for gid, obj in enumerate(self._visual_model.geometryObjects):
-            T = self._visual_data.oMg[gid].homogeneous @ np.diag([*obj.meshScale, 1.0])
+            T = self._visual_data.oMg[gid].homogeneous
+            if scaled:
+                T = T @ np.diag([*obj.meshScale, 1.0])
             out[f"robot/visuals/{obj.name}"] = T
         return out
 
@@ -1158,7 +1175,7 @@ class Viewer:
         anim = ma.Animation(default_framerate=fps)
         for i, q in enumerate(configs):
             with anim.at_frame(self._root, i) as frame:
-                for path, T in self._visual_transforms(q).items():
+                for path, T in self._visual_transforms(q, scaled=False).items():
                     frame[path].set_transform(T)
         self.display(configs[-1])
         self._send(self._vis.set_animation, anim, True, repetitions)
