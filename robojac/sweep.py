@@ -564,7 +564,8 @@ def sweep(
             ``local_world_aligned`` agree, ``world`` measures the linear velocity at the world
             origin).
         workers: processes to spread the sweep over (spawned; each loads the robot from its
-            source). Worth it from about 10^5 samples; 1 runs in this process.
+            source; starting them costs about a second). Worth it from about 10^6 samples
+            (ur5, 2 cores: 2,000,000 samples in 5.5 s instead of 9.3 s); 1 runs here.
         progress: ``True`` draws a text bar on stderr, ``False`` never; ``None`` (default)
             draws it when stderr is a terminal and the sweep is long; a callable gets
             ``(done, total)``.

@@ -168,7 +168,10 @@ def stages(robot, n: int, seed: int, repeat: int) -> dict[str, float]:
     timed(
         "Jacobian loop (+ stack, positions)", lambda: _fill_block(model, data, plan, QP, J_pin, P)
     )
-    J = timed("user columns (mimic fold)", lambda: _user_jacobians(plan, J_pin))
+    if plan.direct:  # no mimic follower moves the frame: sweep uses Pinocchio's columns
+        J = J_pin if plan.rows is None else J_pin[:, plan.rows, :]
+    else:
+        J = timed("user columns (mimic fold)", lambda: _user_jacobians(plan, J_pin))
     m, k = J.shape[1:]
     G = timed(
         "Gram matrices J J^T / J^T J",
