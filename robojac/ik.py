@@ -1,0 +1,1641 @@
+"""Inverse kinematics: the chapter's Newton-Raphson (section 6.3), Levenberg-Marquardt and damped
+least squares with joint limits and seeded restarts, many targets at once, and every posture of a
+target.
+
+The residual (one definition for every method)::
+
+    f(theta) = ( p(theta) - p*,  log3(R(theta) R*^T) )            (6,)  [m, rad]
+
+``p`` is the frame origin and ``R`` its orientation, both in world axes; ``p*``, ``R*`` the
+target. The rotational part is the rotation vector, in world axes, of the rotation that carries
+the target orientation onto the current one (its norm is the angle between them, wrapped to
+[0, pi]). ``axes`` picks rows of ``f`` (a subset of ``x y z rx ry rz``, kept in that order); the
+chapter's planar example uses ``x, y, rz``, and then ``f = (x - x*, y - y*, Phi - Phi*)`` with
+``Phi - Phi*`` wrapped to (-pi, pi].
+
+Its Jacobian ``df/dtheta`` (m, dof) is exact: the rows ``(vx, vy, vz)`` of the
+``local_world_aligned`` frame Jacobian, and for the rotation rows ``Jl^-1(f_rot) omega`` where
+``Jl^-1`` is the inverse left Jacobian of SO(3) (the identity at the root and whenever ``f_rot``
+is parallel to every joint's angular velocity, as for a planar arm). So for ``planar_3r`` with
+``x, y, rz`` it is the chapter's J, rows ``(vx, vy, wz)``.
+
+Methods:
+
+* ``newton`` — the chapter's Newton-Raphson for square tasks (as many axes as degrees of freedom):
+  solve ``J h = f`` by Gauss elimination (``numpy.linalg.solve``), ``theta <- theta - h``. No
+  limits, no damping, no restarts; a singular J stops with status ``"singular"``.
+* ``lm`` — Levenberg-Marquardt: ``(J^T J + lambda I) d = -J^T f`` solved in task space, with the
+  damping ``lambda`` adapted by the gain ratio (Nielsen's rule), so it never breaks down at a
+  singular configuration and becomes Gauss-Newton (quadratic) near a regular root.
+* ``dls`` — damped least squares with the damping following the error (Sugihara's
+  ``lambda = |f|^2 + lambda_bar``); every step is taken.
+
+For ``lm`` and ``dls`` every iterate is projected onto the joint limits (a joint pushed against a
+limit is frozen for that step and the step re-solved without it); continuous joints are unbounded.
+A start that stalls (the damping blows up, the error stops falling, or 50 iterations pass) is
+restarted from a seeded random configuration within the limits.
+
+Success is never the solver's word: the returned ``q`` is evaluated again by a separate forward
+kinematics pass (:meth:`Robot.transform_frame_to_world` after :meth:`Robot.invalidate`) and
+``success`` is true only when the position error <= ``position_tolerance``, the orientation error
+<= ``orientation_tolerance`` (both on the task axes) and ``q`` is within the joint limits.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import weakref
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import eigenpy
+import numpy as np
+import pinocchio as pin
+
+from robojac.exceptions import InvalidArgument
+from robojac.model import JointPositions, Robot
+
+Method = Literal["newton", "lm", "dls"]
+METHODS: tuple[str, ...] = ("newton", "lm", "dls")
+AXES: tuple[str, ...] = ("x", "y", "z", "rx", "ry", "rz")
+STATUSES: tuple[str, ...] = (
+    "converged",  # the independent check passed
+    "max_iterations",  # the iteration budget ran out first
+    "max_time",  # the time budget ran out first
+    "singular",  # newton: J(theta) is singular, J h = f has no unique solution
+    "diverged",  # newton: the iterates left every finite value
+    "unreachable",  # every start stalled at a non-zero error (lm, dls)
+    "check_failed",  # the solver converged but the independent check refused the answer
+)
+
+_ITERATIONS_PER_START = 50  # lm/dls: default budget, per start allowed
+_ATTEMPT_CAP = 200  # lm/dls: a start still converging (slowly, near a singular root) may run on
+_NEWTON_ITERATIONS = 100
+_SINGULAR_COND = 1e12  # newton: cond(J) above this is singular
+_PLATEAU_WINDOW = 8  # a start whose |f|^2 does not halve in this many iterations has stalled
+_PLATEAU_FACTOR = 0.5
+_LAM0 = 1e-2  # initial lm damping, relative to max diag(J J^T)
+_LAMBDA_MAX = 1e10  # lm: damping (relative to the initial scale) that means "stalled"
+_SUPPORTED_JOINTS = ("revolute", "continuous", "prismatic")
+_PLAIN_JOINTS = ("revolute", "prismatic")
+
+
+# --------------------------------------------------------------------------------------------
+# Results
+
+
+@dataclass(frozen=True)
+class TraceStep:
+    """One iterate of a solve (the rows of the chapter's table).
+
+    Attributes:
+        iteration: iteration index, counted over all starts (0 = the first start).
+        q: (dof,) user joint positions theta(i) [rad or m].
+        residual: (m,) task residual f(theta(i)) on the task axes [m, rad].
+        step: (dof,) h(i) with theta(i+1) = theta(i) - h(i) (the chapter's sign), zero for a
+            rejected lm trial; None on the last row and where a restart follows.
+        jacobian: (m, dof) df/dtheta at theta(i) [m/rad, rad/rad].
+    """
+
+    iteration: int
+    q: np.ndarray
+    residual: np.ndarray
+    step: np.ndarray | None
+    jacobian: np.ndarray | None = None
+
+    def to_dict(self) -> dict:
+        return {
+            "iteration": self.iteration,
+            "q": self.q.tolist(),
+            "residual": self.residual.tolist(),
+            "step": None if self.step is None else self.step.tolist(),
+        }
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """The answer of :func:`solve_ik`.
+
+    Attributes:
+        success: the independent forward-kinematics check passed (pose reached within the
+            tolerances on the task axes, ``q`` within the joint limits).
+        status: one of :data:`STATUSES`.
+        q: (dof,) user joint positions [rad or m]: the solution, or the best effort.
+        iterations: iterations over all starts.
+        restarts: random restarts used.
+        position_error: norm of the position error on the task's position axes [m] (None
+            when the task has none), from the independent check.
+        orientation_error: norm of the rotation-vector error on the task's rotation axes [rad]
+            (the angle to the target when all three are used; None when the task has none).
+        within_limits: ``q`` respects the joint limits.
+        method: ``newton``, ``lm`` or ``dls``.
+        frame: the frame that was placed.
+        axes: the task axes, in ``x y z rx ry rz`` order.
+        trace: the iterates, with ``trace=True``.
+        solutions: with ``all_solutions=True``, the distinct solutions found (each (dof,)).
+    """
+
+    success: bool
+    status: str
+    q: np.ndarray
+    iterations: int
+    restarts: int
+    position_error: float | None
+    orientation_error: float | None
+    within_limits: bool
+    method: str
+    frame: str
+    axes: tuple[str, ...]
+    trace: tuple[TraceStep, ...] = ()
+    solutions: tuple[np.ndarray, ...] = ()
+
+    def to_dict(self) -> dict:
+        """What ``robojac ik --json`` prints."""
+        return {
+            "success": bool(self.success),
+            "status": self.status,
+            "q": self.q.tolist(),
+            "iterations": int(self.iterations),
+            "restarts": int(self.restarts),
+            "position_error": self.position_error,
+            "orientation_error": self.orientation_error,
+            "trace": [s.to_dict() for s in self.trace],
+            "solutions": [s.tolist() for s in self.solutions],
+        }
+
+
+@dataclass(frozen=True)
+class IKBatchResult:
+    """The answers of :func:`solve_ik_batch`, one row per target.
+
+    Attributes:
+        q: (N, dof) user joint positions [rad or m].
+        success: (N,) independent check passed.
+        status: N statuses (see :data:`STATUSES`).
+        iterations: (N,) iterations per target, over all its starts.
+        restarts: (N,) random restarts per target.
+        position_error: (N,) [m] (NaN when the task has no position axis).
+        orientation_error: (N,) [rad] (NaN when the task has no rotation axis).
+        within_limits: (N,) bool.
+        method: ``lm`` or ``dls``.
+        frame: the frame that was placed.
+        axes: the task axes.
+        kinematics: ``"numpy"`` (vectorised chain) or ``"pinocchio"`` (a loop over targets).
+    """
+
+    q: np.ndarray
+    success: np.ndarray
+    status: tuple[str, ...]
+    iterations: np.ndarray
+    restarts: np.ndarray
+    position_error: np.ndarray
+    orientation_error: np.ndarray
+    within_limits: np.ndarray
+    method: str
+    frame: str
+    axes: tuple[str, ...]
+    kinematics: str
+
+    def __len__(self) -> int:
+        return len(self.status)
+
+    def __getitem__(self, i: int) -> IKResult:
+        pe = float(self.position_error[i])
+        oe = float(self.orientation_error[i])
+        return IKResult(
+            success=bool(self.success[i]),
+            status=self.status[i],
+            q=self.q[i].copy(),
+            iterations=int(self.iterations[i]),
+            restarts=int(self.restarts[i]),
+            position_error=None if math.isnan(pe) else pe,
+            orientation_error=None if math.isnan(oe) else oe,
+            within_limits=bool(self.within_limits[i]),
+            method=self.method,
+            frame=self.frame,
+            axes=self.axes,
+        )
+
+    @property
+    def success_rate(self) -> float:
+        """Fraction of targets solved (independent check) in [0, 1]."""
+        return float(np.mean(self.success)) if len(self) else 0.0
+
+    def to_dict(self) -> dict:
+        return {
+            "count": len(self),
+            "success_rate": self.success_rate,
+            "kinematics": self.kinematics,
+            "results": [self[i].to_dict() for i in range(len(self))],
+        }
+
+
+# --------------------------------------------------------------------------------------------
+# Targets and task axes
+
+
+def target_pose(
+    position: Sequence[float] | np.ndarray,
+    *,
+    rpy: Sequence[float] | np.ndarray | None = None,
+    quaternion: Sequence[float] | np.ndarray | None = None,
+    rotation: Sequence[Sequence[float]] | np.ndarray | None = None,
+) -> pin.SE3:
+    """Build a target pose from a position and at most one rotation.
+
+    Args:
+        position: (3,) [m] in world axes.
+        rpy: (3,) roll, pitch, yaw [rad], URDF convention ``R = Rz(yaw) Ry(pitch) Rx(roll)``.
+        quaternion: (4,) ``(w, x, y, z)``, normalised here.
+        rotation: (3, 3) rotation matrix (checked orthonormal within 1e-6).
+
+    Returns:
+        The pose (identity rotation when none is given).
+
+    Raises:
+        InvalidArgument: wrong sizes, non-finite numbers, several rotations, a zero quaternion or
+            a matrix that is not a rotation.
+    """
+    p = _finite(position, (3,), "target position")
+    given = [x is not None for x in (rpy, quaternion, rotation)]
+    if sum(given) > 1:
+        raise InvalidArgument("give the target rotation once: rpy, quaternion or rotation")
+    R = np.eye(3)
+    if rpy is not None:
+        r = _finite(rpy, (3,), "target rpy")
+        R = pin.rpy.rpyToMatrix(float(r[0]), float(r[1]), float(r[2]))
+    elif quaternion is not None:
+        w = _finite(quaternion, (4,), "target quaternion (w, x, y, z)")
+        n = float(np.linalg.norm(w))
+        if n < 1e-12:
+            raise InvalidArgument("target quaternion (w, x, y, z) is zero")
+        w = w / n
+        R = pin.Quaternion(float(w[0]), float(w[1]), float(w[2]), float(w[3])).toRotationMatrix()
+    elif rotation is not None:
+        R = _finite(rotation, (3, 3), "target rotation matrix")
+        if np.abs(R @ R.T - np.eye(3)).max() > 1e-6 or np.linalg.det(R) < 0:
+            raise InvalidArgument(
+                "target rotation matrix is not a rotation (R R^T != I or det < 0)"
+            )
+    return pin.SE3(np.array(R, dtype=float), p)
+
+
+def _finite(value: Any, shape: tuple[int, ...], what: str) -> np.ndarray:
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidArgument(f"{what}: not numbers: {value!r}") from None
+    if arr.shape != shape:
+        raise InvalidArgument(f"{what}: expected shape {shape}, got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InvalidArgument(f"{what}: must be finite, got {arr.tolist()}")
+    return arr
+
+
+def parse_axes(axes: str | Sequence[str] | None, *, has_rotation: bool = True) -> tuple[str, ...]:
+    """Validate task axes: ``"x,y,rz"`` or ``["x", "y", "rz"]`` -> ``("x", "y", "rz")``.
+
+    ``None`` means all six when the target has a rotation, else ``x, y, z``. The result follows
+    the order ``x y z rx ry rz``.
+    """
+    if axes is None:
+        return AXES if has_rotation else AXES[:3]
+    items = axes.split(",") if isinstance(axes, str) else list(axes)
+    names = [str(a).strip().lower() for a in items]
+    if not names or any(not a for a in names):
+        raise InvalidArgument(f"axes: empty entry in {axes!r}; use a subset of {' '.join(AXES)}")
+    for a in names:
+        if a not in AXES:
+            raise InvalidArgument(f"axes: unknown axis {a!r}; use a subset of {' '.join(AXES)}")
+    if len(set(names)) != len(names):
+        raise InvalidArgument(f"axes: an axis is given twice in {axes!r}")
+    if not has_rotation and any(a.startswith("r") for a in names):
+        raise InvalidArgument("axes rx, ry, rz need a target rotation (rpy, quaternion, matrix)")
+    return tuple(a for a in AXES if a in names)
+
+
+def _as_target(target: Any) -> tuple[pin.SE3, bool]:
+    """-> (pose, whether a rotation was given)."""
+    if isinstance(target, pin.SE3):
+        return pin.SE3(target), True
+    arr = np.asarray(target, dtype=float) if not isinstance(target, str) else None
+    if arr is not None and arr.shape == (4, 4):
+        _finite(arr, (4, 4), "target pose")
+        return target_pose(arr[:3, 3], rotation=arr[:3, :3]), True
+    if arr is not None and arr.shape == (3,):
+        return target_pose(arr), False
+    raise InvalidArgument(
+        "target must be a pinocchio.SE3, a (4, 4) homogeneous matrix or a (3,) position; "
+        "build one with robojac.ik.target_pose(position, rpy=..., quaternion=..., rotation=...)"
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# The problem: kinematics in a private pin.Data, the residual and its Jacobian
+
+
+class _Static:
+    """What IK needs of a robot and a frame, built once per (robot, frame) and cached."""
+
+    def __init__(self, robot: Robot, fid: int):
+        for j in robot.joints:
+            if j.type not in _SUPPORTED_JOINTS:
+                raise InvalidArgument(
+                    f"inverse kinematics supports revolute, continuous and prismatic joints; "
+                    f"joint {j.name!r} of robot {robot.name!r} is {j.type}"
+                )
+        if robot.dof == 0:
+            raise InvalidArgument(f"robot {robot.name!r} has no degree of freedom to solve for")
+        self.robot = robot
+        self.fid = fid
+        self.frame = robot.model.frames[fid].name
+        self.dof = robot.dof
+        self.lower = robot.lower
+        self.upper = robot.upper
+        self.bounded = np.isfinite(self.lower) | np.isfinite(self.upper)
+        self.continuous = np.zeros(self.dof, dtype=bool)
+        self.angular = np.zeros(self.dof, dtype=bool)
+        for j in robot.joints:
+            if j.dof_index is not None:
+                self.continuous[j.dof_index] = j.type == "continuous"
+                self.angular[j.dof_index] = j.type in ("revolute", "continuous")
+        # revolute joints whose range spans a full turn wrap round instead of stopping
+        self.wraps = self.angular & self.bounded & (self.upper - self.lower >= 2 * math.pi - 1e-9)
+        self.clipped = self.bounded & ~self.wraps
+        self.has_clipped = bool(self.clipped.any())
+        self.has_wraps = bool(self.wraps.any())
+        self.clip_lower = np.where(self.clipped, self.lower, -np.inf)
+        self.clip_upper = np.where(self.clipped, self.upper, np.inf)
+        self.model = robot.model
+        self.data = robot.model.createData()  # never disturbs the robot's cached kinematics
+        M = robot.velocity_map
+        self.M = None if M.shape[0] == M.shape[1] and np.array_equal(M, np.eye(len(M))) else M
+        self.plain = robot.nq == robot.dof and all(
+            j.type in _PLAIN_JOINTS and j.mimic is None for j in robot.joints
+        )
+        self._lin: tuple[np.ndarray, ...] | None = None
+        self._cs: tuple[np.ndarray, ...] | None = None
+        if not self.plain:
+            self._build_q_map(robot)
+
+    def _build_q_map(self, robot: Robot) -> None:
+        lin: list[tuple[int, int, float, float]] = []
+        cs: list[tuple[int, int, float, float]] = []
+        by_name = {j.name: j for j in robot.joints}
+        for j in robot.joints:
+            if j.mimic is None:
+                col, mul, off = j.dof_index, 1.0, 0.0
+            else:
+                col = by_name[j.mimic.leader].dof_index
+                mul, off = j.mimic.multiplier, j.mimic.offset
+            (cs if j.type == "continuous" else lin).append((j.idx_q, col, mul, off))
+        for rows, name in ((lin, "_lin"), (cs, "_cs")):
+            if rows:
+                iq, col, mul, off = (np.array(v) for v in zip(*rows))
+                setattr(self, name, (iq.astype(int), col.astype(int), mul, off))
+
+
+_STATIC_CACHE: dict[tuple[int, int], tuple[weakref.ref, _Static]] = {}
+
+
+def _static(robot: Robot, frame: str | None) -> _Static:
+    fid = robot.frame_id(frame)
+    key = (id(robot), fid)
+    hit = _STATIC_CACHE.get(key)
+    if hit is not None and hit[0]() is robot:
+        return hit[1]
+    st = _Static(robot, fid)
+    _STATIC_CACHE[key] = (weakref.ref(robot, lambda _, k=key: _STATIC_CACHE.pop(k, None)), st)
+    return st
+
+
+class _Problem:
+    """Robot + frame + task axes + target; evaluates f(theta) and df/dtheta quickly.
+
+    Works in user joint positions theta (dof,). For revolute, continuous and prismatic joints a
+    user coordinate is also the tangent coordinate, so ``theta - h`` is a valid step and the user
+    Jacobian is ``J_pin @ velocity_map``.
+    """
+
+    def __init__(self, robot: Robot, frame: str | None, axes: tuple[str, ...], target: pin.SE3):
+        self._setup(_static(robot, frame), axes, target)
+
+    @classmethod
+    def for_target(
+        cls, st: _Static, axes: tuple[str, ...], position: np.ndarray, rotation: np.ndarray
+    ) -> _Problem:
+        prob = cls.__new__(cls)
+        prob._setup(st, axes, pin.SE3(np.array(rotation), np.array(position)))
+        return prob
+
+    def _setup(self, st: _Static, axes: tuple[str, ...], target: pin.SE3) -> None:
+        self.__dict__.update(st.__dict__)  # shared, read-only arrays
+        self.axes = axes
+        self.rows = np.array([AXES.index(a) for a in axes], dtype=int)
+        self.pos_rows = [i for i in self.rows if i < 3]
+        self.rot_rows = [i for i in self.rows if i >= 3]
+        self.m = len(axes)
+        self.full = axes == AXES
+        self.pos_only = not self.rot_rows
+        self.has_pos = bool(self.pos_rows)
+        self.has_rot = bool(self.rot_rows)
+        self.target = target
+        self.p_target = np.array(target.translation)
+        self.R_target_T = np.array(target.rotation).T.copy()
+
+    def q_pin(self, theta: np.ndarray) -> np.ndarray:
+        """User theta (dof,) -> Pinocchio q (nq,)."""
+        if self.plain:
+            return theta
+        q = np.empty(self.model.nq)
+        if self._lin is not None:
+            iq, col, mul, off = self._lin
+            q[iq] = mul * theta[col] + off
+        if self._cs is not None:
+            iq, col, mul, off = self._cs
+            a = mul * theta[col] + off
+            q[iq] = np.cos(a)
+            q[iq + 1] = np.sin(a)
+        return q
+
+    def evaluate(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """-> (f (m,), df/dtheta (m, dof)) at theta, see the module docstring."""
+        J = pin.computeFrameJacobian(
+            self.model, self.data, self.q_pin(theta), self.fid, pin.LOCAL_WORLD_ALIGNED
+        )  # (6, nv); also places the frame in data.oMf
+        if self.M is not None:
+            J = J @ self.M
+        oMf = self.data.oMf[self.fid]
+        if self.pos_only:
+            e = oMf.translation - self.p_target
+            if self.m == 3:
+                return e, J[:3]
+            return e[self.rows], J[self.rows]
+        Re = oMf.rotation @ self.R_target_T
+        e = np.empty(6)
+        e[:3] = oMf.translation - self.p_target
+        e[3:] = pin.log3(Re)
+        J[3:] = (pin.Jlog3(Re) @ Re.T) @ J[3:]  # Jl^-1(f_rot) omega
+        if self.full:
+            return e, J
+        return e[self.rows], J[self.rows]
+
+    def clip(self, theta: np.ndarray) -> np.ndarray:
+        return np.minimum(np.maximum(theta, self.lower), self.upper)
+
+    def tidy(self, theta: np.ndarray) -> np.ndarray:
+        """Same pose, tidier numbers: continuous joints wrapped to [-pi, pi), revolute joints
+        outside their limits shifted by a multiple of 2 pi into them when one fits."""
+        q = np.array(theta, dtype=float)
+        if self.continuous.any():
+            c = self.continuous
+            q[c] = (q[c] + math.pi) % (2 * math.pi) - math.pi
+        out = self.angular & ~self.continuous & ((q < self.lower) | (q > self.upper))
+        for i in np.flatnonzero(out):
+            k = math.ceil((self.lower[i] - q[i]) / (2 * math.pi))
+            shifted = q[i] + 2 * math.pi * k
+            if shifted <= self.upper[i]:
+                q[i] = shifted
+        return q
+
+    def random_starts(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        return self.robot.random_configurations(n, rng)
+
+    def verify(
+        self, q: np.ndarray, position_tolerance: float, orientation_tolerance: float
+    ) -> tuple[bool, float | None, float | None, bool]:
+        """The independent check: a fresh FK pass of the robot itself.
+
+        Returns:
+            (success, position error [m] or None, orientation error [rad] or None, within
+            limits).
+        """
+        robot = self.robot
+        robot.invalidate()
+        T = robot.transform_frame_to_world(q, self.frame)
+        pe = oe = None
+        if self.has_pos:
+            dp = (T.translation - self.p_target)[self.pos_rows]
+            pe = math.sqrt(dp.dot(dp))
+        if self.has_rot:
+            dr = pin.log3(T.rotation @ self.R_target_T)[[i - 3 for i in self.rot_rows]]
+            oe = math.sqrt(dr.dot(dr))
+        inside = bool(np.all(q >= self.lower) and np.all(q <= self.upper))
+        ok = (
+            inside
+            and (pe is None or pe <= position_tolerance)
+            and (oe is None or oe <= orientation_tolerance)
+        )
+        return bool(ok), pe, oe, inside
+
+
+# --------------------------------------------------------------------------------------------
+# One start of lm / dls
+
+
+@dataclass
+class _Attempt:
+    theta: np.ndarray
+    error: float  # |f| at theta
+    iterations: int
+    reason: str  # converged | stalled | budget | time
+
+
+def _descend(
+    prob: _Problem,
+    theta: np.ndarray,
+    *,
+    method: str,
+    tol: float,
+    budget: int,
+    deadline: float | None,
+    accept: float,
+    trace: list[TraceStep] | None,
+    first_iteration: int,
+) -> _Attempt:
+    """Run lm or dls from ``theta`` (already within limits) until converged or stalled.
+
+    ``accept``: an error norm below which a stall counts as converged (the numerical floor of a
+    singular root lies between ``tol`` and the user's tolerances).
+    """
+    lower, upper = prob.lower, prob.upper
+    wraps = prob.wraps
+    has_clipped, has_wraps = prob.has_clipped, prob.has_wraps
+    clip_lo, clip_hi = prob.clip_lower, prob.clip_upper
+    evaluate = prob.evaluate
+    llt = eigenpy.LLT
+    eye = np.eye(prob.m)
+    two_pi = 2 * math.pi
+    lm = method == "lm"
+    f, J = evaluate(theta)
+    E = f.dot(f)
+    tol2 = tol * tol
+    accept2 = accept * accept
+    lam = -1.0
+    lam_scale = 1.0
+    nu = 2.0
+    slow = rejected = since_best = 0
+    best_E, best_theta = E, theta
+    history = [E]  # E before each iteration, to notice a plateau
+    it = 0
+    reason = "budget"
+    while it < budget:
+        if tol2 >= E:
+            reason = "converged"
+            break
+        if deadline is not None and time.perf_counter() > deadline:
+            reason = "time"
+            break
+        JT = J.T
+        A = J.dot(JT)  # (m, m)
+        if lam < 0:
+            lam_scale = max(float(A.diagonal().max()), 1e-12)
+            lam = _LAM0 * lam_scale
+        damping = lam if lm else E + 1e-4 * lam_scale
+        A += damping * eye
+        new = theta - JT.dot(llt(A).solve(f))  # step (J^T J + damping I)^-1 J^T f
+        if has_clipped:
+            blocked = (new < clip_lo) | (new > clip_hi)
+            if np.count_nonzero(blocked):
+                # freeze the joints the step pushes through a limit; re-solve for the others
+                frozen = blocked & ((theta <= lower) | (theta >= upper))
+                if np.count_nonzero(frozen):
+                    Jf = J.copy()
+                    Jf[:, frozen] = 0.0
+                    A = Jf.dot(Jf.T)
+                    A += damping * eye
+                    new = theta - Jf.T.dot(llt(A).solve(f))
+                new = np.minimum(np.maximum(new, clip_lo), clip_hi)
+        h = theta - new  # the motion, before angles are wrapped
+        if has_wraps:
+            over = wraps & ((new < lower) | (new > upper))
+            if np.count_nonzero(over):  # a full-turn joint goes round instead of stopping
+                new[over] -= two_pi * np.floor((new[over] - lower[over]) / two_pi)
+        it += 1
+        f_new, J_new = evaluate(new)
+        E_new = f_new.dot(f_new)
+        if lm:
+            r = f - J.dot(h)
+            predicted = E - r.dot(r)
+            if E_new < E and predicted > 0:
+                rho = (E - E_new) / predicted
+                lam *= max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
+                nu = 2.0
+                slow = slow + 1 if E - E_new < 1e-9 * E else 0
+                rejected = 0
+                accepted = True
+            else:
+                lam *= nu
+                nu *= 2.0
+                rejected += 1
+                accepted = False
+        else:
+            accepted = True
+        if trace is not None:
+            trace.append(
+                TraceStep(
+                    first_iteration + it - 1,
+                    theta.copy(),
+                    f.copy(),
+                    h if accepted else np.zeros(prob.dof),
+                    J.copy(),
+                )
+            )
+        if accepted:
+            if E_new <= accept2 and E_new > 0.25 * E:
+                theta, f, J, E = new, f_new, J_new, E_new
+                reason = "converged"  # below the acceptance floor and no longer quadratic
+                break
+            theta, f, J, E = new, f_new, J_new, E_new
+        history.append(E)
+        if it >= _PLATEAU_WINDOW and _PLATEAU_FACTOR * history[it - _PLATEAU_WINDOW] < E:
+            reason = "stalled"  # a plateau: a local minimum, often against a joint limit
+            break
+        if lm:
+            if lam > _LAMBDA_MAX * lam_scale or slow >= 3 or rejected >= 6:
+                reason = "stalled"
+                break
+        elif best_E * (1 - 1e-9) > E:
+            best_E, best_theta, since_best = E, theta, 0
+        else:
+            since_best += 1
+            if since_best >= 10:
+                reason = "stalled"
+                break
+    else:
+        if tol2 >= E:
+            reason = "converged"
+    if not lm and best_E < E:
+        theta, E = best_theta, best_E
+        f, J = evaluate(theta)
+    if reason == "stalled" and accept * accept >= E:
+        reason = "converged"
+    if trace is not None:
+        trace.append(TraceStep(first_iteration + it, theta.copy(), f.copy(), None, J.copy()))
+    return _Attempt(theta, math.sqrt(E), it, reason)
+
+
+# --------------------------------------------------------------------------------------------
+# The chapter's Newton-Raphson
+
+
+def _newton(
+    prob: _Problem,
+    theta: np.ndarray,
+    *,
+    tol: float,
+    budget: int,
+    deadline: float | None,
+    trace: list[TraceStep] | None,
+) -> tuple[np.ndarray, int, str]:
+    """-> (theta, iterations, reason) with reason converged | singular | diverged | budget |
+    time."""
+    it = 0
+    while True:
+        f, J = prob.evaluate(theta)
+        if float(np.linalg.norm(f)) <= tol:
+            reason = "converged"
+            break
+        if it >= budget:
+            reason = "budget"
+            break
+        if deadline is not None and time.perf_counter() > deadline:
+            reason = "time"
+            break
+        try:
+            singular = np.linalg.cond(J) > _SINGULAR_COND
+            h = None if singular else np.linalg.solve(J, f)  # Gauss elimination, never J^-1
+        except np.linalg.LinAlgError:
+            h = None
+        if h is None or not np.all(np.isfinite(h)):
+            reason = "singular"
+            break
+        if trace is not None:
+            trace.append(TraceStep(it, theta.copy(), f.copy(), h.copy(), J.copy()))
+        new = theta - h
+        it += 1
+        if not np.all(np.isfinite(new)) or np.abs(new).max() > 1e12:
+            reason = "diverged"
+            break
+        theta = new
+    if trace is not None:
+        trace.append(TraceStep(it, theta.copy(), f.copy(), None, J.copy()))
+    return theta, it, reason
+
+
+# --------------------------------------------------------------------------------------------
+# solve_ik
+
+
+def solve_ik(
+    robot: Robot,
+    target: pin.SE3 | np.ndarray | Sequence[float],
+    *,
+    frame: str | None = None,
+    method: Method = "lm",
+    q0: JointPositions | None = None,
+    axes: str | Sequence[str] | None = None,
+    tol: float = 1e-10,
+    max_iterations: int | None = None,
+    max_time: float | None = None,
+    restarts: int = 50,
+    seed: int | None = 0,
+    trace: bool = False,
+    all_solutions: bool = False,
+    position_tolerance: float = 1e-6,
+    orientation_tolerance: float = 1e-6,
+) -> IKResult:
+    """Joint positions that place ``frame`` at ``target``.
+
+    Args:
+        robot: the robot (revolute, continuous and prismatic joints; mimic joints follow their
+            leaders).
+        target: a ``pin.SE3``, a (4, 4) homogeneous matrix, or a (3,) position [m] (then the
+            task is position only); see :func:`target_pose` to build one from rpy/quaternion.
+        frame: the frame to place; default ``robot.tool_frame``.
+        method: ``"lm"`` (default), ``"dls"`` or ``"newton"`` (see the module docstring).
+        q0: (dof,) start [rad or m] or a dict keyed by joint name; default the zero
+            configuration. lm/dls clip it into the limits; newton starts exactly there.
+        axes: task axes, a subset of ``x y z rx ry rz`` (``"x,y,rz"`` or a sequence); default
+            all six, or ``x y z`` for a position-only target.
+        tol: the solver stops when the task residual norm |f| <= ``tol`` [mixed m, rad].
+        max_iterations: iteration budget over all starts; default 100 for newton, else
+            50 per start.
+        max_time: wall-clock budget [s]; None for none.
+        restarts: lm/dls: random restarts allowed when a start stalls (with
+            ``all_solutions``: the number of extra starts, all of which are run).
+        seed: seed of the random restarts (None: fresh entropy).
+        trace: record every iterate (``result.trace``).
+        all_solutions: run every start to its end and return the distinct solutions
+            (continuous joints compared modulo 2 pi) in ``result.solutions``.
+        position_tolerance: success threshold on the position error [m].
+        orientation_tolerance: success threshold on the orientation error [rad].
+
+    Returns:
+        An :class:`IKResult`; an unreachable target gives ``success=False`` with the best
+        effort, never an exception.
+
+    Raises:
+        InvalidArgument: unknown method or axes, a non-square task for newton, bad target,
+            unsupported joint types, bad budgets.
+        InvalidConfiguration: a ``q0`` of the wrong size or with unknown joint names.
+    """
+    method = _check_method(method)
+    pose, has_rotation = _as_target(target)
+    task_axes = parse_axes(axes, has_rotation=has_rotation)
+    prob = _Problem(robot, frame, task_axes, pose)
+    if method == "newton" and prob.m != prob.dof:
+        raise InvalidArgument(
+            f"newton solves square systems: robot {robot.name!r} has {prob.dof} degrees of "
+            f"freedom but the task has {prob.m} axes ({', '.join(task_axes)}); choose "
+            f"{prob.dof} axes (e.g. --axes x,y,rz for a planar 3R arm) or use method 'lm'"
+        )
+    _check_budgets(tol, max_iterations, max_time, restarts, position_tolerance)
+    start = robot.as_array(robot.neutral() if q0 is None else q0)
+    deadline = None if max_time is None else time.perf_counter() + max_time
+    rng = np.random.default_rng(seed)
+    accept = min(position_tolerance, orientation_tolerance) * 1e-2
+    rows: list[TraceStep] | None = [] if trace else None
+    if all_solutions:
+        return _all_solutions(
+            prob, start, method, tol, max_iterations, deadline, restarts, rng, rows, accept,
+            position_tolerance, orientation_tolerance,
+        )  # fmt: skip
+
+    if method == "newton":
+        budget = _NEWTON_ITERATIONS if max_iterations is None else max_iterations
+        theta, iterations, reason = _newton(
+            prob, start, tol=tol, budget=budget, deadline=deadline, trace=rows
+        )
+        n_restarts = 0
+    else:
+        budget_total = (
+            _ITERATIONS_PER_START * (restarts + 1) if max_iterations is None else max_iterations
+        )
+        theta, iterations, n_restarts, reason = _with_restarts(
+            prob, prob.clip(start), method=method, tol=tol, budget=budget_total,
+            restarts=restarts, deadline=deadline, accept=accept, rng=rng, trace=rows,
+        )  # fmt: skip
+    return _finish(
+        prob, method, theta, iterations, n_restarts, reason, rows,
+        position_tolerance, orientation_tolerance,
+    )  # fmt: skip
+
+
+def _with_restarts(
+    prob: _Problem,
+    theta: np.ndarray,
+    *,
+    method: str,
+    tol: float,
+    budget: int,
+    restarts: int,
+    deadline: float | None,
+    accept: float,
+    rng: np.random.Generator,
+    trace: list[TraceStep] | None,
+    iterations: int = 0,
+    n_restarts: int = 0,
+) -> tuple[np.ndarray, int, int, str]:
+    """lm / dls from ``theta``, restarting from random configurations while a start stalls.
+
+    ``iterations`` and ``n_restarts`` already spent count against ``budget`` and ``restarts``.
+
+    Returns:
+        (best theta, iterations, restarts, reason: converged | time | budget | unreachable).
+    """
+    best: _Attempt | None = None
+    pending: np.ndarray = np.empty((0, prob.dof))
+    while True:
+        att = _descend(
+            prob,
+            theta,
+            method=method,
+            tol=tol,
+            budget=min(_ATTEMPT_CAP, budget - iterations),
+            deadline=deadline,
+            accept=accept,
+            trace=trace,
+            first_iteration=iterations,
+        )
+        iterations += att.iterations
+        if best is None or att.error < best.error:
+            best = att
+        if att.reason in ("converged", "time"):
+            reason = att.reason
+            break
+        if iterations >= budget:
+            reason = "budget"
+            break
+        if n_restarts >= restarts:
+            reason = "unreachable"
+            break
+        if not len(pending):
+            pending = prob.random_starts(rng, 8)
+        theta, pending = pending[0], pending[1:]
+        n_restarts += 1
+    return best.theta, iterations, n_restarts, reason
+
+
+_REASON_STATUS = {
+    "budget": "max_iterations",
+    "time": "max_time",
+    "singular": "singular",
+    "diverged": "diverged",
+    "unreachable": "unreachable",
+    "stalled": "unreachable",
+}
+
+
+def _finish(
+    prob: _Problem,
+    method: str,
+    theta: np.ndarray,
+    iterations: int,
+    n_restarts: int,
+    reason: str,
+    rows: list[TraceStep] | None,
+    position_tolerance: float,
+    orientation_tolerance: float,
+    solutions: tuple[np.ndarray, ...] = (),
+) -> IKResult:
+    q = prob.tidy(theta)
+    ok, pe, oe, inside = prob.verify(q, position_tolerance, orientation_tolerance)
+    if ok:
+        status = "converged"
+    elif reason == "converged":
+        status = "check_failed"
+    else:
+        status = _REASON_STATUS.get(reason, reason)
+    return IKResult(
+        success=ok,
+        status=status,
+        q=q,
+        iterations=iterations,
+        restarts=n_restarts,
+        position_error=pe,
+        orientation_error=oe,
+        within_limits=inside,
+        method=method,
+        frame=prob.frame,
+        axes=prob.axes,
+        trace=tuple(rows or ()),
+        solutions=solutions,
+    )
+
+
+def _all_solutions(
+    prob: _Problem,
+    start: np.ndarray,
+    method: str,
+    tol: float,
+    max_iterations: int | None,
+    deadline: float | None,
+    restarts: int,
+    rng: np.random.Generator,
+    rows: list[TraceStep] | None,
+    accept: float,
+    position_tolerance: float,
+    orientation_tolerance: float,
+) -> IKResult:
+    starts = np.vstack([start, prob.random_starts(rng, restarts)]) if restarts else start[None]
+    per_start = _NEWTON_ITERATIONS if method == "newton" else _ATTEMPT_CAP
+    budget_total = per_start * len(starts) if max_iterations is None else max_iterations
+    found: list[np.ndarray] = []
+    best_theta, best_error = None, math.inf
+    iterations = 0
+    reason = "unreachable"
+    for k, theta0 in enumerate(starts):
+        budget = min(per_start, budget_total - iterations)
+        if budget <= 0:
+            reason = "budget"
+            break
+        if deadline is not None and time.perf_counter() > deadline:
+            reason = "time"
+            break
+        if method == "newton":
+            theta, its, why = _newton(
+                prob, theta0, tol=tol, budget=budget, deadline=deadline, trace=rows
+            )
+            f, _ = prob.evaluate(theta)
+            err = float(np.linalg.norm(f)) if np.all(np.isfinite(theta)) else math.inf
+        else:
+            att = _descend(
+                prob, prob.clip(theta0), method=method, tol=tol, budget=budget,
+                deadline=deadline, accept=accept, trace=rows, first_iteration=iterations,
+            )  # fmt: skip
+            theta, its, why, err = att.theta, att.iterations, att.reason, att.error
+        iterations += its
+        if err < best_error:
+            best_theta, best_error = theta, err
+        if why == "converged":
+            q = prob.tidy(theta)
+            if prob.verify(q, position_tolerance, orientation_tolerance)[0] and not any(
+                _same(q, s, prob.continuous) for s in found
+            ):
+                found.append(q)
+        del k
+    if found:
+        theta, reason = found[0], "converged"
+    else:
+        theta = best_theta if best_theta is not None else start
+    return _finish(
+        prob, method, theta, iterations, max(len(starts) - 1, 0), reason, rows,
+        position_tolerance, orientation_tolerance, solutions=tuple(found),
+    )  # fmt: skip
+
+
+def _same(a: np.ndarray, b: np.ndarray, continuous: np.ndarray, tol: float = 1e-5) -> bool:
+    """Whether two solutions are one posture (continuous joints compared modulo 2 pi)."""
+    d = a - b
+    d[continuous] = (d[continuous] + math.pi) % (2 * math.pi) - math.pi
+    return bool(np.abs(d).max() <= tol)
+
+
+# --------------------------------------------------------------------------------------------
+# Many targets at once
+
+
+_AXIS_OF = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
+
+
+def _joint_motion(jm: Any) -> tuple[str, np.ndarray, str] | None:
+    """Pinocchio joint model -> (kind "R" or "P", unit axis (3,), aligned axis letter or "")."""
+    name = jm.shortname()
+    for prefix, kind in (("JointModelRUB", "R"), ("JointModelR", "R"), ("JointModelP", "P")):
+        rest = name[len(prefix) :] if name.startswith(prefix) else None
+        if rest in _AXIS_OF:
+            return kind, np.array(_AXIS_OF[rest]), rest
+    if name in ("JointModelRevoluteUnaligned", "JointModelRevoluteUnboundedUnaligned"):
+        return "R", np.array(jm.extract().axis, dtype=float), ""
+    if name == "JointModelPrismaticUnaligned":
+        return "P", np.array(jm.extract().axis, dtype=float), ""
+    return None
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of (n, 3) arrays (``np.cross`` spends its time on axis checks)."""
+    out = np.empty_like(a)
+    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    return out
+
+
+def _skew(a: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+
+
+class _ChainKinematics:
+    """Forward kinematics and the ``local_world_aligned`` Jacobian of one frame for many
+    configurations at once, in numpy, from Pinocchio's own joint placements and axes.
+
+    ``None`` from :meth:`build` when the chain has a joint this does not model. Tested against
+    Pinocchio (``tests/test_ik.py``).
+    """
+
+    name = "numpy"
+
+    def __init__(self, st: _Static, steps: list, frame: pin.SE3):
+        self.st = st
+        self.steps = steps  # (kind, axis, letter, K, K2, Rp, tp, col, mul, off)
+        self.R_frame = np.array(frame.rotation)
+        self.t_frame = np.array(frame.translation)
+
+    @classmethod
+    def build(cls, st: _Static) -> _ChainKinematics | None:
+        model = st.model
+        frame = model.frames[st.fid]
+        by_pin = {j.pin_id: j for j in st.robot.joints}
+        by_name = {j.name: j for j in st.robot.joints}
+        steps = []
+        for jid in list(model.supports[frame.parentJoint])[1:]:
+            motion = _joint_motion(model.joints[jid])
+            if motion is None or jid not in by_pin:
+                return None
+            kind, axis, letter = motion
+            joint = by_pin[jid]
+            if joint.mimic is None:
+                col, mul, off = joint.dof_index, 1.0, 0.0
+            else:
+                col = by_name[joint.mimic.leader].dof_index
+                mul, off = joint.mimic.multiplier, joint.mimic.offset
+            K = _skew(axis)
+            placement = model.jointPlacements[jid]
+            steps.append(
+                (
+                    kind,
+                    axis,
+                    letter,
+                    K,
+                    K @ K,
+                    np.array(placement.rotation),
+                    np.array(placement.translation),
+                    col,
+                    mul,
+                    off,
+                )
+            )
+        return cls(st, steps, frame.placement)
+
+    def __call__(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """theta (n, dof) -> (p (n, 3) [m], R (n, 3, 3), J (n, 6, dof) rows (v; omega))."""
+        n = theta.shape[0]
+        R: np.ndarray | None = None  # (n, 3, 3), C-contiguous
+        p: np.ndarray | None = None  # (n, 3)
+        joints = []
+        for kind, axis, letter, K, K2, Rp, tp, col, mul, off in self.steps:
+            if R is None:
+                R = np.repeat(Rp[None], n, axis=0)
+                p = np.repeat(tp[None], n, axis=0)
+            else:  # stacked 3x3 products as one (3n, 3) GEMM
+                p = p + (R.reshape(-1, 3) @ tp).reshape(n, 3)
+                R = (R.reshape(-1, 3) @ Rp).reshape(n, 3, 3)
+            q = theta[:, col] if mul == 1.0 and off == 0.0 else mul * theta[:, col] + off
+            if kind == "R":
+                c = np.cos(q)[:, None]
+                s = np.sin(q)[:, None]
+                if letter:
+                    i, j, k = {"X": (1, 2, 0), "Y": (2, 0, 1), "Z": (0, 1, 2)}[letter]
+                    Ri, Rj = R[:, :, i], R[:, :, j]
+                    out = np.empty((n, 3, 3))
+                    out[:, :, i] = c * Ri + s * Rj
+                    out[:, :, j] = c * Rj - s * Ri
+                    out[:, :, k] = R[:, :, k]
+                    R = out
+                    w = R[:, :, k]
+                else:
+                    RK = (R.reshape(-1, 3) @ K).reshape(n, 3, 3)
+                    RK2 = (R.reshape(-1, 3) @ K2).reshape(n, 3, 3)
+                    R = R + s[:, :, None] * RK + (1.0 - c)[:, :, None] * RK2
+                    w = (R.reshape(-1, 3) @ axis).reshape(n, 3)
+                joints.append(("R", p, w, col, mul))
+            else:
+                w = (R.reshape(-1, 3) @ axis).reshape(n, 3)
+                p = p + w * q[:, None]
+                joints.append(("P", p, w, col, mul))
+        if R is None:  # the frame hangs on the universe
+            R = np.zeros((n, 3, 3)) + np.eye(3)
+            p = np.zeros((n, 3))
+        p_frame = p + (R.reshape(-1, 3) @ self.t_frame).reshape(n, 3)
+        R_frame = (R.reshape(-1, 3) @ self.R_frame).reshape(n, 3, 3)
+        J = np.zeros((n, 6, self.st.dof))
+        for kind, pj, w, col, mul in joints:
+            if kind == "R":
+                v = _cross(w, p_frame - pj)
+                J[:, :3, col] += v if mul == 1.0 else mul * v
+                J[:, 3:, col] += w if mul == 1.0 else mul * w
+            else:
+                J[:, :3, col] += w if mul == 1.0 else mul * w
+        return p_frame, R_frame, J
+
+
+class _LoopKinematics:
+    """The same outputs as :class:`_ChainKinematics` from Pinocchio, one configuration at a
+    time (for chains the numpy version does not model)."""
+
+    name = "pinocchio"
+
+    def __init__(self, st: _Static):
+        self.st = st
+        self.data = st.model.createData()
+
+    def __call__(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        st = self.st
+        n = theta.shape[0]
+        P = np.empty((n, 3))
+        R = np.empty((n, 3, 3))
+        J = np.empty((n, 6, st.dof))
+        qmap = _Problem.q_pin
+        for k in range(n):
+            Jk = pin.computeFrameJacobian(
+                st.model, self.data, qmap(st, theta[k]), st.fid, pin.LOCAL_WORLD_ALIGNED
+            )
+            J[k] = Jk if st.M is None else Jk @ st.M
+            oMf = self.data.oMf[st.fid]
+            P[k] = oMf.translation
+            R[k] = oMf.rotation
+        return P, R, J
+
+
+def _log3_batch(R: np.ndarray) -> np.ndarray:
+    """Rotation vectors (n, 3) [rad] of rotations (n, 3, 3), robust near 0 and pi."""
+    tr = R[:, 0, 0] + R[:, 1, 1] + R[:, 2, 2]
+    cos = np.clip(0.5 * (tr - 1.0), -1.0, 1.0)
+    v = np.stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0], R[:, 1, 0] - R[:, 0, 1]], 1)
+    th = np.arctan2(0.5 * np.sqrt(np.einsum("ni,ni->n", v, v)), cos)  # accurate near 0 and pi
+    small = th < 1e-4
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = np.where(small, 0.5 + th * th / 12.0, th / (2.0 * np.sin(th)))
+    out = k[:, None] * v
+    near_pi = th > math.pi - 1e-3
+    if near_pi.any():
+        for i in np.flatnonzero(near_pi):
+            B = 0.5 * (R[i] + R[i].T) - cos[i] * np.eye(3)  # (1 - cos) a a^T
+            col = int(np.argmax(np.diag(B)))
+            a = B[:, col] / math.sqrt(max(B[col, col], 1e-300))
+            a /= np.linalg.norm(a)
+            if a @ v[i] < 0:
+                a = -a
+            out[i] = th[i] * a
+    return out
+
+
+def _jlinv_apply(phi: np.ndarray, W: np.ndarray) -> np.ndarray:
+    """``Jl^-1(phi) @ W`` for rotation vectors phi (n, 3) and angular Jacobians W (n, 3, k):
+    the inverse left Jacobian of SO(3), ``I - [phi]/2 + beta [phi]^2`` with
+    ``beta = 1/th^2 - 1/(2 th tan(th/2))``, ``[phi]^2 = phi phi^T - th^2 I``."""
+    th2 = np.einsum("ni,ni->n", phi, phi)
+    th = np.sqrt(th2)
+    small = th < 1e-4
+    with np.errstate(divide="ignore", invalid="ignore"):
+        beta = np.where(
+            small, 1.0 / 12.0 + th2 / 720.0, 1.0 / th2 - 1.0 / (2.0 * th * np.tan(0.5 * th))
+        )
+    x, y, z = phi[:, 0, None], phi[:, 1, None], phi[:, 2, None]
+    Wx, Wy, Wz = W[:, 0], W[:, 1], W[:, 2]
+    dot = x * Wx + y * Wy + z * Wz  # phi . W  (n, k)
+    b = beta[:, None]
+    out = np.empty_like(W)
+    out[:, 0] = Wx - 0.5 * (y * Wz - z * Wy) + b * (x * dot - th2[:, None] * Wx)
+    out[:, 1] = Wy - 0.5 * (z * Wx - x * Wz) + b * (y * dot - th2[:, None] * Wy)
+    out[:, 2] = Wz - 0.5 * (x * Wy - y * Wx) + b * (z * dot - th2[:, None] * Wz)
+    return out
+
+
+class _BatchTask:
+    """f and df/dtheta for many targets (see the module docstring for the definition)."""
+
+    def __init__(self, st: _Static, kin: Any, axes: tuple[str, ...], P: np.ndarray, RT: np.ndarray):
+        self.kin = kin
+        self.axes = axes
+        self.P = P  # (N, 3) target positions
+        self.RT = RT  # (N, 3, 3) transposed target rotations
+        self.rows = np.array([AXES.index(a) for a in axes], dtype=int)
+        self.pos_only = all(r < 3 for r in self.rows)
+        self.full = len(self.rows) == 6
+
+    def __call__(self, idx: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        p, R, J = self.kin(theta)
+        n = len(idx)
+        if self.pos_only:
+            e = p - self.P[idx]
+        else:
+            Re = R @ self.RT[idx]
+            e = np.empty((n, 6))
+            e[:, :3] = p - self.P[idx]
+            e[:, 3:] = _log3_batch(Re)
+            J[:, 3:] = _jlinv_apply(e[:, 3:], J[:, 3:])
+        if self.full:
+            return e, J
+        if self.pos_only and len(self.rows) == 3:
+            return e, J[:, :3]
+        return e[:, self.rows], J[:, self.rows]
+
+
+def _as_targets(targets: Any) -> tuple[np.ndarray, np.ndarray, bool]:
+    """-> (positions (N, 3), rotations (N, 3, 3), whether rotations were given)."""
+    arr = targets if isinstance(targets, np.ndarray) else None
+    if (
+        arr is None
+        and isinstance(targets, Sequence)
+        and targets
+        and all(isinstance(T, pin.SE3) for T in targets)
+    ):
+        return (
+            np.array([T.translation for T in targets]),
+            np.array([T.rotation for T in targets]),
+            True,
+        )
+    if arr is None:
+        try:
+            arr = np.array(targets, dtype=float)
+        except (TypeError, ValueError):
+            raise InvalidArgument(
+                "targets must be N poses (pinocchio.SE3 or (4, 4)) or N positions (3,), "
+                "or an (N, 4, 4) or (N, 3) array"
+            ) from None
+    arr = np.asarray(arr, dtype=float)
+    if arr.ndim == 2 and arr.shape[1] == 3 and len(arr):
+        if not np.all(np.isfinite(arr)):
+            raise InvalidArgument("targets: positions must be finite")
+        return arr.copy(), np.repeat(np.eye(3)[None], len(arr), axis=0), False
+    if arr.ndim == 3 and arr.shape[1:] == (4, 4) and len(arr):
+        if not np.all(np.isfinite(arr)):
+            raise InvalidArgument("targets: poses must be finite")
+        R = arr[:, :3, :3]
+        bad = np.abs(R @ np.transpose(R, (0, 2, 1)) - np.eye(3)).max(axis=(1, 2)) > 1e-6
+        bad |= np.linalg.det(R) < 0
+        if bad.any():
+            raise InvalidArgument(
+                f"targets: pose {int(np.flatnonzero(bad)[0])} does not hold a rotation matrix"
+            )
+        return arr[:, :3, 3].copy(), R.copy(), True
+    raise InvalidArgument(
+        f"targets: expected (N, 4, 4) poses or (N, 3) positions with N >= 1, got shape {arr.shape}"
+    )
+
+
+def solve_ik_batch(
+    robot: Robot,
+    targets: Any,
+    *,
+    frame: str | None = None,
+    method: Method = "lm",
+    q0: np.ndarray | Sequence[float] | None = None,
+    axes: str | Sequence[str] | None = None,
+    tol: float = 1e-10,
+    max_iterations: int | None = None,
+    max_time: float | None = None,
+    restarts: int = 50,
+    seed: int | None = 0,
+    position_tolerance: float = 1e-6,
+    orientation_tolerance: float = 1e-6,
+    kinematics: Literal["auto", "numpy", "pinocchio"] = "auto",
+) -> IKBatchResult:
+    """Solve many targets at once: :func:`solve_ik`'s ``lm``/``dls`` with the linear algebra
+    vectorised across targets.
+
+    Every iteration evaluates the kinematics of all unfinished targets in one call — a
+    vectorised numpy forward kinematics of the frame's chain built from Pinocchio's joint
+    placements (``kinematics="numpy"``, the default when the chain allows it), or a loop over
+    Pinocchio (``"pinocchio"``) — then forms the stacked (n, m, m) damped systems and solves them
+    with one batched ``numpy.linalg.solve``. Each target keeps its own damping, restarts and
+    budget. Success is decided per target by a separate Pinocchio forward kinematics pass, as
+    in :func:`solve_ik`.
+
+    Args:
+        robot: the robot.
+        targets: N poses (``pin.SE3`` or (4, 4)), an (N, 4, 4) array, or N positions / an
+            (N, 3) array [m] (position-only task).
+        frame, method, axes, tol, restarts, seed, position_tolerance, orientation_tolerance:
+            as :func:`solve_ik` (``method`` is ``"lm"`` or ``"dls"``).
+        q0: (dof,) start shared by all targets or (N, dof) one per target; default zeros.
+        max_iterations: iteration budget per target over all its starts; default 50 per start.
+        max_time: wall-clock budget for the whole batch [s].
+        kinematics: ``"auto"``, ``"numpy"`` or ``"pinocchio"``.
+
+    Returns:
+        An :class:`IKBatchResult` (``result[i]`` is the :class:`IKResult` of target i).
+    """
+    method = _check_method(method)
+    if method == "newton":
+        raise InvalidArgument(
+            "solve_ik_batch runs 'lm' or 'dls'; the chapter's newton is solve_ik(method='newton')"
+        )
+    _check_budgets(tol, max_iterations, max_time, restarts, position_tolerance)
+    P, Rt, has_rotation = _as_targets(targets)
+    task_axes = parse_axes(axes, has_rotation=has_rotation)
+    st = _static(robot, frame)
+    N = len(P)
+    if kinematics not in ("auto", "numpy", "pinocchio"):
+        raise InvalidArgument(f"kinematics must be auto, numpy or pinocchio, got {kinematics!r}")
+    kin: Any = None if kinematics == "pinocchio" else _ChainKinematics.build(st)
+    if kin is None:
+        if kinematics == "numpy":
+            raise InvalidArgument(
+                f"the chain of frame {st.frame!r} has a joint the numpy kinematics does not model"
+            )
+        kin = _LoopKinematics(st)
+    task = _BatchTask(st, kin, task_axes, P, np.transpose(Rt, (0, 2, 1)).copy())
+    if q0 is None:
+        theta = np.zeros((N, st.dof))
+    else:
+        start = np.array(q0, dtype=float)
+        if start.ndim == 1:
+            start = np.broadcast_to(robot.as_array(start), (N, st.dof)).copy()
+        elif start.shape != (N, st.dof):
+            raise InvalidArgument(f"q0: expected ({st.dof},) or ({N}, {st.dof}), got {start.shape}")
+        elif not np.all(np.isfinite(start)):
+            raise InvalidArgument("q0: joint positions must be finite")
+        theta = start
+    budget = _ITERATIONS_PER_START * (restarts + 1) if max_iterations is None else max_iterations
+    deadline = None if max_time is None else time.perf_counter() + max_time
+    accept = min(position_tolerance, orientation_tolerance) * 1e-2
+    rng = np.random.default_rng(seed)
+    theta, iterations, n_restarts, reasons = _batch_descend(
+        st, task, np.minimum(np.maximum(theta, st.clip_lower), st.clip_upper),
+        method=method, tol=tol, budget=budget, restarts=restarts, deadline=deadline,
+        accept=accept, rng=rng,
+    )  # fmt: skip
+    return _batch_finish(
+        st, robot, task_axes, method, kin.name, P, Rt, theta, iterations, n_restarts, reasons,
+        position_tolerance, orientation_tolerance,
+    )  # fmt: skip
+
+
+def _batch_descend(
+    st: _Static,
+    task: _BatchTask,
+    theta: np.ndarray,
+    *,
+    method: str,
+    tol: float,
+    budget: int,
+    restarts: int,
+    deadline: float | None,
+    accept: float,
+    rng: np.random.Generator,
+    handoff: int = 16,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """lm / dls for all targets; -> (theta (N, dof), iterations (N,), restarts (N,), reason
+    codes (N,) indexing :data:`_BATCH_REASONS`)."""
+    N = len(theta)
+    lm = method == "lm"
+    lower, upper = st.lower, st.upper
+    clip_lo, clip_hi = st.clip_lower, st.clip_upper
+    two_pi = 2 * math.pi
+    everyone = np.arange(N)
+    f, J = task(everyone, theta)
+    m = f.shape[1]
+    eye = np.eye(m)
+    E = np.einsum("ni,ni->n", f, f)
+    lam = np.full(N, -1.0)
+    scale = np.ones(N)
+    nu = np.full(N, 2.0)
+    rejected = np.zeros(N, dtype=int)
+    since_best = np.zeros(N, dtype=int)
+    attempt_its = np.zeros(N, dtype=int)
+    its = np.zeros(N, dtype=int)
+    n_restarts = np.zeros(N, dtype=int)
+    history = np.zeros((N, _PLATEAU_WINDOW))
+    best_theta, best_E = theta.copy(), E.copy()
+    attempt_best_theta, attempt_best_E = theta.copy(), E.copy()
+    reason = np.full(N, -1)  # -1 running; else an index into _BATCH_REASONS
+    tol2 = tol * tol
+    reason[tol2 >= E] = 0
+    fresh = np.ones(N, dtype=bool)
+    while True:
+        a = np.flatnonzero(reason < 0)
+        if len(a) <= handoff:
+            break
+        if deadline is not None and time.perf_counter() > deadline:
+            reason[a] = 3
+            break
+        Ja, fa, Ea, th = J[a], f[a], E[a], theta[a]
+        JT = np.transpose(Ja, (0, 2, 1))
+        A = Ja @ JT  # (n, m, m)
+        new_start = fresh[a]
+        if new_start.any():
+            k = a[new_start]
+            scale[k] = np.maximum(np.diagonal(A[new_start], axis1=1, axis2=2).max(1), 1e-12)
+            lam[k] = _LAM0 * scale[k]
+            nu[k] = 2.0
+            fresh[k] = False
+        damping = lam[a] if lm else Ea + 1e-4 * scale[a]
+        A += damping[:, None, None] * eye
+        new = th - (JT @ np.linalg.solve(A, fa[:, :, None]))[:, :, 0]
+        if st.has_clipped:
+            blocked = (new < clip_lo) | (new > clip_hi)
+            frozen = blocked & ((th <= lower) | (th >= upper))
+            rows = np.flatnonzero(frozen.any(1))
+            if len(rows):
+                Jf = Ja[rows] * (~frozen[rows])[:, None, :]
+                JfT = np.transpose(Jf, (0, 2, 1))
+                Af = Jf @ JfT + damping[rows, None, None] * eye
+                new[rows] = th[rows] - (JfT @ np.linalg.solve(Af, fa[rows, :, None]))[:, :, 0]
+            new = np.minimum(np.maximum(new, clip_lo), clip_hi)
+        h = th - new
+        if st.has_wraps:
+            over = st.wraps & ((new < lower) | (new > upper))
+            if over.any():
+                shift = two_pi * np.floor((new - lower) / two_pi)
+                new = np.where(over, new - shift, new)
+        f_new, J_new = task(a, new)
+        E_new = np.einsum("ni,ni->n", f_new, f_new)
+        its[a] += 1
+        attempt_its[a] += 1
+        if lm:
+            r = fa - (Ja @ h[:, :, None])[:, :, 0]
+            predicted = Ea - np.einsum("ni,ni->n", r, r)
+            acc = (E_new < Ea) & (predicted > 0)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                rho = np.where(acc, (Ea - E_new) / predicted, 0.0)
+            factor = np.where(acc, np.maximum(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3), nu[a])
+            lam[a] *= factor
+            nu[a] = np.where(acc, 2.0, nu[a] * 2.0)
+            rejected[a] = np.where(acc, 0, rejected[a] + 1)
+        else:
+            acc = np.isfinite(E_new)
+        floor = acc & (E_new <= accept * accept) & (E_new > 0.25 * Ea)
+        ka = a[acc]
+        theta[ka], f[ka], J[ka], E[ka] = new[acc], f_new[acc], J_new[acc], E_new[acc]
+        reason[a[floor]] = 0  # below the acceptance floor and no longer quadratic
+        # plateau: |f|^2 did not halve over the last window of iterations
+        slot = attempt_its[a] % _PLATEAU_WINDOW
+        old = history[a, slot]
+        history[a, slot] = E[a]
+        stalled = (attempt_its[a] > _PLATEAU_WINDOW) & (E[a] > _PLATEAU_FACTOR * old)
+        if lm:
+            stalled |= (lam[a] > _LAMBDA_MAX * scale[a]) | (rejected[a] >= 6)
+        else:
+            better = E[a] < attempt_best_E[a] * (1 - 1e-9)
+            kb = a[better]
+            attempt_best_E[kb], attempt_best_theta[kb] = E[kb], theta[kb]
+            since_best[a] = np.where(better, 0, since_best[a] + 1)
+            stalled |= since_best[a] >= 10
+        stalled |= attempt_its[a] >= _ATTEMPT_CAP
+        done = (E[a] <= tol2) | (reason[a] == 0)
+        reason[a[done]] = 0
+        out_of_budget = ~done & (its[a] >= budget)
+        stalled &= ~done
+        if not lm:
+            ks = a[stalled | out_of_budget]
+            back = attempt_best_E[ks] < E[ks]
+            kb = ks[back]
+            if len(kb):
+                theta[kb], E[kb] = attempt_best_theta[kb], attempt_best_E[kb]
+                f[kb], J[kb] = task(kb, theta[kb])
+        k_end = a[stalled | out_of_budget]
+        improve = E[k_end] < best_E[k_end]
+        kb = k_end[improve]
+        best_E[kb], best_theta[kb] = E[kb], theta[kb]
+        floor = a[(stalled | out_of_budget) & (E[a] <= accept * accept)]
+        reason[floor] = 0
+        reason[a[out_of_budget & (E[a] > accept * accept)]] = 2
+        k_stall = a[stalled & (E[a] > accept * accept) & ~out_of_budget]
+        retire = k_stall[n_restarts[k_stall] >= restarts]
+        reason[retire] = 1
+        k_restart = k_stall[n_restarts[k_stall] < restarts]
+        if len(k_restart):
+            n_restarts[k_restart] += 1
+            theta[k_restart] = st.robot.random_configurations(len(k_restart), rng)
+            f[k_restart], J[k_restart] = task(k_restart, theta[k_restart])
+            E[k_restart] = np.einsum("ni,ni->n", f[k_restart], f[k_restart])
+            attempt_its[k_restart] = 0
+            rejected[k_restart] = 0
+            since_best[k_restart] = 0
+            history[k_restart] = 0.0
+            attempt_best_E[k_restart] = E[k_restart]
+            attempt_best_theta[k_restart] = theta[k_restart]
+            fresh[k_restart] = True
+            reason[k_restart[E[k_restart] <= tol2]] = 0
+    unfinished = reason != 0
+    worse = unfinished & (best_E < E)
+    theta[worse] = best_theta[worse]
+    # the last few targets: a loop of single solves is cheaper than a nearly empty batch
+    codes = {"converged": 0, "unreachable": 1, "budget": 2, "time": 3}
+    for k in np.flatnonzero(reason < 0):
+        prob = _Problem.for_target(st, task.axes, task.P[k], task.RT[k].T)
+        if E[k] > best_E[k]:  # resume from the best start seen so far if this one is worse
+            theta[k] = best_theta[k]
+        theta[k], its[k], n_restarts[k], why = _with_restarts(
+            prob, theta[k], method=method, tol=tol, budget=budget, restarts=restarts,
+            deadline=deadline, accept=accept, rng=rng, trace=None,
+            iterations=int(its[k]), n_restarts=int(n_restarts[k]),
+        )  # fmt: skip
+        reason[k] = codes[why]
+    return theta, its, n_restarts, reason
+
+
+_BATCH_REASONS = ("converged", "unreachable", "budget", "time")
+
+
+def _batch_finish(
+    st: _Static,
+    robot: Robot,
+    axes: tuple[str, ...],
+    method: str,
+    kin_name: str,
+    P: np.ndarray,
+    Rt: np.ndarray,
+    theta: np.ndarray,
+    iterations: np.ndarray,
+    n_restarts: np.ndarray,
+    reasons: np.ndarray,
+    position_tolerance: float,
+    orientation_tolerance: float,
+) -> IKBatchResult:
+    """The independent check of every answer: Pinocchio's forward kinematics in a fresh
+    ``pin.Data``, target by target."""
+    N = len(theta)
+    prob = _Problem.__new__(_Problem)
+    prob.__dict__.update(st.__dict__)
+    Q = (
+        np.array([prob.tidy(t) for t in theta])
+        if (st.continuous.any() or st.wraps.any())
+        else theta
+    )
+    model, data = st.model, st.model.createData()
+    rows = [AXES.index(a) for a in axes]
+    pos_rows = [i for i in rows if i < 3]
+    rot_rows = [i - 3 for i in rows if i >= 3]
+    pe = np.full(N, np.nan)
+    oe = np.full(N, np.nan)
+    inside = np.all((st.lower <= Q) & (st.upper >= Q), axis=1)
+    for k in range(N):
+        qp = Q[k] if st.plain else robot.to_pinocchio(Q[k])
+        pin.framesForwardKinematics(model, data, qp)
+        oMf = data.oMf[st.fid]
+        if pos_rows:
+            dp = (oMf.translation - P[k])[pos_rows]
+            pe[k] = math.sqrt(dp.dot(dp))
+        if rot_rows:
+            dr = pin.log3(oMf.rotation @ Rt[k].T)[rot_rows]
+            oe[k] = math.sqrt(dr.dot(dr))
+    ok = inside.copy()
+    if pos_rows:
+        ok &= pe <= position_tolerance
+    if rot_rows:
+        ok &= oe <= orientation_tolerance
+    names = ("converged", "unreachable", "max_iterations", "max_time")
+    status = tuple(
+        "converged" if ok[k] else ("check_failed" if reasons[k] == 0 else names[reasons[k]])
+        for k in range(N)
+    )
+    return IKBatchResult(
+        q=Q,
+        success=ok,
+        status=status,
+        iterations=iterations,
+        restarts=n_restarts,
+        position_error=pe,
+        orientation_error=oe,
+        within_limits=inside,
+        method=method,
+        frame=st.frame,
+        axes=axes,
+        kinematics=kin_name,
+    )
+
+
+def _check_method(method: str) -> str:
+    m = str(method).lower()
+    if m not in METHODS:
+        raise InvalidArgument(f"unknown IK method {method!r}; use one of: {', '.join(METHODS)}")
+    return m
+
+
+def _check_budgets(
+    tol: float,
+    max_iterations: int | None,
+    max_time: float | None,
+    restarts: int,
+    position_tolerance: float,
+) -> None:
+    if not (tol > 0 and math.isfinite(tol)):
+        raise InvalidArgument(f"tol must be a positive number, got {tol!r}")
+    if max_iterations is not None and max_iterations < 1:
+        raise InvalidArgument(f"max_iterations must be at least 1, got {max_iterations!r}")
+    if max_time is not None and not max_time > 0:
+        raise InvalidArgument(f"max_time must be positive [s], got {max_time!r}")
+    if restarts < 0:
+        raise InvalidArgument(f"restarts must be >= 0, got {restarts!r}")
+    if not position_tolerance > 0:
+        raise InvalidArgument(f"position_tolerance must be positive, got {position_tolerance!r}")
+
+
+__all__ = [
+    "AXES",
+    "METHODS",
+    "STATUSES",
+    "IKBatchResult",
+    "IKResult",
+    "TraceStep",
+    "parse_axes",
+    "solve_ik",
+    "solve_ik_batch",
+    "target_pose",
+]
