@@ -4,6 +4,7 @@ got wrong."""
 
 from __future__ import annotations
 
+import importlib
 import json
 import math
 
@@ -11,7 +12,6 @@ import numpy as np
 import pytest
 from conftest import BOOK_ROBOTS, CONTINUOUS, ERD_ARMS, MIMIC, cached_robot
 
-import robojac.audit as audit_module
 from robojac._io import dumps_json
 from robojac.audit import (
     PAIRS,
@@ -29,13 +29,16 @@ from robojac.screws import joint_screws, screw_jacobian, transform_frame_to_worl
 EVERY_ROBOT = (*BOOK_ROBOTS, *ERD_ARMS, "double_pendulum_continuous", CONTINUOUS, MIMIC)
 
 
+# the module, not the flat function robojac.audit of the same name
+audit_module = importlib.import_module("robojac.audit")
+
 # -- the audit passes on every robot ------------------------------------------------------------
 
 
 @pytest.mark.parametrize("name", EVERY_ROBOT)
 def test_audit_passes_on_every_frame(name):
     robot = cached_robot(name)
-    result = audit(robot, "all", samples=3, seed=1)
+    result = audit(robot, "all", samples=6, seed=1)
     assert result.ok, result.to_dict()
     assert set(result.frames) == set(robot.frame_names)
     assert result.screw_vs_pinocchio <= 1e-9
@@ -43,10 +46,10 @@ def test_audit_passes_on_every_frame(name):
     assert result.finite_difference_vs_pinocchio > 0  # differences are measured, not skipped
 
 
-@pytest.mark.parametrize("name", ["planar_3r", "puma560", "ur5", "kinova", MIMIC])
+@pytest.mark.parametrize("name", EVERY_ROBOT)
 def test_audit_passes_with_a_floating_base(name):
     robot = cached_robot(name, True)
-    result = audit(robot, samples=5, seed=2)
+    result = audit(robot, "all", samples=3, seed=2)
     assert result.ok, result.to_dict()
     assert result.dof_names[:6] == tuple(
         f"root_joint.{c}" for c in ("x", "y", "z", "rx", "ry", "rz")

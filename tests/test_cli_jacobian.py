@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
+import importlib
 import json
 
 import numpy as np
 import pytest
 from conftest import MIMIC
 
-import robojac.audit as audit_module
 from robojac.cli import main
 from robojac.jacobian import all_references
 
@@ -18,6 +18,9 @@ def run(capsys, *argv):
     out, err = capsys.readouterr()
     return code, out, err
 
+
+# the module, not the flat function robojac.audit of the same name
+audit_module = importlib.import_module("robojac.audit")
 
 # -- robojac jacobian --------------------------------------------------------------------------
 

@@ -342,15 +342,12 @@ def test_time_variation_rejects_a_wrong_velocity_length():
 # -- the flat API ---------------------------------------------------------------------------------
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="robojac/__init__.py: importing the submodule robojac.jacobian (robojac.audit does) "
-    "binds the package attribute `jacobian` to the module, shadowing the lazy flat function; "
-    "the same holds for audit, singularity, sweep and regress. Remove this mark when fixed.",
-)
 def test_flat_jacobian_survives_an_import_of_the_submodule():
+    # robojac.jacobian and robojac.audit are modules and functions: importing a submodule must
+    # not replace the flat function (it did while robojac/__init__.py imported lazily)
     code = (
         "import robojac\n"
+        "import robojac.jacobian\n"
         "robot = robojac.load('planar_3r')\n"
         "robojac.audit(robot, samples=0)\n"  # imports robojac.jacobian as a dependency
         "robojac.jacobian(robot, [0, 0, 0])\n"
