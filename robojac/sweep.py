@@ -148,7 +148,7 @@ class SweepSummary:
         position_min, position_max: (3,) bounding box of the frame positions [m].
         refined_fraction: share of configurations whose singular values were recomputed with
             an SVD for accuracy (see the module docstring).
-        seconds: wall time of the sweep [s].
+        seconds: wall time of the sweep [s]; ``workers`` the processes used.
     """
 
     robot: str
@@ -170,6 +170,7 @@ class SweepSummary:
     position_max: np.ndarray
     refined_fraction: float
     seconds: float
+    workers: int = 1
 
     def to_dict(self) -> dict:
         return {
@@ -192,6 +193,7 @@ class SweepSummary:
             "position_max": self.position_max.tolist(),
             "refined_fraction": self.refined_fraction,
             "seconds": self.seconds,
+            "workers": self.workers,
         }
 
 
@@ -213,6 +215,7 @@ class SweepResult:
         jacobians: (N, rows, dof) the Jacobians when ``keep_jacobians=True``, else None.
         near_singular_threshold: threshold on ``sigma_min / sigma_max`` for the summary.
         seconds: wall time [s].
+        workers: processes that computed the sweep (1: this one).
     """
 
     robot: str
@@ -230,6 +233,7 @@ class SweepResult:
     jacobians: np.ndarray | None = None
     near_singular_threshold: float = DEFAULT_NEAR_SINGULAR
     seconds: float = 0.0
+    workers: int = 1
 
     @property
     def samples(self) -> int:
@@ -295,6 +299,7 @@ class SweepResult:
             position_max=self.positions.max(axis=0) if n else np.full(3, np.nan),
             refined_fraction=float(self.refined.mean()) if n else 0.0,
             seconds=self.seconds,
+            workers=self.workers,
         )
 
     def arrays(self) -> dict[str, np.ndarray]:
@@ -623,7 +628,8 @@ def sweep(
         if bar is not None:
             bar(done, N)
 
-    if workers == 1 or N <= _CHUNK:
+    used = 1 if workers == 1 or N <= _CHUNK else min(workers, len(blocks))
+    if used == 1:
         model = robot.model
         data = model.createData()
         J_pin = np.empty((min(_CHUNK, N), 6, plan.nv))
@@ -636,7 +642,7 @@ def sweep(
         spec = _robot_spec(robot)
         ctx = multiprocessing.get_context("spawn")
         args = (spec, frame, reference, axes, keep_jacobians, accuracy)
-        with ctx.Pool(min(workers, len(blocks)), _worker_init, args) as pool:
+        with ctx.Pool(used, _worker_init, args) as pool:
             tasks = [(a, b, QP[a:b]) for a, b in blocks]
             for a, b, sb, rb, Pb, Jb in pool.imap_unordered(_worker_block, tasks):
                 store(a, b, sb, rb, Pb, Jb)
@@ -662,6 +668,7 @@ def sweep(
         jacobians=jac,
         near_singular_threshold=float(near_singular),
         seconds=time.perf_counter() - start,
+        workers=used,
     )
 
 

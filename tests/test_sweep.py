@@ -255,6 +255,8 @@ def test_workers_give_the_same_numbers():
     np.testing.assert_array_equal(one.q, two.q)
     np.testing.assert_allclose(two.singular_values, one.singular_values, rtol=1e-14, atol=1e-300)
     np.testing.assert_array_equal(one.positions, two.positions)
+    assert (one.workers, two.workers) == (1, 2)
+    assert sweep(robot, samples=100, workers=4).workers == 1  # one block: no pool
 
 
 def test_progress_callback_and_text_bar(capsys):

@@ -149,7 +149,9 @@ def format_summary(summary) -> str:
     lines = [
         f"sweep of {summary.robot}: frame {summary.frame}, {summary.samples} configurations "
         f"(seed {summary.seed}), reference {summary.reference}, rows {' '.join(summary.rows)}",
-        f"{summary.seconds:.3f} s; {100 * summary.refined_fraction:.1f}% of the singular "
+        f"{summary.seconds:.3f} s"
+        + (f" on {summary.workers} processes" if summary.workers > 1 else "")
+        + f"; {100 * summary.refined_fraction:.1f}% of the singular "
         "values refined by SVD (ill-conditioned Jacobians)",
         "",
     ]
