@@ -83,8 +83,11 @@ class Distribution:
         v = v[~np.isnan(v)]
         if v.size == 0:
             return cls(*([math.nan] * 8))
-        p = np.percentile(v, [0, 5, 25, 50, 75, 95, 100])
         with np.errstate(invalid="ignore", over="ignore"):
+            # condition numbers are inf at exact singularities: interpolating between two
+            # infs gives nan, which here means inf
+            p = np.percentile(v, [0, 5, 25, 50, 75, 95, 100])
+            p[np.isnan(p)] = np.inf
             mean = float(np.mean(v))
         return cls(*(float(x) for x in p), mean=mean)
 

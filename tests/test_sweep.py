@@ -298,6 +298,19 @@ def test_summary_most_singular_and_near_fraction():
     assert len(d["most_singular"]) == 5
 
 
+@pytest.mark.filterwarnings("error")
+def test_exactly_singular_everywhere():
+    # the base link does not move: J = 0, all singular values 0, condition number inf
+    robot = cached_robot("ur5")
+    res = sweep(robot, samples=50, seed=0, frame="base_link")
+    assert np.all(res.singular_values == 0) and np.all(res.manipulability == 0)
+    assert np.all(np.isinf(res.condition_number)) and np.all(res.inverse_condition == 0)
+    summary = res.summary()
+    assert summary.near_singular_fraction == 1.0
+    assert summary.condition_number.median == math.inf
+    assert json.loads(json.dumps(res.to_dict(), allow_nan=True))["samples"] == 50
+
+
 def test_write_sweep_files(tmp_path):
     robot = cached_robot("planar_3r")
     res = sweep(robot, samples=500, seed=1)
