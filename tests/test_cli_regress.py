@@ -3,13 +3,13 @@ codes, the refusal to overwrite, the printed diff and the JSON."""
 
 from __future__ import annotations
 
+import importlib
 import json
 
 import pytest
 from conftest import ROBOTS
 
 import robojac.cli.regress as cli_regress
-import robojac.regress as regress_module
 from robojac.cli import main
 
 PLANAR = (ROBOTS / "planar_3r.urdf").read_text()
@@ -137,5 +137,6 @@ def test_snapshot_records_the_tolerances(tmp_path, capsys):
 
 def test_parser_defaults_equal_the_api_defaults():
     """The CLI repeats the defaults so that `robojac --help` does not import Pinocchio."""
+    regress_module = importlib.import_module("robojac.regress")  # robojac.regress is the function
     assert cli_regress.DEFAULT_SAMPLES == regress_module.DEFAULT_SAMPLES
     assert cli_regress.DEFAULT_SEED == regress_module.DEFAULT_SEED

@@ -321,7 +321,9 @@ def test_example_robot_data_found_without_importing_it():
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env
     ).stdout.split()
-    assert out[1:] == ["False", "False"]
+    # `import robojac` brings Pinocchio (the core analyses are imported eagerly), but finding the
+    # share folder must not import example_robot_data (slow, and it drags in its loaders)
+    assert out[2] == "False"
     if ERD is not None:
         assert out[0] == str(ERD)
 

@@ -9,7 +9,7 @@ import json
 import pytest
 from conftest import ROBOTS
 
-import robojac.regress
+from robojac.regress import snapshot
 
 pytest_plugins = ["pytester"]
 
@@ -25,7 +25,7 @@ def _imports_outlive_inner_sessions():
     """Inner sessions run in this process and pytester drops the modules they imported when
     they end: numpy cannot be imported twice in a process, and re-importing everything
     load() pulls in would cost a second per session. Import it all once, out here."""
-    robojac.regress.snapshot("planar_3r", samples=0)
+    snapshot("planar_3r", samples=0)
 
 
 @pytest.fixture
