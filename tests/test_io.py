@@ -86,3 +86,17 @@ def test_atomic_write_leaves_old_file_on_failure(tmp_path, monkeypatch):
         atomic_write_text(target, "new")
     assert target.read_text() == "old"
     assert [p.name for p in tmp_path.iterdir()] == ["out.json"]  # no temporary left behind
+
+
+def test_atomic_write_gives_ordinary_permissions(tmp_path):
+    old = os.umask(0o022)
+    try:
+        atomic_write_text(tmp_path / "new.txt", "x")
+    finally:
+        os.umask(old)
+    assert (tmp_path / "new.txt").stat().st_mode & 0o777 == 0o644
+    existing = tmp_path / "script.sh"
+    existing.write_text("old")
+    existing.chmod(0o755)
+    atomic_write_text(existing, "new")
+    assert existing.stat().st_mode & 0o777 == 0o755 and existing.read_text() == "new"
