@@ -554,11 +554,13 @@ def _descend(
     accept: float,
     trace: list[TraceStep] | None,
     first_iteration: int,
+    plateau: bool = True,
 ) -> _Attempt:
     """Run lm or dls from ``theta`` (already within limits) until converged or stalled.
 
     ``accept``: an error norm below which a stall counts as converged (the numerical floor of a
-    singular root lies between ``tol`` and the user's tolerances).
+    singular root lies between ``tol`` and the user's tolerances). ``plateau=False`` keeps going
+    while the error still falls at all (to polish a best effort at a non-zero minimum).
     """
     lower, upper = prob.lower, prob.upper
     wraps = prob.wraps
@@ -650,7 +652,11 @@ def _descend(
                 break
             theta, f, J, E = new, f_new, J_new, E_new
         history.append(E)
-        if it >= _PLATEAU_WINDOW and _PLATEAU_FACTOR * history[it - _PLATEAU_WINDOW] < E:
+        if (
+            plateau
+            and it >= _PLATEAU_WINDOW
+            and _PLATEAU_FACTOR * history[it - _PLATEAU_WINDOW] < E
+        ):
             reason = "stalled"  # a plateau: a local minimum, often against a joint limit
             break
         if lm:
@@ -768,8 +774,9 @@ def solve_ik(
             ``all_solutions``: the number of extra starts, all of which are run).
         seed: seed of the random restarts (None: fresh entropy).
         trace: record every iterate (``result.trace``).
-        all_solutions: run every start to its end and return the distinct solutions
-            (continuous joints compared modulo 2 pi) in ``result.solutions``.
+        all_solutions: run every start to its end and return the distinct solutions in
+            ``result.solutions`` (angles of continuous joints and of revolute joints whose
+            range spans a full turn compared modulo 2 pi, so each posture counts once).
         position_tolerance: success threshold on the position error [m].
         orientation_tolerance: success threshold on the orientation error [rad].
 
@@ -876,6 +883,25 @@ def _with_restarts(
             pending = prob.random_starts(rng, 8)
         theta, pending = pending[0], pending[1:]
         n_restarts += 1
+    if reason == "unreachable" and best.reason == "stalled" and iterations < budget:
+        # every start stalled: polish the best one into its (non-zero) minimum
+        att = _descend(
+            prob,
+            best.theta,
+            method=method,
+            tol=tol,
+            budget=min(_ATTEMPT_CAP, budget - iterations),
+            deadline=deadline,
+            accept=accept,
+            trace=trace,
+            first_iteration=iterations,
+            plateau=False,
+        )
+        iterations += att.iterations
+        if att.error <= best.error:
+            best = att
+        if att.reason == "converged":
+            reason = "converged"
     return best.theta, iterations, n_restarts, reason
 
 
@@ -947,7 +973,7 @@ def _all_solutions(
     best_theta, best_error = None, math.inf
     iterations = 0
     reason = "unreachable"
-    for k, theta0 in enumerate(starts):
+    for theta0 in starts:
         budget = min(per_start, budget_total - iterations)
         if budget <= 0:
             reason = "budget"
@@ -973,10 +999,9 @@ def _all_solutions(
         if why == "converged":
             q = prob.tidy(theta)
             if prob.verify(q, position_tolerance, orientation_tolerance)[0] and not any(
-                _same(q, s, prob.continuous) for s in found
+                _same(q, s, prob.continuous | prob.wraps) for s in found
             ):
                 found.append(q)
-        del k
     if found:
         theta, reason = found[0], "converged"
     else:
@@ -987,10 +1012,11 @@ def _all_solutions(
     )  # fmt: skip
 
 
-def _same(a: np.ndarray, b: np.ndarray, continuous: np.ndarray, tol: float = 1e-5) -> bool:
-    """Whether two solutions are one posture (continuous joints compared modulo 2 pi)."""
+def _same(a: np.ndarray, b: np.ndarray, periodic: np.ndarray, tol: float = 1e-5) -> bool:
+    """Whether two solutions are one posture: angles of ``periodic`` joints (continuous, and
+    revolute joints whose range spans a full turn) compared modulo 2 pi."""
     d = a - b
-    d[continuous] = (d[continuous] + math.pi) % (2 * math.pi) - math.pi
+    d[periodic] = (d[periodic] + math.pi) % (2 * math.pi) - math.pi
     return bool(np.abs(d).max() <= tol)
 
 
@@ -1527,6 +1553,20 @@ def _batch_descend(
             iterations=int(its[k]), n_restarts=int(n_restarts[k]),
         )  # fmt: skip
         reason[k] = codes[why]
+    for k in np.flatnonzero(reason == 1):  # every start stalled: polish the best effort
+        if its[k] >= budget:
+            continue
+        prob = _Problem.for_target(st, task.axes, task.P[k], task.RT[k].T)
+        att = _descend(
+            prob, best_theta[k].copy() if best_E[k] < E[k] else theta[k].copy(), method=method,
+            tol=tol, budget=min(_ATTEMPT_CAP, budget - int(its[k])), deadline=deadline,
+            accept=accept, trace=None, first_iteration=int(its[k]), plateau=False,
+        )  # fmt: skip
+        its[k] += att.iterations
+        if att.error**2 <= min(E[k], best_E[k]):
+            theta[k] = att.theta
+        if att.reason == "converged":
+            reason[k] = 0
     return theta, its, n_restarts, reason
 
 

@@ -1,9 +1,146 @@
-"""Sub-commands (placeholder until implemented)."""
+"""``robojac ik``: inverse kinematics from the command line, with the chapter's trace table."""
 
 from __future__ import annotations
 
 import argparse
+import sys
+
+from robojac._io import format_number, format_table
+from robojac.cli._common import (
+    add_json_arg,
+    add_robot_args,
+    joint_positions,
+    load_robot,
+    print_json,
+    vector,
+)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    """Add this module's sub-commands to ``robojac``."""
+    """Add ``ik`` to ``robojac``."""
+    p = sub.add_parser(
+        "ik",
+        help="inverse kinematics: joint positions that place the frame at a target",
+        description=(
+            "Solve for joint positions that place the frame (default: the tool) at a target. "
+            "Numbers may be expressions of pi (pi/3, 2*pi/3, -pi/2). Exit 0 when a solution "
+            "was found (checked by a separate forward-kinematics pass), 1 when not."
+        ),
+    )
+    add_robot_args(p)
+    p.add_argument("--position", required=True, metavar="X,Y,Z", help="target position [m]")
+    rot = p.add_mutually_exclusive_group()
+    rot.add_argument("--rpy", metavar="R,P,Y", help="target roll, pitch, yaw [rad] (URDF)")
+    rot.add_argument("--quat", metavar="W,X,Y,Z", help="target quaternion (w first)")
+    p.add_argument(
+        "--axes",
+        metavar="AXES",
+        help="task axes, a subset of x,y,z,rx,ry,rz (default: all six with a rotation, else x,y,z)",
+    )
+    p.add_argument(
+        "--method",
+        choices=("lm", "dls", "newton"),
+        default="lm",
+        help="lm: Levenberg-Marquardt (default); dls: damped least squares; newton: the "
+        "chapter's Newton-Raphson (square tasks)",
+    )
+    p.add_argument("--q0", metavar="Q", help="start joint positions (default: zeros)")
+    p.add_argument("--trace", action="store_true", help="print every iterate: theta, f, h")
+    p.add_argument(
+        "--all-solutions", action="store_true", help="multi-start: list the distinct solutions"
+    )
+    p.add_argument("--seed", type=int, default=0, help="seed of the random restarts (0)")
+    p.add_argument("--restarts", type=int, default=50, help="random restarts allowed (50)")
+    p.add_argument("--max-iterations", type=int, default=None, help="iteration budget")
+    p.add_argument("--max-time", type=float, default=None, metavar="S", help="time budget [s]")
+    p.add_argument("--tol", type=float, default=1e-10, help="residual norm to stop at (1e-10)")
+    add_json_arg(p)
+    p.set_defaults(handler=cmd_ik)
+
+
+def cmd_ik(args: argparse.Namespace) -> int:
+    from robojac.ik import solve_ik, target_pose
+
+    robot = load_robot(args)
+    position = vector(args.position, 3, "--position")
+    rpy = vector(args.rpy, 3, "--rpy") if args.rpy else None
+    quat = vector(args.quat, 4, "--quat") if args.quat else None
+    pose = target_pose(position, rpy=rpy, quaternion=quat)
+    q0 = joint_positions(robot, args.q0) if args.q0 else None
+    result = solve_ik(
+        robot,
+        pose if (rpy is not None or quat is not None) else position,
+        frame=args.frame,
+        method=args.method,
+        q0=q0,
+        axes=args.axes,
+        tol=args.tol,
+        max_iterations=args.max_iterations,
+        max_time=args.max_time,
+        restarts=args.restarts,
+        seed=args.seed,
+        trace=args.trace,
+        all_solutions=args.all_solutions,
+    )
+    if args.json:
+        print_json(result)
+    else:
+        _print_result(robot, result, args, position, rpy, quat)
+    if not result.success:
+        print(
+            f"robojac ik: no solution found ({result.status}); the best effort is shown",
+            file=sys.stderr,
+        )
+        return 1
+    return 0
+
+
+def _vec(values) -> str:
+    """Fixed four decimals like the chapter's tables (``-0.0000`` shown as ``0.0000``)."""
+    return "  ".join(f"{(float(v) if abs(float(v)) >= 5e-5 else 0.0):8.4f}" for v in values)
+
+
+def _print_result(robot, result, args, position, rpy, quat) -> None:
+    print(
+        f"robot {robot.name}, frame {result.frame}, method {result.method}, "
+        f"axes {' '.join(result.axes)}"
+    )
+    rot = ""
+    if rpy is not None:
+        rot = f", rpy ({', '.join(format_number(v) for v in rpy)}) rad"
+    elif quat is not None:
+        rot = f", quaternion wxyz ({', '.join(format_number(v) for v in quat)})"
+    print(f"target position ({', '.join(format_number(v) for v in position)}) m{rot}")
+    if result.trace:
+        print()
+        rows = [
+            (
+                str(step.iteration),
+                _vec(step.q),
+                _vec(step.residual),
+                "-" if step.step is None else _vec(step.step),
+            )
+            for step in result.trace
+        ]
+        print(format_table(rows, ["i", "theta(i)", "f(theta(i))", "h(i)"]))
+        print("theta(i+1) = theta(i) - h(i)")
+    print()
+    verdict = "solved" if result.success else "NOT solved"
+    print(
+        f"{verdict}: status {result.status}, {result.iterations} iterations, "
+        f"{result.restarts} restarts"
+    )
+    errors = []
+    if result.position_error is not None:
+        errors.append(f"position error {format_number(result.position_error)} m")
+    if result.orientation_error is not None:
+        errors.append(f"orientation error {format_number(result.orientation_error)} rad")
+    if errors:
+        print(", ".join(errors) + ("" if result.within_limits else ", OUTSIDE the joint limits"))
+    print()
+    print(format_table(zip(robot.dof_names, result.q), ["joint", "q [rad or m]"]))
+    if args.all_solutions:
+        print()
+        print(f"{len(result.solutions)} distinct solutions:")
+        rows = [(str(k + 1), _vec(s)) for k, s in enumerate(result.solutions)]
+        print(format_table(rows, ["#", "  ".join(f"{n:>8}" for n in robot.dof_names)]))

@@ -1,0 +1,575 @@
+"""Inverse kinematics: the chapter's worked Newton-Raphson example (section 6.3) against its
+printed numbers and the exact closed form, lm/dls convergence, singular starts, joint limits,
+continuous and mimic joints, exercise 6.1's posture counts, and the batched solver.
+
+Every expected number comes from the book, from a closed form written out here, or from a
+forward-kinematics evaluation independent of the solver (the chapter's formulas in numpy, or
+``Robot.transform_frame_to_world`` on the returned joint positions).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from conftest import CONTINUOUS, MIMIC, cached_robot
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import robojac
+from robojac.exceptions import InvalidArgument, InvalidConfiguration, RobojacError
+from robojac.ik import IKResult, parse_axes, solve_ik, solve_ik_batch, target_pose
+
+# -- the chapter's planar 3R (l1 = 2, l2 = 1, l3 = 1), in numpy --------------------------------
+
+L1, L2, L3 = 2.0, 1.0, 1.0
+THETA0 = np.array([math.pi / 3, math.pi / 6, math.pi / 6])
+GOAL = np.array([0.5, 3.0, 2 * math.pi / 3])  # x*, y*, Phi*
+
+
+def book_fk(t):
+    """(x, y, Phi) of the planar arm: section 6.1's kinematic equations."""
+    a, b, c = t[0], t[0] + t[1], t[0] + t[1] + t[2]
+    return np.array(
+        [
+            L1 * math.cos(a) + L2 * math.cos(b) + L3 * math.cos(c),
+            L1 * math.sin(a) + L2 * math.sin(b) + L3 * math.sin(c),
+            c,
+        ]
+    )
+
+
+def book_f(t):
+    """The chapter's f1, f2, f3 (section 6.3)."""
+    return book_fk(t) - GOAL
+
+
+def book_jacobian(t):
+    """The chapter's J with rows (x, y, Phi), partial derivatives written out by hand."""
+    a, b, c = t[0], t[0] + t[1], t[0] + t[1] + t[2]
+    sa, sb, sc = math.sin(a), math.sin(b), math.sin(c)
+    ca, cb, cc = math.cos(a), math.cos(b), math.cos(c)
+    return np.array(
+        [
+            [-L1 * sa - L2 * sb - L3 * sc, -L2 * sb - L3 * sc, -L3 * sc],
+            [L1 * ca + L2 * cb + L3 * cc, L2 * cb + L3 * cc, L3 * cc],
+            [1.0, 1.0, 1.0],
+        ]
+    )
+
+
+def closed_form_planar(x, y, phi):
+    """Both exact solutions: remove l3, then the 2R law of cosines on the wrist point."""
+    wx, wy = x - L3 * math.cos(phi), y - L3 * math.sin(phi)
+    c2 = (wx * wx + wy * wy - L1 * L1 - L2 * L2) / (2 * L1 * L2)
+    out = []
+    for sign in (1.0, -1.0):
+        t2 = sign * math.acos(c2)
+        t1 = math.atan2(wy, wx) - math.atan2(L2 * math.sin(t2), L1 + L2 * math.cos(t2))
+        out.append(np.array([t1, t2, phi - t1 - t2]))
+    return out
+
+
+def book_example(**kwargs) -> IKResult:
+    robot = cached_robot("planar_3r")
+    target = target_pose([GOAL[0], GOAL[1], 0.0], rpy=[0.0, 0.0, GOAL[2]])
+    return solve_ik(robot, target, axes="x,y,rz", method="newton", q0=THETA0, trace=True, **kwargs)
+
+
+def wrap(a):
+    return (np.asarray(a) + math.pi) % (2 * math.pi) - math.pi
+
+
+# -- section 6.3, iteration by iteration -------------------------------------------------------
+
+
+def test_book_first_jacobian_residual_and_step():
+    first = book_example().trace[0]
+    np.testing.assert_allclose(first.q, THETA0, atol=1e-15)
+    printed_J = [[-3.5981, -1.8660, -0.8660], [0.5000, -0.5000, -0.5000], [1, 1, 1]]
+    np.testing.assert_allclose(first.jacobian, printed_J, atol=5e-5)
+    np.testing.assert_allclose(first.residual, [0.0000, 0.5981, 0.0000], atol=5e-5)
+    # h(0) is printed "to four decimal places" and it is: J h = f solved exactly gives it
+    np.testing.assert_allclose(first.step, [0.5981, -1.6340, 1.0359], atol=5e-5)
+    np.testing.assert_allclose(THETA0 - first.step, [0.4491, 2.1576, -0.5123], atol=5e-5)
+
+
+def test_every_trace_row_is_the_chapters_f_and_j():
+    for row in book_example().trace:
+        np.testing.assert_allclose(row.residual, book_f(row.q), atol=1e-12)
+        np.testing.assert_allclose(row.jacobian, book_jacobian(row.q), atol=1e-12)
+        if row.step is not None:  # Gauss elimination: J h = f
+            np.testing.assert_allclose(row.jacobian @ row.step, row.residual, atol=1e-12)
+
+
+def test_book_second_iteration_erratum():
+    """docs/errata-ik.md: f(theta(1)) is printed right, J(theta(1)) has two misprints and the
+    printed h(1) solves neither the printed nor the correct system."""
+    second = book_example().trace[1]
+    np.testing.assert_allclose(second.residual, [-0.059, -0.756, 0.0], atol=5e-4)
+    printed_J1 = np.array([[2.2441, -1.3758, -0.8660], [0.4413, -1.4603, -0.5000], [1, 1, 1]])
+    correct = book_jacobian(np.array([0.4491, 2.1576, -0.5123]))
+    assert correct[0, 0] == pytest.approx(-2.2441, abs=1e-4)  # printed +2.2441: sign lost
+    assert correct[1, 1] == pytest.approx(-1.3603, abs=1e-4)  # printed -1.4603: a digit
+    np.testing.assert_allclose(second.jacobian, correct, atol=2e-4)  # theta(1) is rounded
+    printed_h1 = np.array([-0.1606, 0.5493, -0.3887])
+    f1 = np.array([-0.059, -0.756, 0.0])
+    assert np.abs(printed_J1 @ printed_h1 - f1).max() > 0.1
+    assert np.abs(correct @ printed_h1 - f1).max() > 0.05
+    # what Newton really takes at theta(1) (the step of the correct J h = f)
+    np.testing.assert_allclose(second.step, [-0.2010, 0.6586, -0.4576], atol=1e-4)
+
+
+def test_book_later_iterates():
+    """The printed f at the printed theta(2), theta(3), theta(4) are right (the residual is
+    the chapter's); theta(3) does not follow from theta(2) (erratum), theta(4) does follow
+    from the printed theta(3)."""
+    robot = cached_robot("planar_3r")
+    printed = {
+        2: ([0.6097, 1.6083, -0.1236], [0.0367, -0.1910, 0.0]),
+        3: ([0.6789, 1.4106, 0.0049], [0.0608, -0.0096, 0.0]),
+        4: ([0.6984, 1.4329, -0.0369], [0.0001, -0.0010, 0.0]),
+    }
+    target = target_pose([GOAL[0], GOAL[1], 0.0], rpy=[0.0, 0.0, GOAL[2]])
+
+    def one_step(theta):
+        r = solve_ik(
+            robot, target, axes="x,y,rz", method="newton", q0=theta, max_iterations=1, trace=True
+        )
+        return r.trace[0]
+
+    for k, (theta, f) in printed.items():
+        row = one_step(np.array(theta))
+        np.testing.assert_allclose(row.residual, f, atol=1.5e-4, err_msg=f"f(theta({k}))")
+    newton_3 = np.array(printed[2][0]) - one_step(np.array(printed[2][0])).step
+    assert np.abs(newton_3 - printed[3][0]).max() > 0.01  # erratum: theta(3) misprinted
+    newton_4 = np.array(printed[3][0]) - one_step(np.array(printed[3][0])).step
+    np.testing.assert_allclose(newton_4, printed[4][0], atol=1e-4)
+
+
+def test_book_example_converges_to_the_exact_closed_form():
+    result = book_example()
+    assert result.success and result.status == "converged"
+    exact = closed_form_planar(*GOAL)
+    assert exact[0][1] > 0 > exact[1][1]  # elbow up / elbow down
+    np.testing.assert_allclose(result.q, exact[0], atol=1e-10)
+    np.testing.assert_allclose(book_fk(result.q), GOAL, atol=1e-10)
+    # the chapter's printed answer, to the two decimals it claims
+    np.testing.assert_allclose(result.q, [0.6984, 1.4329, -0.0369], atol=5e-3)
+
+
+def test_newton_converges_quadratically():
+    norms = [np.linalg.norm(row.residual) for row in book_example().trace]
+    assert norms[-1] <= 1e-10
+    near = [(a, b) for a, b in zip(norms, norms[1:]) if a < 0.1 and b > 0]
+    assert len(near) >= 2
+    for a, b in near:
+        assert b <= 2.0 * a * a, (a, b)
+
+
+def test_newton_refuses_a_non_square_task():
+    robot = cached_robot("planar_3r")
+    with pytest.raises(InvalidArgument, match="square"):
+        solve_ik(robot, [0.5, 3.0, 0.0], axes="x,y", method="newton")
+
+
+def test_newton_stops_on_a_singular_jacobian():
+    robot = cached_robot("planar_3r")
+    target = target_pose([2.5, 1.5, 0.0], rpy=[0, 0, math.pi / 4])
+    result = solve_ik(robot, target, axes="x,y,rz", method="newton", q0=[0, 0, 0])
+    assert result.status == "singular" and not result.success
+    np.testing.assert_allclose(result.q, 0.0)
+
+
+# -- the residual, its frame and its Jacobian --------------------------------------------------
+
+
+def test_residual_is_world_position_and_rotation_error_with_exact_jacobian():
+    robot = cached_robot("ur5")
+    rng = np.random.default_rng(7)
+    target = robot.transform_frame_to_world(robot.random_configuration(rng))
+    theta = robot.random_configuration(rng)
+    row = solve_ik(robot, target, q0=theta, max_iterations=1, trace=True).trace[0]
+
+    def f(t):
+        T = robot.transform_frame_to_world(t)
+        return np.concatenate(
+            [T.translation - target.translation, pin.log3(T.rotation @ target.rotation.T)]
+        )
+
+    np.testing.assert_allclose(row.q, theta)
+    np.testing.assert_allclose(row.residual, f(theta), atol=1e-12)
+    eps = 1e-6
+    fd = np.column_stack(
+        [(f(theta + eps * e) - f(theta - eps * e)) / (2 * eps) for e in np.eye(robot.dof)]
+    )
+    np.testing.assert_allclose(row.jacobian, fd, atol=1e-7)
+
+
+def test_target_pose_conventions():
+    r, p, y = 0.3, -0.4, 1.1
+    Rx = np.array([[1, 0, 0], [0, math.cos(r), -math.sin(r)], [0, math.sin(r), math.cos(r)]])
+    Ry = np.array([[math.cos(p), 0, math.sin(p)], [0, 1, 0], [-math.sin(p), 0, math.cos(p)]])
+    Rz = np.array([[math.cos(y), -math.sin(y), 0], [math.sin(y), math.cos(y), 0], [0, 0, 1]])
+    T = target_pose([1, 2, 3], rpy=[r, p, y])
+    np.testing.assert_allclose(T.rotation, Rz @ Ry @ Rx, atol=1e-15)
+    np.testing.assert_allclose(T.translation, [1, 2, 3])
+    a = 0.7
+    Q = target_pose([0, 0, 0], quaternion=[2 * math.cos(a / 2), 0, 0, 2 * math.sin(a / 2)])
+    np.testing.assert_allclose(Q.rotation[:2, :2], [[math.cos(a), -math.sin(a)],
+                                                    [math.sin(a), math.cos(a)]], atol=1e-15)  # fmt: skip
+    with pytest.raises(InvalidArgument):
+        target_pose([0, 0, 0], rpy=[0, 0, 0], quaternion=[1, 0, 0, 0])
+    with pytest.raises(InvalidArgument):
+        target_pose([0, 0, 0], rotation=np.diag([1.0, 1.0, -1.0]))
+    with pytest.raises(InvalidArgument):
+        target_pose([0, 0], rpy=[0, 0, 0])
+
+
+def test_axes_are_validated_and_ordered():
+    assert parse_axes("rz, x,y") == ("x", "y", "rz")
+    assert parse_axes(None, has_rotation=False) == ("x", "y", "z")
+    assert len(parse_axes(None)) == 6
+    for bad in ("x,w", "x,x", "", "x,,y"):
+        with pytest.raises(InvalidArgument):
+            parse_axes(bad)
+    with pytest.raises(InvalidArgument, match="rotation"):
+        parse_axes("x,rz", has_rotation=False)
+
+
+def test_bad_arguments_are_robojac_errors():
+    robot = cached_robot("planar_3r")
+    for kwargs in (
+        {"method": "gauss"},
+        {"max_iterations": 0},
+        {"restarts": -1},
+        {"tol": 0.0},
+    ):
+        with pytest.raises(RobojacError):
+            solve_ik(robot, [1.0, 1.0, 0.0], axes="x,y", **kwargs)
+    with pytest.raises(InvalidConfiguration):
+        solve_ik(robot, [1.0, 1.0, 0.0], axes="x,y", q0=[0.0, 0.0])
+    with pytest.raises(InvalidArgument):
+        solve_ik(robot, "not a target")
+
+
+# -- lm / dls ----------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("method", ["lm", "dls"])
+def test_lm_and_dls_reach_a_random_ur5_pose(method):
+    robot = cached_robot("ur5")
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        target = robot.transform_frame_to_world(robot.random_configuration(rng))
+        result = solve_ik(robot, target, method=method, q0=robot.random_configuration(rng))
+        assert result.success, result.status
+        T = robot.transform_frame_to_world(result.q)  # independent check
+        assert np.linalg.norm(T.translation - target.translation) <= 1e-6
+        assert np.linalg.norm(pin.log3(T.rotation @ target.rotation.T)) <= 1e-6
+
+
+def test_lm_error_falls_monotonically_within_a_start():
+    robot = cached_robot("puma560")
+    rng = np.random.default_rng(11)
+    target = robot.transform_frame_to_world(robot.random_configuration(rng))
+    q0 = robot.random_configuration(rng)
+    result = solve_ik(robot, target, q0=q0, trace=True, restarts=0)
+    assert result.success and result.restarts == 0
+    norms = [np.linalg.norm(r.residual) for r in result.trace]
+    assert all(b <= a for a, b in zip(norms, norms[1:]))
+    assert norms[-1] <= 1e-10 < norms[0]
+
+
+def test_lm_from_the_singular_zero_of_planar_3r():
+    robot = cached_robot("planar_3r")
+    x, y, phi = 2.5, 1.5, math.pi / 4
+    target = target_pose([x, y, 0.0], rpy=[0, 0, phi])
+    result = solve_ik(robot, target, axes="x,y,rz", q0=[0, 0, 0], trace=True, restarts=0)
+    assert np.linalg.matrix_rank(result.trace[0].jacobian, tol=1e-9) == 2  # singular start
+    assert result.success
+    np.testing.assert_allclose(book_fk(result.q)[:2], [x, y], atol=1e-9)
+    assert wrap(book_fk(result.q)[2] - phi) == pytest.approx(0.0, abs=1e-9)
+    assert any(np.allclose(result.q, s, atol=1e-8) for s in closed_form_planar(x, y, phi))
+
+
+def test_lm_from_the_puma_wrist_singularity():
+    robot = cached_robot("puma560")
+    target = robot.transform_frame_to_world([0.4, -0.6, 0.3, 1.0, 0.8, -0.5])
+    q0 = [0.1, 0.2, -0.3, 0.4, 0.0, 0.5]  # theta5 = 0: axes 4 and 6 line up
+    result = solve_ik(robot, target, q0=q0, trace=True, restarts=0)
+    sv = np.linalg.svd(result.trace[0].jacobian, compute_uv=False)
+    assert sv[-1] < 1e-12 * sv[0]
+    assert result.success and result.restarts == 0
+    T = robot.transform_frame_to_world(result.q)
+    assert np.linalg.norm(T.translation - target.translation) <= 1e-9
+    assert np.linalg.norm(pin.log3(T.rotation @ target.rotation.T)) <= 1e-9
+
+
+@pytest.mark.parametrize("method", ["lm", "dls", "newton"])
+def test_unreachable_target_gives_best_effort_without_exception(method):
+    robot = cached_robot("planar_3r")
+    axes = "x,y" if method != "newton" else "x,y,rz"
+    target = [5.0, 0.0, 0.0] if method != "newton" else target_pose([5, 0, 0])
+    result = solve_ik(robot, target, axes=axes, method=method, q0=[0.3, 0.2, 0.1], restarts=3)
+    assert not result.success
+    assert result.status in ("unreachable", "max_iterations", "singular", "diverged")
+    if method != "newton":  # the closest point of the workspace is the arm stretched along x
+        assert result.position_error == pytest.approx(1.0, abs=1e-6)
+        np.testing.assert_allclose(wrap(result.q), 0.0, atol=1e-4)
+
+
+def test_success_is_decided_by_the_independent_check():
+    robot = cached_robot("ur5")
+    target = robot.transform_frame_to_world([0.3, -1.0, 1.2, -0.5, 1.0, 0.2])
+    # a tolerance so loose that the solver "converges" where it starts
+    result = solve_ik(robot, target, q0=[0, -0.5, 0.5, 0, 0.5, 0], tol=100.0)
+    assert result.iterations == 0
+    assert not result.success and result.status == "check_failed"
+    assert result.position_error > 1e-3
+
+
+def test_budgets_end_a_solve_with_their_status():
+    robot = cached_robot("planar_3r")
+    far = [5.0, 0.0, 0.0]
+    assert solve_ik(robot, far, axes="x,y", max_iterations=3).status == "max_iterations"
+    assert solve_ik(robot, far, axes="x,y", max_time=1e-9).status == "max_time"
+
+
+def test_q0_by_joint_name_and_another_frame():
+    robot = cached_robot("puma560")
+    goal = robot.frame_position([0.2, -0.4, 0.5, 0, 0, 0], "wrist_centre")
+    result = solve_ik(robot, goal, frame="wrist_centre", q0={"j2": -0.3})
+    assert result.success and result.axes == ("x", "y", "z") and result.frame == "wrist_centre"
+    np.testing.assert_allclose(robot.frame_position(result.q, "wrist_centre"), goal, atol=1e-9)
+
+
+# -- joint limits ------------------------------------------------------------------------------
+
+
+@settings(max_examples=12, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1), reachable=st.booleans(), name=st.sampled_from(["panda", "ur5"])
+)
+def test_limits_are_never_violated(seed, reachable, name):  # fmt: skip
+    robot = cached_robot(name)
+    rng = np.random.default_rng(seed)
+    if reachable:
+        target = robot.transform_frame_to_world(robot.random_configuration(rng))
+    else:  # anywhere in a box larger than the workspace
+        target = target_pose(rng.uniform(-1.5, 1.5, 3), rpy=rng.uniform(-3, 3, 3))
+    lo, hi = robot.lower, robot.upper
+    q0 = rng.uniform(lo - 1.0, hi + 1.0)  # possibly outside the limits: lm clips the start
+    result = solve_ik(robot, target, q0=q0, restarts=2, trace=True)
+    assert np.all(result.q >= lo) and np.all(result.q <= hi)
+    assert result.within_limits
+    for row in result.trace:
+        assert np.all(row.q >= lo - 1e-12) and np.all(row.q <= hi + 1e-12)
+    if result.success:
+        T = robot.transform_frame_to_world(result.q)
+        assert np.linalg.norm(T.translation - target.translation) <= 1e-6
+        assert np.linalg.norm(pin.log3(T.rotation @ target.rotation.T)) <= 1e-6
+
+
+def test_solutions_against_a_limit_are_found_within_it():
+    robot = cached_robot("panda")
+    q = robot.random_configuration(5)
+    q[3] = robot.upper[3]  # joint 4 at its upper limit (-0.0698 rad)
+    q[5] = robot.lower[5]
+    target = robot.transform_frame_to_world(q)
+    result = solve_ik(robot, target, q0=robot.random_configuration(6))
+    assert result.success and robot.within_limits(result.q)
+
+
+# -- continuous and mimic joints ---------------------------------------------------------------
+
+
+def test_continuous_joints_solve_and_are_wrapped():
+    robot = cached_robot(CONTINUOUS)
+    rng = np.random.default_rng(2)
+    for _ in range(4):
+        q = robot.random_configuration(rng)
+        goal = robot.frame_position(q)
+        q0 = robot.random_configuration(rng) + np.array([6.0, 0.0, -6.0, 0.0])  # many turns
+        result = solve_ik(robot, goal, q0=q0)
+        assert result.success
+        np.testing.assert_allclose(robot.frame_position(result.q), goal, atol=1e-9)
+        assert -math.pi <= result.q[0] < math.pi and -math.pi <= result.q[2] < math.pi
+
+
+def test_mimic_followers_move_with_their_leader():
+    robot = cached_robot(MIMIC)
+    rng = np.random.default_rng(4)
+    for _ in range(3):
+        q = robot.random_configuration(rng)
+        target = robot.transform_frame_to_world(q)
+        result = solve_ik(robot, target, axes="x,y,z", q0=robot.random_configuration(rng))
+        assert result.success
+        assert len(result.q) == robot.dof == 3  # the follower is not a variable
+        T = robot.transform_frame_to_world(result.q)  # applies j3 = 0.5 j1 + 0.1
+        np.testing.assert_allclose(T.translation, target.translation, atol=1e-9)
+
+
+# -- exercise 6.1: postures of the torus robots ------------------------------------------------
+
+
+def torus_postures(point, l1, l2=1.5, l3=1.0):
+    """Closed-form IK of exercise 6.1's robot (robots/README.md):
+    P = (rho c1, rho s1, -(l2 s2 + l3 s23)), rho = l1 + l2 c2 + l3 c23, with rho = +-r."""
+    x, y, z = point
+    r = math.hypot(x, y)
+    out = []
+    for sign in (1.0, -1.0):
+        rho = sign * r
+        t1 = math.atan2(sign * y, sign * x)
+        a, b = rho - l1, -z
+        c3 = (a * a + b * b - l2 * l2 - l3 * l3) / (2 * l2 * l3)
+        if abs(c3) > 1:
+            continue
+        for s in (1.0, -1.0):
+            t3 = s * math.acos(c3)
+            t2 = math.atan2(b, a) - math.atan2(l3 * math.sin(t3), l2 + l3 * math.cos(t3))
+            out.append(wrap([t1, t2, t3]))
+    return out
+
+
+def torus_fk(t, l1, l2=1.5, l3=1.0):
+    rho = l1 + l2 * math.cos(t[1]) + l3 * math.cos(t[1] + t[2])
+    return np.array(
+        [rho * math.cos(t[0]), rho * math.sin(t[0]), -(l2 * math.sin(t[1]) + l3 * math.sin(t[1] + t[2]))]
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("name", "l1", "point", "count"),
+    [("torus_3r", 3.0, (2.5, 1.2, 0.8), 2), ("torus_3r_short", 1.0, (0.6, 0.5, 0.5), 4)],
+)
+def test_torus_posture_count(name, l1, point, count):
+    exact = torus_postures(point, l1)
+    assert len(exact) == count
+    robot = cached_robot(name)
+    result = solve_ik(robot, list(point), all_solutions=True, restarts=60, seed=1)
+    assert result.success and len(result.solutions) == count
+    for s in result.solutions:
+        np.testing.assert_allclose(torus_fk(s, l1), point, atol=1e-9)
+        assert any(np.abs(wrap(s - e)).max() < 1e-6 for e in exact)
+    for e in exact:
+        assert any(np.abs(wrap(s - e)).max() < 1e-6 for s in result.solutions)
+
+
+def test_all_solutions_of_the_book_example_are_both_elbows():
+    robot = cached_robot("planar_3r")
+    target = target_pose([GOAL[0], GOAL[1], 0.0], rpy=[0.0, 0.0, GOAL[2]])
+    result = solve_ik(robot, target, axes="x,y,rz", all_solutions=True, restarts=20)
+    assert len(result.solutions) == 2
+    for e in closed_form_planar(*GOAL):
+        assert any(np.abs(wrap(s - e)).max() < 1e-8 for s in result.solutions)
+
+
+def test_to_dict_matches_the_cli_json_schema():
+    d = book_example().to_dict()
+    assert set(d) == {
+        "success",
+        "status",
+        "q",
+        "iterations",
+        "restarts",
+        "position_error",
+        "orientation_error",
+        "trace",
+        "solutions",
+    }
+    assert set(d["trace"][0]) == {"iteration", "q", "residual", "step"}
+    assert d["trace"][-1]["step"] is None
+    assert d["success"] is True and isinstance(d["q"], list)
+
+
+# -- many targets at once ----------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda", "puma560", "planar_3r", CONTINUOUS, MIMIC])
+def test_vectorised_chain_kinematics_equals_pinocchio(name):
+    from robojac.ik import _ChainKinematics, _static
+
+    robot = cached_robot(name)
+    kin = _ChainKinematics.build(_static(robot, None))
+    assert kin is not None
+    Q = robot.random_configurations(20, 9)
+    p, R, J = kin(Q)
+    for k, q in enumerate(Q):
+        T = robot.transform_frame_to_world(q)
+        np.testing.assert_allclose(p[k], T.translation, atol=1e-12)
+        np.testing.assert_allclose(R[k], T.rotation, atol=1e-12)
+        np.testing.assert_allclose(J[k], robojac.jacobian(robot, q), atol=1e-12)
+
+
+def test_batched_rotation_helpers_equal_pinocchio():
+    from robojac.ik import _jlinv_apply, _log3_batch
+
+    rng = np.random.default_rng(0)
+    vecs = list(rng.normal(size=(50, 3)))
+    vecs += [np.array([0, 0, math.pi - 1e-7]), np.array([1e-9, 0, 0]), np.zeros(3)]
+    vecs += [np.array([1.0, 1.0, 0.0]) / math.sqrt(2) * (math.pi - 1e-5)]
+    Rs = np.array([pin.exp3(v) for v in vecs])
+    logs = _log3_batch(Rs)
+    np.testing.assert_allclose(logs, [pin.log3(R) for R in Rs], atol=1e-10)
+    W = rng.normal(size=(len(Rs), 3, 4))
+    expected = [pin.Jlog3(R) @ R.T @ w for R, w in zip(Rs, W)]
+    np.testing.assert_allclose(_jlinv_apply(logs, W), expected, atol=1e-8)
+
+
+@pytest.mark.parametrize("kinematics", ["numpy", "pinocchio"])
+def test_batch_solves_many_targets(kinematics):
+    robot = cached_robot("ur5")
+    rng = np.random.default_rng(21)
+    n = 40
+    Q = robot.random_configurations(n, rng)
+    poses = [robot.transform_frame_to_world(q) for q in Q]
+    result = solve_ik_batch(
+        robot, poses, q0=robot.random_configurations(n, rng), kinematics=kinematics
+    )
+    assert len(result) == n and result.kinematics == kinematics
+    assert result.success.all() and result.success_rate == 1.0
+    for k in range(n):
+        T = robot.transform_frame_to_world(result.q[k])
+        assert np.linalg.norm(T.translation - poses[k].translation) <= 1e-6
+        assert np.linalg.norm(pin.log3(T.rotation @ poses[k].rotation.T)) <= 1e-6
+    one = result[3]
+    assert isinstance(one, IKResult) and one.success and one.status == "converged"
+    d = result.to_dict()
+    assert d["count"] == n and len(d["results"]) == n
+
+
+def test_batch_flags_the_unreachable_targets_only():
+    robot = cached_robot("planar_3r")
+    positions = np.array([[2.0, 1.0, 0.0], [5.0, 0.0, 0.0], [0.5, -2.5, 0.0], [1.0, 1.0, 0.3]])
+    result = solve_ik_batch(robot, positions, restarts=3)
+    assert result.axes == ("x", "y", "z")
+    assert result.success.tolist() == [True, False, True, False]
+    assert result.position_error[1] == pytest.approx(1.0, abs=1e-6)
+    assert result.position_error[3] == pytest.approx(0.3, abs=1e-6)  # z is out of the plane
+    assert result.status[1] in ("unreachable", "max_iterations")
+    assert np.all(result.q >= robot.lower) and np.all(result.q <= robot.upper)
+
+
+def test_batch_respects_limits_and_mimic_joints():
+    robot = cached_robot(MIMIC)
+    Q = robot.random_configurations(15, 8)
+    goals = np.array([robot.frame_position(q) for q in Q])
+    result = solve_ik_batch(robot, goals, q0=robot.random_configurations(15, 9))
+    assert result.success.all()
+    assert np.all(result.q >= robot.lower) and np.all(result.q <= robot.upper)
+    for k in range(len(Q)):
+        np.testing.assert_allclose(robot.frame_position(result.q[k]), goals[k], atol=1e-9)
+
+
+def test_batch_rejects_newton_and_bad_targets():
+    robot = cached_robot("planar_3r")
+    with pytest.raises(InvalidArgument, match="newton"):
+        solve_ik_batch(robot, [[1.0, 1.0, 0.0]], method="newton")
+    with pytest.raises(InvalidArgument):
+        solve_ik_batch(robot, np.zeros((2, 5)))
+    with pytest.raises(InvalidArgument):
+        solve_ik_batch(robot, [])
