@@ -9,6 +9,7 @@ forward-kinematics evaluation independent of the solver (the chapter's formulas 
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -163,7 +164,7 @@ def test_book_example_converges_to_the_exact_closed_form():
 def test_newton_converges_quadratically():
     norms = [np.linalg.norm(row.residual) for row in book_example().trace]
     assert norms[-1] <= 1e-10
-    near = [(a, b) for a, b in zip(norms, norms[1:]) if a < 0.1 and b > 0]
+    near = [(a, b) for a, b in itertools.pairwise(norms) if a < 0.1 and b > 0]
     assert len(near) >= 2
     for a, b in near:
         assert b <= 2.0 * a * a, (a, b)
@@ -218,8 +219,8 @@ def test_target_pose_conventions():
     np.testing.assert_allclose(T.translation, [1, 2, 3])
     a = 0.7
     Q = target_pose([0, 0, 0], quaternion=[2 * math.cos(a / 2), 0, 0, 2 * math.sin(a / 2)])
-    np.testing.assert_allclose(Q.rotation[:2, :2], [[math.cos(a), -math.sin(a)],
-                                                    [math.sin(a), math.cos(a)]], atol=1e-15)  # fmt: skip
+    Rz_a = [[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]]
+    np.testing.assert_allclose(Q.rotation[:2, :2], Rz_a, atol=1e-15)
     with pytest.raises(InvalidArgument):
         target_pose([0, 0, 0], rpy=[0, 0, 0], quaternion=[1, 0, 0, 0])
     with pytest.raises(InvalidArgument):
@@ -279,7 +280,7 @@ def test_lm_error_falls_monotonically_within_a_start():
     result = solve_ik(robot, target, q0=q0, trace=True, restarts=0)
     assert result.success and result.restarts == 0
     norms = [np.linalg.norm(r.residual) for r in result.trace]
-    assert all(b <= a for a, b in zip(norms, norms[1:]))
+    assert all(b <= a for a, b in itertools.pairwise(norms))
     assert norms[-1] <= 1e-10 < norms[0]
 
 
@@ -437,9 +438,8 @@ def torus_postures(point, l1, l2=1.5, l3=1.0):
 
 def torus_fk(t, l1, l2=1.5, l3=1.0):
     rho = l1 + l2 * math.cos(t[1]) + l3 * math.cos(t[1] + t[2])
-    return np.array(
-        [rho * math.cos(t[0]), rho * math.sin(t[0]), -(l2 * math.sin(t[1]) + l3 * math.sin(t[1] + t[2]))]
-    )  # fmt: skip
+    z = -(l2 * math.sin(t[1]) + l3 * math.sin(t[1] + t[2]))
+    return np.array([rho * math.cos(t[0]), rho * math.sin(t[0]), z])
 
 
 @pytest.mark.parametrize(
