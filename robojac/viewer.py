@@ -33,7 +33,7 @@ Overlays (each redrawn by :meth:`Viewer.display` for the new configuration):
 * :meth:`Viewer.show_ellipsoid` — the translational (velocity) manipulability ellipsoid at the
   tool, axes ``U`` and semi-axes ``sigma`` of the SVD of the linear rows of the Jacobian;
 * :meth:`Viewer.show_lost_directions` — at a singular configuration, the twist directions the
-  tool has lost (linear part red, angular part purple);
+  tool has lost (linear part pink, angular part purple);
 * :meth:`Viewer.animate` — a sequence of configurations (an IK trace) played as an animation,
   with the tool's path drawn.
 
@@ -105,7 +105,7 @@ _COLORS = {
     "screw": 0xE6A100,
     "screw_point": 0x6B4A00,
     "ellipsoid": 0x2A9D8F,
-    "lost_linear": 0xD62828,
+    "lost_linear": 0xE8178A,
     "lost_angular": 0x7B2CBF,
     "trace": 0x0077B6,
     "x": 0xE63946,
@@ -1123,7 +1123,7 @@ class Viewer:
 
     def show_lost_directions(self, tol: float = 1e-6) -> LostDirections:
         """Draw, at the tool, the directions lost at the shown (singular) configuration: the
-        linear part of each lost twist as a red arrow, the angular part (an axis of rotation)
+        linear part of each lost twist as a pink arrow, the angular part (an axis of rotation)
         as a purple one. Draws nothing away from singularities."""
         lost = self.lost_directions(tol=tol)
         origin = self.robot.transform_frame_to_world(self._q, self.frame).translation.copy()

@@ -1,0 +1,86 @@
+#!/usr/bin/env python3
+"""Make the README's viewer screenshots (docs/screenshots/*.png) from the real viewer.
+
+Each scene is served by ``robojac.Viewer`` on a free port of 127.0.0.1, opened in headless
+Chromium (the browser tests' set-up, see tests/test_browser.py) and captured once the page has
+received the scene and stopped changing.
+
+Usage: .venv/bin/python scripts/make_screenshots.py [--out docs/screenshots]
+Needs Debian's chromium and chromium-driver (scripts/test installs them).
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import math
+import sys
+import tempfile
+from pathlib import Path
+
+from PIL import Image
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "tests"))
+
+from test_browser import (  # noqa: E402
+    CHROMEDRIVER,
+    CHROMIUM,
+    settled_screenshot,
+    start_chromium,
+)
+
+import robojac  # noqa: E402
+from robojac._io import atomic_write_bytes  # noqa: E402
+
+# name -> (robot, q, overlays, caption)
+SCENES = {
+    "ur5_screws": (
+        "ur5",
+        [0.4, -1.2, 1.3, -0.6, 1.2, 0.0],
+        ("screws", "frames"),
+        "UR5 (example-robot-data meshes): joint screw axes and the tool frame",
+    ),
+    "puma560_ellipsoid": (
+        "puma560",
+        [0.4, -0.6, 0.9, 0.0, 0.7, 0.0],
+        ("ellipsoid", "screws"),
+        "Puma 560: translational manipulability ellipsoid at the tool, screw axes",
+    ),
+    "planar_3r_lost": (
+        "planar_3r",
+        [0.5, 0.0, math.pi / 3],
+        ("lost", "ellipsoid"),
+        "planar 3R at a singularity (q2 = 0): the lost direction and the flat velocity ellipsoid",
+    ),
+}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=ROOT / "docs" / "screenshots")
+    args = parser.parse_args(argv)
+    if not CHROMIUM or not CHROMEDRIVER:
+        print("make_screenshots: chromium and chromedriver are needed", file=sys.stderr)
+        return 1
+    args.out.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as profile:
+        driver = start_chromium(Path(profile))
+        try:
+            for name, (source, q, overlays, caption) in SCENES.items():
+                with robojac.Viewer(robojac.load(source), port=0, q=q) as viewer:
+                    viewer.show(overlays)
+                    driver.get(viewer.url)
+                    pixels = settled_screenshot(driver, viewer._visual_model.ngeoms)
+                target = args.out / f"{name}.png"
+                png = io.BytesIO()
+                Image.fromarray(pixels).save(png, format="PNG", optimize=True)
+                atomic_write_bytes(target, png.getvalue())
+                print(f"wrote {target.relative_to(ROOT)}: {caption}")
+        finally:
+            driver.quit()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
