@@ -348,7 +348,7 @@ class _Static:
                 )
         if robot.dof == 0:
             raise InvalidArgument(f"robot {robot.name!r} has no degree of freedom to solve for")
-        self.robot = robot
+        self._robot_ref = weakref.ref(robot)  # the cache must not keep robots alive
         self.fid = fid
         self.frame = robot.model.frames[fid].name
         self.dof = robot.dof
@@ -396,6 +396,13 @@ class _Static:
                 iq, col, mul, off = (np.array(v) for v in zip(*rows))
                 setattr(self, name, (iq.astype(int), col.astype(int), mul, off))
 
+    @property
+    def robot(self) -> Robot:
+        robot = self._robot_ref()
+        if robot is None:  # pragma: no cover - callers hold the robot
+            raise RuntimeError("the robot of this IK cache entry is gone")
+        return robot
+
 
 _STATIC_CACHE: dict[tuple[int, int], tuple[weakref.ref, _Static]] = {}
 
@@ -407,7 +414,8 @@ def _static(robot: Robot, frame: str | None) -> _Static:
     if hit is not None and hit[0]() is robot:
         return hit[1]
     st = _Static(robot, fid)
-    _STATIC_CACHE[key] = (weakref.ref(robot, lambda _, k=key: _STATIC_CACHE.pop(k, None)), st)
+    _STATIC_CACHE[key] = (weakref.ref(robot), st)
+    weakref.finalize(robot, _STATIC_CACHE.pop, key, None).atexit = False
     return st
 
 
@@ -432,6 +440,7 @@ class _Problem:
 
     def _setup(self, st: _Static, axes: tuple[str, ...], target: pin.SE3) -> None:
         self.__dict__.update(st.__dict__)  # shared, read-only arrays
+        self.robot = st.robot
         self.axes = axes
         self.rows = np.array([AXES.index(a) for a in axes], dtype=int)
         self.pos_rows = [i for i in self.rows if i < 3]

@@ -1,0 +1,145 @@
+"""`robojac ik` as a user sees it: the chapter's worked example with its trace table, the JSON
+schema, exit codes, posture counts, and errors."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+from conftest import ROOT
+
+from robojac.cli import main
+
+BOOK = [
+    "ik",
+    "planar_3r",
+    "--position",
+    "0.5,3.0,0",
+    "--rpy",
+    "0,0,2*pi/3",
+    "--axes",
+    "x,y,rz",
+    "--method",
+    "newton",
+    "--q0",
+    "pi/3,pi/6,pi/6",
+]
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def closed_form_elbow_up():
+    """The book example's exact answer: remove l3 = 1, then the 2R law of cosines."""
+    phi = 2 * math.pi / 3
+    wx, wy = 0.5 - math.cos(phi), 3.0 - math.sin(phi)
+    t2 = math.acos((wx * wx + wy * wy - 4.0 - 1.0) / 4.0)
+    t1 = math.atan2(wy, wx) - math.atan2(math.sin(t2), 2.0 + math.cos(t2))
+    return [t1, t2, phi - t1 - t2]
+
+
+def test_book_example_trace_table(capsys):
+    code, out, _ = run(capsys, *BOOK, "--trace")
+    assert code == 0
+    lines = out.splitlines()
+    header = next(i for i, line in enumerate(lines) if line.startswith("i "))
+    first = lines[header + 2].split()
+    # iteration 0 of section 6.3: theta(0), f(theta(0)), h(0), as printed in the book
+    theta0, f0, h0 = first[1:4], first[4:7], first[7:10]
+    assert first[0] == "0"
+    assert theta0 == ["1.0472", "0.5236", "0.5236"]
+    assert f0 == ["0.0000", "0.5981", "0.0000"]
+    assert h0 == ["0.5981", "-1.6340", "1.0359"]
+    second = lines[header + 3].split()
+    assert second[:7] == ["1", "0.4491", "2.1576", "-0.5123", "-0.0587", "-0.7559", "0.0000"]
+    assert "theta(i+1) = theta(i) - h(i)" in out
+    assert "solved: status converged" in out
+
+
+def test_book_example_json(capsys):
+    code, out, _ = run(capsys, *BOOK, "--trace", "--json")
+    data = json.loads(out)
+    assert code == 0
+    assert set(data) == {
+        "success",
+        "status",
+        "q",
+        "iterations",
+        "restarts",
+        "position_error",
+        "orientation_error",
+        "trace",
+        "solutions",
+    }
+    assert data["success"] is True and data["status"] == "converged" and data["restarts"] == 0
+    np.testing.assert_allclose(data["q"], closed_form_elbow_up(), atol=1e-10)
+    first = data["trace"][0]
+    assert set(first) == {"iteration", "q", "residual", "step"}
+    np.testing.assert_allclose(first["residual"], [0.0, 0.5981, 0.0], atol=5e-5)
+    np.testing.assert_allclose(first["step"], [0.5981, -1.6340, 1.0359], atol=5e-5)
+    assert data["trace"][-1]["step"] is None
+    assert data["iterations"] == len(data["trace"]) - 1
+    assert data["position_error"] <= 1e-10 and data["orientation_error"] <= 1e-10
+
+
+def test_no_solution_exits_1_with_the_best_effort(capsys):
+    code, out, err = run(capsys, "ik", "planar_3r", "--position", "5,0,0", "--axes", "x,y")
+    assert code == 1
+    assert "no solution found" in err and "NOT solved" in out
+    code, out, _ = run(capsys, "ik", "planar_3r", "--position", "5,0,0", "--axes", "x,y", "--json")
+    data = json.loads(out)
+    assert code == 1 and data["success"] is False
+    assert abs(data["position_error"] - 1.0) < 1e-6  # the arm stretched towards (5, 0)
+
+
+def test_lm_on_ur5_with_a_quaternion(capsys):
+    # a pose of the UR5 tool: rotation pi about x, i.e. the quaternion (0, 1, 0, 0)
+    code, out, _ = run(
+        capsys, "ik", "ur5", "--position", "0.4,0.2,0.3", "--quat", "0,1,0,0", "--json"
+    )
+    data = json.loads(out)
+    assert code == 0 and data["success"] and data["trace"] == [] and data["solutions"] == []
+    import robojac
+
+    robot = robojac.load("ur5")
+    T = robot.transform_frame_to_world(data["q"])  # independent forward kinematics
+    np.testing.assert_allclose(T.translation, [0.4, 0.2, 0.3], atol=1e-9)
+    np.testing.assert_allclose(T.rotation, np.diag([1.0, -1.0, -1.0]), atol=1e-9)
+
+
+def test_all_solutions_counts_the_four_postures_of_the_short_torus(capsys):
+    argv = ["ik", "torus_3r_short", "--position", "0.6,0.5,0.5", "--all-solutions"]
+    code, out, _ = run(capsys, *argv, "--json")
+    data = json.loads(out)
+    assert code == 0 and len(data["solutions"]) == 4
+    code, out, _ = run(capsys, *argv)
+    assert code == 0 and "4 distinct solutions" in out
+
+
+def test_usage_errors_exit_1_with_one_line(capsys):
+    code, _, err = run(capsys, "ik", "ur5", "--position", "0.4,0.2,0.3", "--method", "newton")
+    assert code == 1 and "square" in err and len(err.strip().splitlines()) == 1
+    code, _, err = run(capsys, "ik", "ur5", "--position", "0.4,0.2", "--json")
+    assert code == 1 and "--position" in err
+    code, _, err = run(capsys, "ik", "planar_3r", "--position", "1,1,0", "--axes", "x,q")
+    assert code == 1 and "unknown axis" in err
+    code, _, err = run(capsys, "ik", "planar_3r", "--position", "1,1,0", "--q0", "1,2")
+    assert code == 1 and "3 degrees of freedom" in err
+
+
+def test_module_entry_point_exit_code():
+    proc = subprocess.run(
+        [sys.executable, "-m", "robojac", *BOOK],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "0.6989" in proc.stdout and "1.4319" in proc.stdout and "-0.0364" in proc.stdout
