@@ -965,6 +965,15 @@ class Viewer:
         self._set_object(path, mg.Sphere(radius), self._material(color))
         self._set_transform(path, _translation(centre))
 
+    def _jacobian(self, theta: np.ndarray, reference: str = "local_world_aligned") -> np.ndarray:
+        """(6, dof) Jacobian of the viewer's frame; a robot without joints has (6, 0) (asking
+        Pinocchio for it crashes the process)."""
+        from robojac.jacobian import jacobian
+
+        if self.robot.nv == 0:
+            return np.zeros((6, 0))
+        return jacobian(self.robot, theta, self.frame, reference=reference)
+
     def screw_axes(self, q: JointPositions | None = None) -> list[ScrewAxis]:
         """The joint screw axes at ``q`` (default: shown), from the screw Jacobian's columns.
 
@@ -973,10 +982,8 @@ class Viewer:
         the axis closest to the world origin); for a prismatic joint ``v = s / |s|``. Joints
         with several degrees of freedom (free-flyer, planar) are skipped.
         """
-        from robojac.jacobian import jacobian
-
         theta = self._q if q is None else self.robot.as_array(q)
-        J = jacobian(self.robot, theta, self.frame, reference="screw")  # (6, dof)
+        J = self._jacobian(theta, "screw")  # (6, dof)
         out = []
         for joint in self.robot.joints:
             if joint.mimic is not None or joint.nv != 1 or joint.dof_index is None:
@@ -1051,10 +1058,8 @@ class Viewer:
 
     def ellipsoid(self, q: JointPositions | None = None) -> Ellipsoid:
         """The translational manipulability ellipsoid of the viewer's frame at ``q``."""
-        from robojac.jacobian import jacobian
-
         theta = self._q if q is None else self.robot.as_array(q)
-        Jv = jacobian(self.robot, theta, self.frame, reference="local_world_aligned")[:3]
+        Jv = self._jacobian(theta)[:3]
         U, S, _ = np.linalg.svd(Jv, full_matrices=True)  # U (3, 3), S (min(3, dof),)
         radii = np.zeros(3)
         radii[: S.size] = S
@@ -1095,10 +1100,8 @@ class Viewer:
             q: configuration (default: shown).
             tol: singular values below ``tol * sigma_max`` count as zero.
         """
-        from robojac.jacobian import jacobian
-
         theta = self._q if q is None else self.robot.as_array(q)
-        J = jacobian(self.robot, theta, self.frame, reference="local_world_aligned")  # (6, dof)
+        J = self._jacobian(theta)  # (6, dof)
         S = np.linalg.svd(J, compute_uv=False)
         smax = max(float(S.max()) if S.size else 0.0, 1e-12)
         threshold = tol * smax
@@ -1107,9 +1110,9 @@ class Viewer:
         rng = np.random.default_rng(0)
         step = rng.normal(size=theta.size)
         step *= 1e-3 / max(float(np.linalg.norm(step)), 1e-12)
-        Jn = jacobian(self.robot, theta + step, self.frame, reference="local_world_aligned")
+        Jn = self._jacobian(theta + step)
         Un, Sn, _ = np.linalg.svd(Jn)
-        generic = int(np.sum(Sn > tol * max(float(Sn.max()), 1e-12)))
+        generic = int(np.sum(Sn > tol * max(float(Sn.max()) if Sn.size else 0.0, 1e-12)))
         directions = np.zeros((0, 6))
         if generic > rank:
             B = Un[:, :generic]  # (6, r) basis of the generic range

@@ -548,3 +548,20 @@ def test_serve_runs_until_signalled_then_stops_cleanly(sig):
         proc.stderr.close()
     with pytest.raises(urllib.error.URLError):
         http_get(info["url"], timeout=2)
+
+
+def test_a_robot_without_joints_is_shown_with_empty_overlays():
+    # Pinocchio crashes the process when asked for the Jacobian of a model without joints
+    with pytest.warns(UserWarning, match="tip.stl"):
+        v = Viewer(robojac.load(ROOT / "tests" / "data" / "bad" / "missing_mesh.urdf"), port=0)
+    with v:
+        v.show(["screws", "ellipsoid", "frames", "lost"])
+        assert v.screw_axes() == []
+        np.testing.assert_array_equal(v.ellipsoid().radii, 0)
+        assert not v.lost_directions().singular
+
+
+def test_a_urdf_string_is_shown(planar):
+    with Viewer(robojac.load(planar.urdf), port=0, q=[0.1, 0.2, 0.3]) as v:
+        assert v.warnings == []
+        assert len(v._visual_model.geometryObjects) == 8
