@@ -312,17 +312,47 @@ def _build_visual_model(robot: Robot) -> tuple[pin.GeometryModel, list[str]]:
 # The server: meshcat's zmq/websocket bridge on a thread of this process
 
 
+def _listen(host: str, port: int) -> list[socket.socket]:
+    """Listening sockets on every address of ``host`` (like tornado's ``bind_sockets``, which
+    leaves the socket of a failed bind unclosed). Port 0: one free port for all of them."""
+    infos = socket.getaddrinfo(
+        host or None, port, socket.AF_UNSPEC, socket.SOCK_STREAM, 0, socket.AI_PASSIVE
+    )
+    sockets: list[socket.socket] = []
+    seen = set()
+    try:
+        for family, kind, proto, _, address in infos:
+            if (family, address) in seen:
+                continue
+            seen.add((family, address))
+            sock = socket.socket(family, kind, proto)
+            sockets.append(sock)
+            if os.name != "nt":
+                sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            if family == socket.AF_INET6:
+                sock.setsockopt(socket.IPPROTO_IPV6, socket.IPV6_V6ONLY, 1)
+            if port == 0 and len(sockets) > 1:  # the same free port on every address
+                address = (address[0], sockets[0].getsockname()[1], *address[2:])
+            sock.setblocking(False)
+            sock.bind(address)
+            sock.listen(128)
+    except BaseException:
+        for sock in sockets:
+            sock.close()
+        raise
+    return sockets
+
+
 def _bind(host: str, port: int, search: int) -> tuple[list[socket.socket], int]:
     """Listening sockets on ``host:port`` (or the next free port within ``search``)."""
-    from tornado.netutil import bind_sockets
-
     last: OSError | None = None
     for candidate in range(port, port + max(search, 0) + 1) if port else [0]:
         try:
-            sockets = bind_sockets(candidate, address=host)
+            sockets = _listen(host, candidate)
         except OSError as exc:
             if exc.errno not in (errno.EADDRINUSE, errno.EACCES):
-                raise RobojacError(f"cannot serve on {host}:{candidate}: {exc.strerror}") from None
+                reason = exc.strerror or str(exc)
+                raise RobojacError(f"cannot serve on {host}:{candidate}: {reason}") from None
             last = exc
             continue
         return sockets, sockets[0].getsockname()[1]
