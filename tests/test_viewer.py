@@ -565,3 +565,27 @@ def test_a_urdf_string_is_shown(planar):
     with Viewer(robojac.load(planar.urdf), port=0, q=[0.1, 0.2, 0.3]) as v:
         assert v.warnings == []
         assert len(v._visual_model.geometryObjects) == 8
+
+
+def test_animate_plays_an_ik_trace(viewer, planar, tmp_path, capsys):
+    from robojac.ik import solve_ik
+
+    target = planar.transform_frame_to_world([0.3, 0.6, -0.4])
+    result = solve_ik(planar, target, q0=[0.1, 0.1, 0.1], trace=True)
+    played = viewer.animate(result)
+    assert len(played) == len(result.trace) > 2
+    np.testing.assert_allclose(played[-1], result.trace[-1].q)
+    # the command reads what `robojac ik --trace --json` prints
+    assert (
+        main(["ik", "planar_3r", "--position", "2.5,1.5,0", "--axes", "x,y", "--trace", "--json"])
+        == 0
+    )
+    path = tmp_path / "ik.json"
+    path.write_text(capsys.readouterr().out)
+    solved = json.loads(path.read_text())
+    assert (
+        main(["serve", "planar_3r", "--trace", str(path), "--port", "0", "--no-wait", "--json"])
+        == 0
+    )
+    info = json.loads(capsys.readouterr().out)
+    np.testing.assert_allclose(info["q"], solved["trace"][-1]["q"])

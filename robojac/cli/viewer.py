@@ -53,7 +53,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         metavar="FILE",
         help="JSON configurations to animate: a list of joint vectors, or an object whose "
-        "'trace' is a list of them or of {'q': [...]} iterates",
+        "'trace' is a list of them or of {'q': [...]} iterates (`robojac ik --trace --json`)",
     )
     p.add_argument(
         "--export",
