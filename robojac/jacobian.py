@@ -170,6 +170,7 @@ def jacobian_time_variation(
     dq = np.asarray(dq, dtype=float).reshape(-1)
     if dq.size != robot.dof:
         raise InvalidArgument(f"joint velocities: expected {robot.dof} numbers, got {dq.size}")
+    robot.require_motion()
     model = robot.model
     data = model.createData()
     qp = robot.to_pinocchio(q)

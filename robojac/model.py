@@ -449,6 +449,8 @@ class Robot:
         """Run the forward kinematics for ``q`` once (frame placements and, by default, joint
         Jacobians) and return Pinocchio's ``q``. Repeated calls with the same ``q`` are free."""
         qp = self.to_pinocchio(q)
+        if jacobians:
+            self.require_motion()
         if self._q_cached is None or not np.array_equal(qp, self._q_cached):
             if jacobians:
                 pin.computeJointJacobians(self.model, self._data, qp)
@@ -462,6 +464,15 @@ class Robot:
             pin.updateFramePlacements(self.model, self._data)
             self._jacobians_cached = True
         return qp
+
+    def require_motion(self) -> None:
+        """Raise :class:`RobojacError` when the robot has no moving joint: there is nothing to
+        differentiate (and Pinocchio's Jacobian routines crash the process when nv is 0)."""
+        if self.model.nv == 0:
+            raise RobojacError(
+                f"robot {self.name!r} has no moving joints (every joint is fixed): "
+                "there is no Jacobian to compute"
+            )
 
     def invalidate(self) -> None:
         """Forget the cached kinematics (call after writing into ``robot.data`` yourself)."""

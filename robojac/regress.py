@@ -872,7 +872,7 @@ def _record(
     svs = np.zeros((n, k))
     M = robot.velocity_map
     for s, q in enumerate(configurations):
-        robot.update(q)
+        robot.update(q, jacobians=robot.nv > 0)  # a robot without joints has only poses
         for i, fid in enumerate(fids):
             T = robot.data.oMf[fid]
             quat = pin.Quaternion(T.rotation).coeffs()  # (x, y, z, w)
@@ -880,6 +880,8 @@ def _record(
                 quat = -quat
             poses[s, i, :3] = T.translation
             poses[s, i, 3:] = quat
+        if robot.nv == 0:
+            continue
         J = (
             pin.getFrameJacobian(
                 robot.model, robot.data, tool, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED

@@ -271,3 +271,21 @@ def test_stale_data_is_never_read():
     np.testing.assert_allclose(b, [0, 4, 0], atol=1e-12)
     J = robojac.jacobian(robot, [0, math.pi / 2, 0])  # after an FK-only update
     np.testing.assert_allclose(J[:2], [[-2, -2, -1], [2, 0, 0]], atol=1e-12)
+
+
+def test_robot_without_moving_joints_gives_clear_errors(tmp_path):
+    # Pinocchio's Jacobian routines crash the process when nv == 0; robojac must refuse first
+    urdf = """<robot name="statue">
+      <link name="base"/><link name="tip"/>
+      <joint name="weld" type="fixed"><parent link="base"/><child link="tip"/>
+        <origin xyz="0 0 1"/></joint></robot>"""
+    robot = robojac.load(urdf)
+    assert robot.dof == 0
+    np.testing.assert_allclose(robot.frame_position([], "tip"), [0, 0, 1])
+    for analysis in (robojac.jacobian, robojac.singularity):
+        with pytest.raises(RobojacError, match="no moving joints"):
+            analysis(robot, [])
+    with pytest.raises(RobojacError, match="no degree of freedom"):
+        robojac.sweep(robot, samples=3)
+    snap = robojac.snapshot(robot, samples=1)  # poses only
+    assert snap is not None
