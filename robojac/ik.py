@@ -74,7 +74,7 @@ _ITERATIONS_PER_START = 50  # lm/dls: default budget, per start allowed
 _ATTEMPT_CAP = 200  # lm/dls: a start still converging (slowly, near a singular root) may run on
 _NEWTON_ITERATIONS = 100
 _SINGULAR_COND = 1e12  # newton: cond(J) above this is singular
-_PLATEAU_WINDOW = 8  # a start whose |f|^2 does not halve in this many iterations has stalled
+_PLATEAU_WINDOW = 5  # a start whose |f|^2 does not halve in this many iterations has stalled
 _PLATEAU_FACTOR = 0.5
 _LAM0 = 1e-2  # initial lm damping, relative to max diag(J J^T)
 _LAMBDA_MAX = 1e10  # lm: damping (relative to the initial scale) that means "stalled"
@@ -336,6 +336,19 @@ def _as_target(target: Any) -> tuple[pin.SE3, bool]:
 # The problem: kinematics in a private pin.Data, the residual and its Jacobian
 
 
+class _LazyRng:
+    """A seeded ``numpy.random.Generator`` made on first use (most solves never restart)."""
+
+    def __init__(self, seed: int | None):
+        self.seed = seed
+        self._rng: np.random.Generator | None = None
+
+    def get(self) -> np.random.Generator:
+        if self._rng is None:
+            self._rng = np.random.default_rng(self.seed)
+        return self._rng
+
+
 class _Static:
     """What IK needs of a robot and a frame, built once per (robot, frame) and cached."""
 
@@ -361,6 +374,9 @@ class _Static:
             if j.dof_index is not None:
                 self.continuous[j.dof_index] = j.type == "continuous"
                 self.angular[j.dof_index] = j.type in ("revolute", "continuous")
+        self.revolute = self.angular & ~self.continuous
+        self.has_revolute = bool(self.revolute.any())
+        self.has_continuous = bool(self.continuous.any())
         # revolute joints whose range spans a full turn wrap round instead of stopping
         self.wraps = self.angular & self.bounded & (self.upper - self.lower >= 2 * math.pi - 1e-9)
         self.clipped = self.bounded & ~self.wraps
@@ -445,6 +461,8 @@ class _Problem:
         self.rows = np.array([AXES.index(a) for a in axes], dtype=int)
         self.pos_rows = [i for i in self.rows if i < 3]
         self.rot_rows = [i for i in self.rows if i >= 3]
+        self.pos_index = np.array(self.pos_rows, dtype=int)
+        self.rot_index = np.array(self.rot_rows, dtype=int) - 3
         self.m = len(axes)
         self.full = axes == AXES
         self.pos_only = not self.rot_rows
@@ -498,19 +516,20 @@ class _Problem:
         """Same pose, tidier numbers: continuous joints wrapped to [-pi, pi), revolute joints
         outside their limits shifted by a multiple of 2 pi into them when one fits."""
         q = np.array(theta, dtype=float)
-        if self.continuous.any():
+        if self.has_continuous:
             c = self.continuous
             q[c] = (q[c] + math.pi) % (2 * math.pi) - math.pi
-        out = self.angular & ~self.continuous & ((q < self.lower) | (q > self.upper))
-        for i in np.flatnonzero(out):
-            k = math.ceil((self.lower[i] - q[i]) / (2 * math.pi))
-            shifted = q[i] + 2 * math.pi * k
-            if shifted <= self.upper[i]:
-                q[i] = shifted
+        if self.has_revolute and not ((q >= self.lower).all() and (q <= self.upper).all()):
+            out = self.revolute & ((q < self.lower) | (q > self.upper))
+            for i in np.flatnonzero(out):
+                k = math.ceil((self.lower[i] - q[i]) / (2 * math.pi))
+                shifted = q[i] + 2 * math.pi * k
+                if shifted <= self.upper[i]:
+                    q[i] = shifted
         return q
 
-    def random_starts(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        return self.robot.random_configurations(n, rng)
+    def random_starts(self, rng: _LazyRng, n: int) -> np.ndarray:
+        return self.robot.random_configurations(n, rng.get())
 
     def verify(
         self, q: np.ndarray, position_tolerance: float, orientation_tolerance: float
@@ -526,12 +545,16 @@ class _Problem:
         T = robot.transform_frame_to_world(q, self.frame)
         pe = oe = None
         if self.has_pos:
-            dp = (T.translation - self.p_target)[self.pos_rows]
+            dp = T.translation - self.p_target
+            if len(self.pos_rows) < 3:
+                dp = dp[self.pos_index]
             pe = math.sqrt(dp.dot(dp))
         if self.has_rot:
-            dr = pin.log3(T.rotation @ self.R_target_T)[[i - 3 for i in self.rot_rows]]
+            dr = pin.log3(T.rotation @ self.R_target_T)
+            if len(self.rot_rows) < 3:
+                dr = dr[self.rot_index]
             oe = math.sqrt(dr.dot(dr))
-        inside = bool(np.all(q >= self.lower) and np.all(q <= self.upper))
+        inside = bool((q >= self.lower).all() and (q <= self.upper).all())
         ok = (
             inside
             and (pe is None or pe <= position_tolerance)
@@ -811,7 +834,7 @@ def solve_ik(
     _check_budgets(tol, max_iterations, max_time, restarts, position_tolerance)
     start = robot.as_array(robot.neutral() if q0 is None else q0)
     deadline = None if max_time is None else time.perf_counter() + max_time
-    rng = np.random.default_rng(seed)
+    rng = _LazyRng(seed)
     accept = min(position_tolerance, orientation_tolerance) * 1e-2
     rows: list[TraceStep] | None = [] if trace else None
     if all_solutions:
@@ -850,7 +873,7 @@ def _with_restarts(
     restarts: int,
     deadline: float | None,
     accept: float,
-    rng: np.random.Generator,
+    rng: _LazyRng,
     trace: list[TraceStep] | None,
     iterations: int = 0,
     n_restarts: int = 0,
@@ -969,7 +992,7 @@ def _all_solutions(
     max_iterations: int | None,
     deadline: float | None,
     restarts: int,
-    rng: np.random.Generator,
+    rng: _LazyRng,
     rows: list[TraceStep] | None,
     accept: float,
     position_tolerance: float,
@@ -1389,7 +1412,7 @@ def solve_ik_batch(
     budget = _ITERATIONS_PER_START * (restarts + 1) if max_iterations is None else max_iterations
     deadline = None if max_time is None else time.perf_counter() + max_time
     accept = min(position_tolerance, orientation_tolerance) * 1e-2
-    rng = np.random.default_rng(seed)
+    rng = _LazyRng(seed)
     theta, iterations, n_restarts, reasons = _batch_descend(
         st, task, np.minimum(np.maximum(theta, st.clip_lower), st.clip_upper),
         method=method, tol=tol, budget=budget, restarts=restarts, deadline=deadline,
@@ -1412,22 +1435,29 @@ def _batch_descend(
     restarts: int,
     deadline: float | None,
     accept: float,
-    rng: np.random.Generator,
+    rng: _LazyRng,
     handoff: int = 16,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """lm / dls for all targets; -> (theta (N, dof), iterations (N,), restarts (N,), reason
-    codes (N,) indexing :data:`_BATCH_REASONS`)."""
-    N = len(theta)
+    codes (N,) indexing :data:`_BATCH_REASONS`).
+
+    One kinematics call per iteration evaluates the trial points of the targets that step and
+    the fresh starts of the targets that restarted. When at most ``handoff`` targets remain,
+    they finish one by one with :func:`_with_restarts` (a nearly empty batch costs more than
+    single solves).
+    """
+    N, dof = theta.shape
     lm = method == "lm"
     lower, upper = st.lower, st.upper
     clip_lo, clip_hi = st.clip_lower, st.clip_upper
     two_pi = 2 * math.pi
-    everyone = np.arange(N)
-    f, J = task(everyone, theta)
-    m = f.shape[1]
+    m = len(task.rows)
     eye = np.eye(m)
-    E = np.einsum("ni,ni->n", f, f)
-    lam = np.full(N, -1.0)
+    tol2, accept2 = tol * tol, accept * accept
+    f = np.zeros((N, m))
+    J = np.zeros((N, m, dof))
+    E = np.full(N, np.inf)
+    lam = np.ones(N)
     scale = np.ones(N)
     nu = np.full(N, 2.0)
     rejected = np.zeros(N, dtype=int)
@@ -1436,50 +1466,65 @@ def _batch_descend(
     its = np.zeros(N, dtype=int)
     n_restarts = np.zeros(N, dtype=int)
     history = np.zeros((N, _PLATEAU_WINDOW))
-    best_theta, best_E = theta.copy(), E.copy()
-    attempt_best_theta, attempt_best_E = theta.copy(), E.copy()
+    best_theta, best_E = theta.copy(), np.full(N, np.inf)
+    attempt_best_theta, attempt_best_E = theta.copy(), np.full(N, np.inf)
     reason = np.full(N, -1)  # -1 running; else an index into _BATCH_REASONS
-    tol2 = tol * tol
-    reason[tol2 >= E] = 0
-    fresh = np.ones(N, dtype=bool)
+    pending = np.ones(N, dtype=bool)  # theta is a start not evaluated yet
     while True:
         a = np.flatnonzero(reason < 0)
-        if len(a) <= handoff:
+        if len(a) <= handoff and not pending[a].any():
             break
         if deadline is not None and time.perf_counter() > deadline:
             reason[a] = 3
             break
-        Ja, fa, Ea, th = J[a], f[a], E[a], theta[a]
-        JT = np.transpose(Ja, (0, 2, 1))
-        A = Ja @ JT  # (n, m, m)
-        new_start = fresh[a]
-        if new_start.any():
-            k = a[new_start]
-            scale[k] = np.maximum(np.diagonal(A[new_start], axis1=1, axis2=2).max(1), 1e-12)
-            lam[k] = _LAM0 * scale[k]
-            nu[k] = 2.0
-            fresh[k] = False
-        damping = lam[a] if lm else Ea + 1e-4 * scale[a]
-        A += damping[:, None, None] * eye
-        new = th - (JT @ np.linalg.solve(A, fa[:, :, None]))[:, :, 0]
-        if st.has_clipped:
-            blocked = (new < clip_lo) | (new > clip_hi)
-            frozen = blocked & ((th <= lower) | (th >= upper))
-            rows = np.flatnonzero(frozen.any(1))
-            if len(rows):
-                Jf = Ja[rows] * (~frozen[rows])[:, None, :]
-                JfT = np.transpose(Jf, (0, 2, 1))
-                Af = Jf @ JfT + damping[rows, None, None] * eye
-                new[rows] = th[rows] - (JfT @ np.linalg.solve(Af, fa[rows, :, None]))[:, :, 0]
-            new = np.minimum(np.maximum(new, clip_lo), clip_hi)
-        h = th - new
-        if st.has_wraps:
-            over = st.wraps & ((new < lower) | (new > upper))
-            if over.any():
-                shift = two_pi * np.floor((new - lower) / two_pi)
-                new = np.where(over, new - shift, new)
-        f_new, J_new = task(a, new)
-        E_new = np.einsum("ni,ni->n", f_new, f_new)
+        fresh = pending[a]
+        a_new, a_step = a[fresh], a[~fresh]
+        n_step = len(a_step)
+        if n_step:
+            Ja, fa, Ea, th = J[a_step], f[a_step], E[a_step], theta[a_step]
+            JT = np.transpose(Ja, (0, 2, 1))
+            A = Ja @ JT  # (n, m, m)
+            damping = lam[a_step] if lm else Ea + 1e-4 * scale[a_step]
+            A += damping[:, None, None] * eye
+            new = th - (JT @ np.linalg.solve(A, fa[:, :, None]))[:, :, 0]
+            if st.has_clipped:
+                blocked = (new < clip_lo) | (new > clip_hi)
+                frozen = blocked & ((th <= lower) | (th >= upper))
+                rows = np.flatnonzero(frozen.any(1))
+                if len(rows):  # freeze joints pushed through a limit, re-solve for the others
+                    Jf = Ja[rows] * (~frozen[rows])[:, None, :]
+                    JfT = np.transpose(Jf, (0, 2, 1))
+                    Af = Jf @ JfT + damping[rows, None, None] * eye
+                    new[rows] = th[rows] - (JfT @ np.linalg.solve(Af, fa[rows, :, None]))[:, :, 0]
+                new = np.minimum(np.maximum(new, clip_lo), clip_hi)
+            h = th - new
+            if st.has_wraps:
+                over = st.wraps & ((new < lower) | (new > upper))
+                if over.any():
+                    new = np.where(over, new - two_pi * np.floor((new - lower) / two_pi), new)
+            points = np.concatenate([new, theta[a_new]]) if len(a_new) else new
+        else:
+            points = theta[a_new]
+        f_all, J_all = task(np.concatenate([a_step, a_new]), points)
+        E_all = np.einsum("ni,ni->n", f_all, f_all)
+
+        if len(a_new):  # fresh starts: take the evaluation as the first iterate
+            f[a_new], J[a_new], E[a_new] = f_all[n_step:], J_all[n_step:], E_all[n_step:]
+            diag = np.einsum("nii->n", J_all[n_step:] @ np.transpose(J_all[n_step:], (0, 2, 1)))
+            scale[a_new] = np.maximum(diag / m, 1e-12)
+            lam[a_new] = _LAM0 * scale[a_new]
+            nu[a_new] = 2.0
+            attempt_its[a_new] = rejected[a_new] = since_best[a_new] = 0
+            history[a_new] = 0.0
+            attempt_best_E[a_new] = E[a_new]
+            attempt_best_theta[a_new] = theta[a_new]
+            pending[a_new] = False
+            reason[a_new[E[a_new] <= tol2]] = 0
+        if not n_step:
+            continue
+
+        f_new, J_new, E_new = f_all[:n_step], J_all[:n_step], E_all[:n_step]
+        a = a_step
         its[a] += 1
         attempt_its[a] += 1
         if lm:
@@ -1488,76 +1533,63 @@ def _batch_descend(
             acc = (E_new < Ea) & (predicted > 0)
             with np.errstate(divide="ignore", invalid="ignore"):
                 rho = np.where(acc, (Ea - E_new) / predicted, 0.0)
-            factor = np.where(acc, np.maximum(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3), nu[a])
-            lam[a] *= factor
+            lam[a] *= np.where(acc, np.maximum(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3), nu[a])
             nu[a] = np.where(acc, 2.0, nu[a] * 2.0)
             rejected[a] = np.where(acc, 0, rejected[a] + 1)
         else:
             acc = np.isfinite(E_new)
-        floor = acc & (E_new <= accept * accept) & (E_new > 0.25 * Ea)
+        # below the acceptance floor and no longer quadratic: done
+        floor = acc & (E_new <= accept2) & (E_new > 0.25 * Ea)
         ka = a[acc]
         theta[ka], f[ka], J[ka], E[ka] = new[acc], f_new[acc], J_new[acc], E_new[acc]
-        reason[a[floor]] = 0  # below the acceptance floor and no longer quadratic
+        Ea = E[a]
+        done = floor | (Ea <= tol2)
         # plateau: |f|^2 did not halve over the last window of iterations
         slot = attempt_its[a] % _PLATEAU_WINDOW
-        old = history[a, slot]
-        history[a, slot] = E[a]
-        stalled = (attempt_its[a] > _PLATEAU_WINDOW) & (E[a] > _PLATEAU_FACTOR * old)
+        stalled = (attempt_its[a] > _PLATEAU_WINDOW) & (Ea > _PLATEAU_FACTOR * history[a, slot])
+        history[a, slot] = Ea
         if lm:
             stalled |= (lam[a] > _LAMBDA_MAX * scale[a]) | (rejected[a] >= 6)
         else:
-            better = E[a] < attempt_best_E[a] * (1 - 1e-9)
+            better = Ea < attempt_best_E[a] * (1 - 1e-9)
             kb = a[better]
             attempt_best_E[kb], attempt_best_theta[kb] = E[kb], theta[kb]
             since_best[a] = np.where(better, 0, since_best[a] + 1)
             stalled |= since_best[a] >= 10
         stalled |= attempt_its[a] >= _ATTEMPT_CAP
-        done = (E[a] <= tol2) | (reason[a] == 0)
-        reason[a[done]] = 0
         out_of_budget = ~done & (its[a] >= budget)
-        stalled &= ~done
-        if not lm:
-            ks = a[stalled | out_of_budget]
-            back = attempt_best_E[ks] < E[ks]
-            kb = ks[back]
-            if len(kb):
-                theta[kb], E[kb] = attempt_best_theta[kb], attempt_best_E[kb]
-                f[kb], J[kb] = task(kb, theta[kb])
-        k_end = a[stalled | out_of_budget]
-        improve = E[k_end] < best_E[k_end]
-        kb = k_end[improve]
+        ended = (stalled | out_of_budget) & ~done
+        reason[a[done]] = 0
+        if not ended.any():
+            continue
+        k_end = a[ended]
+        if not lm:  # dls wanders: an ended start keeps the best point it visited
+            back = attempt_best_E[k_end] < E[k_end]
+            kb = k_end[back]
+            theta[kb], E[kb] = attempt_best_theta[kb], attempt_best_E[kb]
+        kb = k_end[E[k_end] < best_E[k_end]]
         best_E[kb], best_theta[kb] = E[kb], theta[kb]
-        floor = a[(stalled | out_of_budget) & (E[a] <= accept * accept)]
-        reason[floor] = 0
-        reason[a[out_of_budget & (E[a] > accept * accept)]] = 2
-        k_stall = a[stalled & (E[a] > accept * accept) & ~out_of_budget]
-        retire = k_stall[n_restarts[k_stall] >= restarts]
-        reason[retire] = 1
+        low = E[k_end] <= accept2
+        reason[k_end[low]] = 0
+        spent = out_of_budget[ended] & ~low
+        reason[k_end[spent]] = 2
+        k_stall = k_end[~low & ~spent]
+        reason[k_stall[n_restarts[k_stall] >= restarts]] = 1
         k_restart = k_stall[n_restarts[k_stall] < restarts]
         if len(k_restart):
             n_restarts[k_restart] += 1
-            theta[k_restart] = st.robot.random_configurations(len(k_restart), rng)
-            f[k_restart], J[k_restart] = task(k_restart, theta[k_restart])
-            E[k_restart] = np.einsum("ni,ni->n", f[k_restart], f[k_restart])
-            attempt_its[k_restart] = 0
-            rejected[k_restart] = 0
-            since_best[k_restart] = 0
-            history[k_restart] = 0.0
-            attempt_best_E[k_restart] = E[k_restart]
-            attempt_best_theta[k_restart] = theta[k_restart]
-            fresh[k_restart] = True
-            reason[k_restart[E[k_restart] <= tol2]] = 0
+            theta[k_restart] = st.robot.random_configurations(len(k_restart), rng.get())
+            pending[k_restart] = True
     unfinished = reason != 0
     worse = unfinished & (best_E < E)
     theta[worse] = best_theta[worse]
+    E[worse] = best_E[worse]
     # the last few targets: a loop of single solves is cheaper than a nearly empty batch
     codes = {"converged": 0, "unreachable": 1, "budget": 2, "time": 3}
     for k in np.flatnonzero(reason < 0):
         prob = _Problem.for_target(st, task.axes, task.P[k], task.RT[k].T)
-        if E[k] > best_E[k]:  # resume from the best start seen so far if this one is worse
-            theta[k] = best_theta[k]
         theta[k], its[k], n_restarts[k], why = _with_restarts(
-            prob, theta[k], method=method, tol=tol, budget=budget, restarts=restarts,
+            prob, theta[k].copy(), method=method, tol=tol, budget=budget, restarts=restarts,
             deadline=deadline, accept=accept, rng=rng, trace=None,
             iterations=int(its[k]), n_restarts=int(n_restarts[k]),
         )  # fmt: skip
@@ -1567,12 +1599,12 @@ def _batch_descend(
             continue
         prob = _Problem.for_target(st, task.axes, task.P[k], task.RT[k].T)
         att = _descend(
-            prob, best_theta[k].copy() if best_E[k] < E[k] else theta[k].copy(), method=method,
-            tol=tol, budget=min(_ATTEMPT_CAP, budget - int(its[k])), deadline=deadline,
-            accept=accept, trace=None, first_iteration=int(its[k]), plateau=False,
+            prob, theta[k].copy(), method=method, tol=tol,
+            budget=min(_ATTEMPT_CAP, budget - int(its[k])), deadline=deadline, accept=accept,
+            trace=None, first_iteration=int(its[k]), plateau=False,
         )  # fmt: skip
         its[k] += att.iterations
-        if att.error**2 <= min(E[k], best_E[k]):
+        if att.error**2 <= E[k]:
             theta[k] = att.theta
         if att.reason == "converged":
             reason[k] = 0

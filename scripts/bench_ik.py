@@ -1,0 +1,293 @@
+#!/usr/bin/env python
+"""Benchmark robojac's inverse kinematics against its peers, side by side in one run.
+
+For each robot (default ``ur5`` and ``panda``): N random reachable targets (joint positions
+sampled uniformly within the limits, target = their forward kinematics) and N random starts
+within the limits. Every answer, whoever computed it, is judged the same way: a separate
+Pinocchio forward-kinematics pass of the returned joint positions, success when the position
+error <= 1e-6 m, the orientation error <= 1e-6 rad and the joints are within their limits.
+
+Solvers:
+
+* robojac single — ``robojac.solve_ik(method="lm")`` target by target;
+* robojac batched — one ``robojac.solve_ik_batch`` call for all N targets (vectorised numpy
+  kinematics), and once more with the Pinocchio loop kinematics;
+* Robotics Toolbox ``ik_LM`` (C++) on the same URDF, with its defaults (``tol=1e-6`` on
+  ``E = 0.5 e^T e``: it claims success at errors near 1e-3) and with ``tol=1e-14`` (the same
+  accuracy as the 1e-6 criterion), started from the same q0;
+* ikpy ``inverse_kinematics`` (``orientation_mode="all"``) on the same URDF, on the first
+  ``--ikpy-n`` targets (it takes milliseconds per solve).
+
+Peers missing from the environment are skipped with a message
+(``pip install "robojac[bench]"`` installs them). Single solves are interleaved target by
+target so that a change of machine load hits every solver alike.
+
+Usage::
+
+    .venv/bin/python scripts/bench_ik.py            # N = 1000
+    .venv/bin/python scripts/bench_ik.py --n 200 --robots ur5
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import tempfile
+import time
+import warnings
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+import robojac
+from robojac.ik import solve_ik, solve_ik_batch
+
+POSITION_TOL = 1e-6  # [m]
+ORIENTATION_TOL = 1e-6  # [rad]
+
+
+@dataclass
+class Runs:
+    """Per-solve records of one solver on one robot."""
+
+    name: str
+    times: list[float] = field(default_factory=list)  # [s] per solve
+    iterations: list[int] = field(default_factory=list)
+    success: list[bool] = field(default_factory=list)  # independent check
+    claimed: list[bool] = field(default_factory=list)  # the solver's own verdict
+    total: float | None = None  # [s] for a batched call
+    note: str = ""
+
+
+def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """95% Wilson score interval of a success rate k / n."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = k / n
+    den = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / den
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def check(robot: robojac.Robot, q: np.ndarray, target: pin.SE3) -> bool:
+    """The one success criterion: a fresh Pinocchio FK of q, tolerances and joint limits."""
+    q = np.asarray(q, dtype=float)
+    if q.shape != (robot.dof,) or not np.all(np.isfinite(q)):
+        return False
+    robot.invalidate()
+    T = robot.transform_frame_to_world(q)
+    pe = np.linalg.norm(T.translation - target.translation)
+    oe = np.linalg.norm(pin.log3(T.rotation @ target.rotation.T))
+    return bool(pe <= POSITION_TOL and oe <= ORIENTATION_TOL and robot.within_limits(q))
+
+
+def urdf_without_geometry(robot: robojac.Robot) -> str:
+    """The robot's URDF without visuals/collisions (peers need not resolve meshes)."""
+    root = ET.fromstring(robot.urdf)
+    for link in root.findall("link"):
+        for tag in ("visual", "collision"):
+            for el in link.findall(tag):
+                link.remove(el)
+    fd, path = tempfile.mkstemp(suffix=".urdf", prefix=f"bench_ik_{robot.name}_")
+    with os.fdopen(fd, "wb") as fh:
+        fh.write(ET.tostring(root))
+    return path
+
+
+def chain_to_tool(robot: robojac.Robot) -> list[str]:
+    """Link, joint, link, ... names from the root link to the tool frame."""
+    root = ET.fromstring(robot.urdf)
+    parent_of = {j.find("child").get("link"): j for j in root.findall("joint")}
+    path: list[str] = []
+    link = robot.tool_frame
+    while link in parent_of:
+        joint = parent_of[link]
+        path = [joint.get("name"), link, *path]
+        link = joint.find("parent").get("link")
+    return [link, *path]
+
+
+def rtb_solver(robot: robojac.Robot, urdf: str):
+    """-> (ets, n) for Robotics Toolbox, or (None, reason)."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            import roboticstoolbox as rtb
+
+            model = rtb.Robot.URDF(urdf)
+            ets = model.ets(end=robot.tool_frame)
+    except ImportError:
+        return None, "roboticstoolbox-python is not installed (pip install 'robojac[bench]')"
+    except Exception as exc:  # an RTB model we cannot build is a skipped column, not a crash
+        return None, f"Robotics Toolbox could not load the URDF: {exc}"
+    q = robot.random_configuration(0)
+    qn = np.zeros(robot.dof)
+    qn[: ets.n] = q[: ets.n]
+    diff = np.abs(ets.fkine(qn[: ets.n]).A - robot.transform_frame_to_world(qn).homogeneous).max()
+    if diff > 1e-9:
+        return None, f"Robotics Toolbox's forward kinematics differs from Pinocchio's by {diff:g}"
+    return ets, ""
+
+
+def ikpy_solver(robot: robojac.Robot, urdf: str):
+    """-> (chain, mask) for ikpy, or (None, reason)."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            from ikpy.chain import Chain
+
+            path = chain_to_tool(robot)
+            chain = Chain.from_urdf_file(urdf, base_elements=path)
+            mask = [link.joint_type != "fixed" for link in chain.links]
+            chain = Chain.from_urdf_file(urdf, base_elements=path, active_links_mask=mask)
+    except ImportError:
+        return None, "ikpy is not installed (pip install 'robojac[bench]')"
+    except Exception as exc:
+        return None, f"ikpy could not load the URDF: {exc}"
+    return (chain, np.array(mask)), ""
+
+
+def bench_robot(name: str, n: int, seed: int, ikpy_n: int) -> list[Runs]:
+    robot = robojac.load(name)
+    rng = np.random.default_rng(seed)
+    goals = robot.random_configurations(n, rng)
+    starts = robot.random_configurations(n, rng)
+    targets = [robot.transform_frame_to_world(q) for q in goals]
+    urdf = urdf_without_geometry(robot)
+    try:
+        ets, rtb_note = rtb_solver(robot, urdf)
+        ik, ikpy_note = ikpy_solver(robot, urdf)
+    finally:
+        os.unlink(urdf)
+
+    single = Runs("robojac single (lm)")
+    rtb_default = Runs("RTB ik_LM (defaults)", note=rtb_note)
+    rtb_tight = Runs("RTB ik_LM (tol=1e-14)", note=rtb_note)
+    solve_ik(robot, targets[0], q0=starts[0])  # warm-up (caches, imports)
+    for k in range(n):
+        T, q0 = targets[k], starts[k]
+        t0 = time.perf_counter()
+        res = solve_ik(robot, T, q0=q0)
+        single.times.append(time.perf_counter() - t0)
+        single.iterations.append(res.iterations)
+        single.claimed.append(res.success)
+        single.success.append(check(robot, res.q, T))
+        if ets is None:
+            continue
+        for runs, kwargs in ((rtb_default, {}), (rtb_tight, {"tol": 1e-14})):
+            Tep = T.homogeneous
+            t0 = time.perf_counter()
+            sol = ets.ik_LM(Tep, q0=q0[: ets.n], **kwargs)
+            runs.times.append(time.perf_counter() - t0)
+            q = np.zeros(robot.dof)  # the Panda's finger (not in RTB's chain) stays at 0
+            q[: ets.n] = sol.q
+            runs.iterations.append(int(sol.iterations))
+            runs.claimed.append(bool(sol.success))
+            runs.success.append(check(robot, q, T))
+
+    out = [single]
+    for kin in ("numpy", "pinocchio"):
+        batched = Runs(f"robojac batched ({kin} kinematics)")
+        t0 = time.perf_counter()
+        res = solve_ik_batch(robot, targets, q0=starts, kinematics=kin)
+        batched.total = time.perf_counter() - t0
+        batched.iterations = [int(i) for i in res.iterations]
+        batched.claimed = [bool(s) for s in res.success]
+        batched.success = [check(robot, res.q[k], targets[k]) for k in range(n)]
+        out.append(batched)
+    out += [rtb_default, rtb_tight]
+
+    ikpy_runs = Runs(f"ikpy (first {min(ikpy_n, n)} targets)", note=ikpy_note)
+    if ik is not None:
+        chain, mask = ik
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            for k in range(min(ikpy_n, n)):
+                T = targets[k]
+                full0 = np.zeros(len(mask))
+                full0[mask] = starts[k][: int(mask.sum())]
+                t0 = time.perf_counter()
+                sol = chain.inverse_kinematics(
+                    T.translation, T.rotation, orientation_mode="all", initial_position=full0
+                )
+                ikpy_runs.times.append(time.perf_counter() - t0)
+                q = np.zeros(robot.dof)
+                q[: int(mask.sum())] = sol[mask]
+                ikpy_runs.success.append(check(robot, q, T))
+    out.append(ikpy_runs)
+    return out
+
+
+def summarise(name: str, runs: list[Runs]) -> None:
+    print(f"\n## {name}\n")
+    header = (
+        f"{'solver':38} {'success':>8} {'95% Wilson':>17} {'claimed':>8} "
+        f"{'median':>9} {'p95':>9} {'per it.':>8} {'vs RTB':>7}"
+    )
+    print(header)
+    print(f"{'':38} {'':>8} {'':>17} {'':>8} {'[us]':>9} {'[us]':>9} {'[us]':>8} {'':>7}")
+    print("-" * len(header))
+    ref = next((r for r in runs if r.name.startswith("RTB ik_LM (tol") and r.times), None)
+    ref_median = float(np.median(ref.times)) if ref else None
+    for r in runs:
+        if r.note and not r.success:
+            print(f"{r.name:38} skipped: {r.note}")
+            continue
+        k, m = sum(r.success), len(r.success)
+        lo, hi = wilson(k, m)
+        claimed = f"{100 * np.mean(r.claimed):.1f}%" if r.claimed else "-"
+        if r.total is not None:  # batched: one call, time per target
+            per_target = r.total / m
+            median = p95 = per_target
+            per_it = r.total / max(sum(r.iterations), 1)
+            mtxt, ptxt = f"{1e6 * median:9.1f}", f"{'(mean)':>9}"
+        else:
+            median = float(np.median(r.times))
+            p95 = float(np.percentile(r.times, 95))
+            its = np.array(r.iterations) if r.iterations else None
+            per_it = (
+                float(np.median(np.array(r.times)[its > 0] / its[its > 0]))
+                if its is not None and (its > 0).any()
+                else float("nan")
+            )
+            mtxt, ptxt = f"{1e6 * median:9.1f}", f"{1e6 * p95:9.1f}"
+        ratio = f"{median / ref_median:7.2f}" if ref_median else "-"
+        it_txt = f"{1e6 * per_it:8.2f}" if math.isfinite(per_it) else f"{'-':>8}"
+        print(
+            f"{r.name:38} {100 * k / m:7.2f}% [{100 * lo:6.2f}, {100 * hi:6.2f}]% {claimed:>8} "
+            f"{mtxt} {ptxt} {it_txt} {ratio}"
+        )
+    print(
+        "\nsuccess: independent Pinocchio FK, position <= 1e-6 m, orientation <= 1e-6 rad, "
+        "within limits; claimed: the solver's own verdict;\nmedian/p95: wall time per solve "
+        "(batched: total / N); per it.: median time per iteration (batched: total / "
+        "iterations);\nvs RTB: median time / RTB ik_LM (tol=1e-14) median, same run."
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--n", type=int, default=1000, help="targets per robot (1000)")
+    parser.add_argument("--robots", default="ur5,panda", help="comma-separated (ur5,panda)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of targets and starts (0)")
+    parser.add_argument("--ikpy-n", type=int, default=200, help="targets given to ikpy (200)")
+    args = parser.parse_args(argv)
+    if args.n < 1:
+        parser.error("--n must be at least 1")
+    print(
+        f"bench_ik: N = {args.n} targets per robot, seed {args.seed}, "
+        f"python {sys.version.split()[0]}, pinocchio {pin.__version__}, "
+        f"numpy {np.__version__}, {os.cpu_count()} CPUs"
+    )
+    for name in [s.strip() for s in args.robots.split(",") if s.strip()]:
+        summarise(name, bench_robot(name, args.n, args.seed, args.ikpy_n))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
