@@ -629,7 +629,10 @@ def _descend(
             lam = _LAM0 * lam_scale
         damping = lam if lm else E + 1e-4 * lam_scale
         A += damping * eye
-        new = theta - JT.dot(llt(A).solve(f))  # step (J^T J + damping I)^-1 J^T f
+        y = llt(A).solve(f)
+        h = JT.dot(y)  # the step (J^T J + damping I)^-1 J^T f: theta_new = theta - h
+        new = theta - h
+        exact = True  # h is the undistorted damped step
         if has_clipped:
             blocked = (new < clip_lo) | (new > clip_hi)
             if np.count_nonzero(blocked):
@@ -642,7 +645,8 @@ def _descend(
                     A += damping * eye
                     new = theta - Jf.T.dot(llt(A).solve(f))
                 new = np.minimum(np.maximum(new, clip_lo), clip_hi)
-        h = theta - new  # the motion, before angles are wrapped
+                h = theta - new
+                exact = False
         if has_wraps:
             over = wraps & ((new < lower) | (new > upper))
             if np.count_nonzero(over):  # a full-turn joint goes round instead of stopping
@@ -651,8 +655,13 @@ def _descend(
         f_new, J_new = evaluate(new)
         E_new = f_new.dot(f_new)
         if lm:
-            r = f - J.dot(h)
-            predicted = E - r.dot(r)
+            # the linear model's residual f - J h; for the undistorted step J J^T y = A y -
+            # damping y, so it is damping * y
+            if exact:
+                predicted = E - damping * damping * y.dot(y)
+            else:
+                r = f - J.dot(h)
+                predicted = E - r.dot(r)
             if E_new < E and predicted > 0:
                 rho = (E - E_new) / predicted
                 lam *= max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
@@ -1486,7 +1495,9 @@ def _batch_descend(
             A = Ja @ JT  # (n, m, m)
             damping = lam[a_step] if lm else Ea + 1e-4 * scale[a_step]
             A += damping[:, None, None] * eye
-            new = th - (JT @ np.linalg.solve(A, fa[:, :, None]))[:, :, 0]
+            y = np.linalg.solve(A, fa[:, :, None])  # (n, m, 1)
+            new = th - (JT @ y)[:, :, 0]
+            exact = None  # rows whose step was not distorted by a limit (None: all)
             if st.has_clipped:
                 blocked = (new < clip_lo) | (new > clip_hi)
                 frozen = blocked & ((th <= lower) | (th >= upper))
@@ -1496,7 +1507,10 @@ def _batch_descend(
                     JfT = np.transpose(Jf, (0, 2, 1))
                     Af = Jf @ JfT + damping[rows, None, None] * eye
                     new[rows] = th[rows] - (JfT @ np.linalg.solve(Af, fa[rows, :, None]))[:, :, 0]
-                new = np.minimum(np.maximum(new, clip_lo), clip_hi)
+                clipped = np.minimum(np.maximum(new, clip_lo), clip_hi)
+                exact = ~(blocked.any(1))
+                exact[rows] = False
+                new = clipped
             h = th - new
             if st.has_wraps:
                 over = st.wraps & ((new < lower) | (new > upper))
@@ -1528,8 +1542,13 @@ def _batch_descend(
         its[a] += 1
         attempt_its[a] += 1
         if lm:
-            r = fa - (Ja @ h[:, :, None])[:, :, 0]
-            predicted = Ea - np.einsum("ni,ni->n", r, r)
+            # the linear model's residual f - J h is damping * y for an undistorted step
+            yy = np.einsum("ni,ni->n", y[:, :, 0], y[:, :, 0])
+            predicted = Ea - damping * damping * yy
+            if exact is not None and not exact.all():
+                d = np.flatnonzero(~exact)
+                r = fa[d] - (Ja[d] @ h[d, :, None])[:, :, 0]
+                predicted[d] = Ea[d] - np.einsum("ni,ni->n", r, r)
             acc = (E_new < Ea) & (predicted > 0)
             with np.errstate(divide="ignore", invalid="ignore"):
                 rho = np.where(acc, (Ea - E_new) / predicted, 0.0)
@@ -1632,13 +1651,10 @@ def _batch_finish(
     """The independent check of every answer: Pinocchio's forward kinematics in a fresh
     ``pin.Data``, target by target."""
     N = len(theta)
-    prob = _Problem.__new__(_Problem)
-    prob.__dict__.update(st.__dict__)
-    Q = (
-        np.array([prob.tidy(t) for t in theta])
-        if (st.continuous.any() or st.wraps.any())
-        else theta
-    )
+    Q = theta.copy()  # lm/dls iterates are within the limits; wrap continuous joints
+    if st.has_continuous:
+        c = st.continuous
+        Q[:, c] = (Q[:, c] + math.pi) % (2 * math.pi) - math.pi
     model, data = st.model, st.model.createData()
     rows = [AXES.index(a) for a in axes]
     pos_rows = [i for i in rows if i < 3]
@@ -1646,8 +1662,9 @@ def _batch_finish(
     pe = np.full(N, np.nan)
     oe = np.full(N, np.nan)
     inside = np.all((st.lower <= Q) & (st.upper >= Q), axis=1)
+    qmap = _Problem.q_pin  # equals Robot.to_pinocchio (tests/test_ik.py), without its loop
     for k in range(N):
-        qp = Q[k] if st.plain else robot.to_pinocchio(Q[k])
+        qp = Q[k] if st.plain else qmap(st, Q[k])
         pin.framesForwardKinematics(model, data, qp)
         oMf = data.oMf[st.fid]
         if pos_rows:

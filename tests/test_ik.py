@@ -573,3 +573,13 @@ def test_batch_rejects_newton_and_bad_targets():
         solve_ik_batch(robot, np.zeros((2, 5)))
     with pytest.raises(InvalidArgument):
         solve_ik_batch(robot, [])
+
+
+@pytest.mark.parametrize("name", ["panda", CONTINUOUS, MIMIC, "ur5"])
+def test_fast_joint_map_equals_robot_to_pinocchio(name):
+    from robojac.ik import _Problem, _static
+
+    robot = cached_robot(name)
+    st = _static(robot, None)
+    for q in robot.random_configurations(10, 1) * 3.0:  # beyond the limits too
+        np.testing.assert_allclose(_Problem.q_pin(st, q), robot.to_pinocchio(q), atol=1e-15)
