@@ -526,6 +526,8 @@ class _Problem:
                 shifted = q[i] + 2 * math.pi * k
                 if shifted <= self.upper[i]:
                     q[i] = shifted
+                elif self.wraps[i]:  # a range of 2 pi less rounding: the same angle, clipped
+                    q[i] = min(max(shifted - 2 * math.pi, self.lower[i]), self.upper[i])
         return q
 
     def random_starts(self, rng: _LazyRng, n: int) -> np.ndarray:
@@ -595,13 +597,11 @@ def _descend(
     while the error still falls at all (to polish a best effort at a non-zero minimum).
     """
     lower, upper = prob.lower, prob.upper
-    wraps = prob.wraps
-    has_clipped, has_wraps = prob.has_clipped, prob.has_wraps
+    has_clipped = prob.has_clipped
     clip_lo, clip_hi = prob.clip_lower, prob.clip_upper
     evaluate = prob.evaluate
     llt = eigenpy.LLT
     eye = np.eye(prob.m)
-    two_pi = 2 * math.pi
     lm = method == "lm"
     f, J = evaluate(theta)
     E = f.dot(f)
@@ -647,10 +647,8 @@ def _descend(
                 new = np.minimum(np.maximum(new, clip_lo), clip_hi)
                 h = theta - new
                 exact = False
-        if has_wraps:
-            over = wraps & ((new < lower) | (new > upper))
-            if np.count_nonzero(over):  # a full-turn joint goes round instead of stopping
-                new[over] -= two_pi * np.floor((new[over] - lower[over]) / two_pi)
+        # full-turn joints are not clipped: their angle is brought back into the limits (the
+        # same pose) when the answer is tidied
         it += 1
         f_new, J_new = evaluate(new)
         E_new = f_new.dot(f_new)
@@ -680,7 +678,7 @@ def _descend(
             trace.append(
                 TraceStep(
                     first_iteration + it - 1,
-                    theta.copy(),
+                    prob.tidy(theta),
                     f.copy(),
                     h if accepted else np.zeros(prob.dof),
                     J.copy(),
@@ -720,7 +718,7 @@ def _descend(
     if reason == "stalled" and accept * accept >= E:
         reason = "converged"
     if trace is not None:
-        trace.append(TraceStep(first_iteration + it, theta.copy(), f.copy(), None, J.copy()))
+        trace.append(TraceStep(first_iteration + it, prob.tidy(theta), f.copy(), None, J.copy()))
     return _Attempt(theta, math.sqrt(E), it, reason)
 
 
@@ -1459,7 +1457,6 @@ def _batch_descend(
     lm = method == "lm"
     lower, upper = st.lower, st.upper
     clip_lo, clip_hi = st.clip_lower, st.clip_upper
-    two_pi = 2 * math.pi
     m = len(task.rows)
     eye = np.eye(m)
     tol2, accept2 = tol * tol, accept * accept
@@ -1512,10 +1509,6 @@ def _batch_descend(
                 exact[rows] = False
                 new = clipped
             h = th - new
-            if st.has_wraps:
-                over = st.wraps & ((new < lower) | (new > upper))
-                if over.any():
-                    new = np.where(over, new - two_pi * np.floor((new - lower) / two_pi), new)
             points = np.concatenate([new, theta[a_new]]) if len(a_new) else new
         else:
             points = theta[a_new]
@@ -1651,10 +1644,15 @@ def _batch_finish(
     """The independent check of every answer: Pinocchio's forward kinematics in a fresh
     ``pin.Data``, target by target."""
     N = len(theta)
-    Q = theta.copy()  # lm/dls iterates are within the limits; wrap continuous joints
+    Q = theta.copy()  # wrap continuous joints, bring full-turn joints into their limits
     if st.has_continuous:
         c = st.continuous
         Q[:, c] = (Q[:, c] + math.pi) % (2 * math.pi) - math.pi
+    if st.has_wraps:
+        w = st.wraps
+        lo, hi = st.lower[w], st.upper[w]
+        inside = (Q[:, w] >= lo) & (Q[:, w] <= hi)
+        Q[:, w] = np.where(inside, Q[:, w], np.clip(lo + np.mod(Q[:, w] - lo, 2 * math.pi), lo, hi))
     model, data = st.model, st.model.createData()
     rows = [AXES.index(a) for a in axes]
     pos_rows = [i for i in rows if i < 3]
