@@ -227,10 +227,12 @@ def summarise(name: str, runs: list[Runs]) -> None:
     print(f"\n## {name}\n")
     header = (
         f"{'solver':38} {'success':>8} {'95% Wilson':>17} {'claimed':>8} "
-        f"{'median':>9} {'p95':>9} {'per it.':>8} {'vs RTB':>7}"
+        f"{'median':>9} {'p95':>9} {'mean':>9} {'per it.':>8} {'vs RTB':>7}"
     )
     print(header)
-    print(f"{'':38} {'':>8} {'':>17} {'':>8} {'[us]':>9} {'[us]':>9} {'[us]':>8} {'':>7}")
+    print(
+        f"{'':38} {'':>8} {'':>17} {'':>8} {'[us]':>9} {'[us]':>9} {'[us]':>9} {'[us]':>8} {'':>7}"
+    )
     print("-" * len(header))
     ref = next((r for r in runs if r.name.startswith("RTB ik_LM (tol") and r.times), None)
     ref_median = float(np.median(ref.times)) if ref else None
@@ -242,12 +244,12 @@ def summarise(name: str, runs: list[Runs]) -> None:
         lo, hi = wilson(k, m)
         claimed = f"{100 * np.mean(r.claimed):.1f}%" if r.claimed else "-"
         if r.total is not None:  # batched: one call, time per target
-            per_target = r.total / m
-            median = p95 = per_target
+            median = mean = r.total / m
             per_it = r.total / max(sum(r.iterations), 1)
-            mtxt, ptxt = f"{1e6 * median:9.1f}", f"{'(mean)':>9}"
+            mtxt, ptxt = f"{'-':>9}", f"{'-':>9}"
         else:
             median = float(np.median(r.times))
+            mean = float(np.mean(r.times))
             p95 = float(np.percentile(r.times, 95))
             its = np.array(r.iterations) if r.iterations else None
             per_it = (
@@ -256,17 +258,28 @@ def summarise(name: str, runs: list[Runs]) -> None:
                 else float("nan")
             )
             mtxt, ptxt = f"{1e6 * median:9.1f}", f"{1e6 * p95:9.1f}"
-        ratio = f"{median / ref_median:7.2f}" if ref_median else "-"
+        ratio = f"{median / ref_median:7.2f}" if ref_median else f"{'-':>7}"
         it_txt = f"{1e6 * per_it:8.2f}" if math.isfinite(per_it) else f"{'-':>8}"
         print(
             f"{r.name:38} {100 * k / m:7.2f}% [{100 * lo:6.2f}, {100 * hi:6.2f}]% {claimed:>8} "
-            f"{mtxt} {ptxt} {it_txt} {ratio}"
+            f"{mtxt} {ptxt} {1e6 * mean:9.1f} {it_txt} {ratio}"
+        )
+    single = runs[0]
+    batched = runs[1]
+    if single.times and batched.total:
+        per_target = batched.total / len(batched.success)
+        print(
+            f"\nbatched (numpy) per target vs single: {np.median(single.times) / per_target:.1f}x "
+            f"below the single median, {np.mean(single.times) / per_target:.1f}x below the "
+            f"single mean"
+            + (f", {ref_median / per_target:.2f}x below the RTB median" if ref_median else "")
         )
     print(
         "\nsuccess: independent Pinocchio FK, position <= 1e-6 m, orientation <= 1e-6 rad, "
         "within limits; claimed: the solver's own verdict;\nmedian/p95: wall time per solve "
-        "(batched: total / N); per it.: median time per iteration (batched: total / "
-        "iterations);\nvs RTB: median time / RTB ik_LM (tol=1e-14) median, same run."
+        "(batched: mean = total / N); per it.: median time per iteration (batched: total / "
+        "iterations);\nvs RTB: median (batched: mean) time / RTB ik_LM (tol=1e-14) median, "
+        "same run."
     )
 
 
