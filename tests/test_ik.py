@@ -583,3 +583,22 @@ def test_fast_joint_map_equals_robot_to_pinocchio(name):
     st = _static(robot, None)
     for q in robot.random_configurations(10, 1) * 3.0:  # beyond the limits too
         np.testing.assert_allclose(_Problem.q_pin(st, q), robot.to_pinocchio(q), atol=1e-15)
+
+
+def test_unsupported_joints_are_named():
+    robot = cached_robot("ur5", floating_base=True)
+    with pytest.raises(InvalidArgument, match="root_joint"):
+        solve_ik(robot, [0.3, 0.2, 0.4])
+
+
+def test_batch_dls_and_a_time_budget():
+    robot = cached_robot("puma560")
+    Q = robot.random_configurations(20, 12)
+    poses = np.array([robot.transform_frame_to_world(q).homogeneous for q in Q])
+    result = solve_ik_batch(robot, poses, method="dls", q0=robot.random_configurations(20, 13))
+    assert result.success.all() and result.method == "dls"
+    for k in range(len(Q)):
+        T = robot.transform_frame_to_world(result.q[k])
+        np.testing.assert_allclose(T.homogeneous, poses[k], atol=1e-6)
+    late = solve_ik_batch(robot, poses[:3], max_time=1e-9)
+    assert late.status == ("max_time",) * 3 and not late.success.any()
