@@ -31,9 +31,16 @@ Methods:
   ``lambda = |f|^2 + lambda_bar``); every step is taken.
 
 For ``lm`` and ``dls`` every iterate is projected onto the joint limits (a joint pushed against a
-limit is frozen for that step and the step re-solved without it); continuous joints are unbounded.
-A start that stalls (the damping blows up, the error stops falling, or 50 iterations pass) is
-restarted from a seeded random configuration within the limits.
+limit is frozen for that step and the step re-solved without it); continuous joints are unbounded,
+and a revolute joint whose range spans a full turn is not stopped at its limits: its angle is
+brought back into them by a multiple of 2 pi (the same pose) in the answer and in the trace. A
+start that stalls (the damping blows up, ``|f|^2`` does not halve in 5 iterations, or 200
+iterations pass) is restarted from a seeded random configuration within the limits; when every
+start has stalled, the best one is polished into its (non-zero) minimum and returned as the best
+effort. A start that is below 1e-2 x the tolerances and no longer converging quadratically (a
+singular root) counts as converged.
+
+``solve_ik_batch`` runs the same lm/dls for many targets at once (see its docstring).
 
 Success is never the solver's word: the returned ``q`` is evaluated again by a separate forward
 kinematics pass (:meth:`Robot.transform_frame_to_world` after :meth:`Robot.invalidate`) and
