@@ -1463,4 +1463,3 @@ def _joint_from_dict(d: Any, r: _Reader, w: str) -> JointRecord:
         limit=lim,
         mimic=mim,
     )
-
