@@ -64,6 +64,11 @@ def twist_to_screw(J_vw: np.ndarray) -> np.ndarray:
 screw_to_twist = twist_to_screw
 
 
+def _frame_jacobian(model: pin.Model, data: pin.Data, fid: int, ref) -> np.ndarray:
+    # (6, nv) always: Pinocchio returns a (6,) vector when nv == 1
+    return pin.getFrameJacobian(model, data, fid, ref).reshape(6, model.nv)
+
+
 def jacobian(
     robot: Robot,
     q: JointPositions,
@@ -86,7 +91,7 @@ def jacobian(
     fid = robot.frame_id(frame)
     robot.update(q)
     pin_ref = _PIN_REFERENCE["world" if ref == "screw" else ref]
-    J = pin.getFrameJacobian(robot.model, robot.data, fid, pin_ref) @ robot.velocity_map
+    J = _frame_jacobian(robot.model, robot.data, fid, pin_ref) @ robot.velocity_map
     return twist_to_screw(J) if ref == "screw" else J
 
 
@@ -96,7 +101,7 @@ def all_references(robot: Robot, q: JointPositions, frame: str | None = None) ->
     robot.update(q)
     M = robot.velocity_map
     out = {
-        ref: pin.getFrameJacobian(robot.model, robot.data, fid, pref) @ M
+        ref: _frame_jacobian(robot.model, robot.data, fid, pref) @ M
         for ref, pref in _PIN_REFERENCE.items()
     }
     out["screw"] = twist_to_screw(out["world"])
@@ -178,5 +183,5 @@ def jacobian_time_variation(
     pin.computeJointJacobiansTimeVariation(model, data, qp, M @ dq)
     pin.updateFramePlacements(model, data)
     pin_ref = _PIN_REFERENCE["world" if ref == "screw" else ref]
-    dJ = pin.getFrameJacobianTimeVariation(model, data, fid, pin_ref) @ M
+    dJ = pin.getFrameJacobianTimeVariation(model, data, fid, pin_ref).reshape(6, model.nv) @ M
     return twist_to_screw(dJ) if ref == "screw" else dJ

@@ -885,7 +885,7 @@ def _record(
         J = (
             pin.getFrameJacobian(
                 robot.model, robot.data, tool, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-            )
+            ).reshape(6, robot.nv)
             @ M
         )  # (6, dof)
         jacobians[s] = J

@@ -513,7 +513,9 @@ def _fill_block(
     # computeFrameJacobian updates oMf[fid] in place, so copying this view reads the position.
     # `data` outlives the loop and oMf is never reallocated.
     t = data.oMf[fid].translation
-    for q, Ji, Pi in zip(QP, J_pin, P):
+    # Pinocchio returns a (6,) vector, not (6, 1), when nv == 1
+    blocks = J_pin if model.nv > 1 else J_pin[:, :, 0]
+    for q, Ji, Pi in zip(QP, blocks, P):
         Ji[...] = cfj(model, data, q, fid, ref)
         Pi[...] = t
 
@@ -851,6 +853,18 @@ def plot_workspace(result: SweepResult, *, max_points: int = 20_000, dpi: int = 
     return _png(fig)
 
 
+def _hist_range(values: np.ndarray) -> tuple[float, float]:
+    """A histogram range at least a little wide: a value that is constant up to round-off
+    (a 1-DoF arm's manipulability, a floating base's condition number) would make matplotlib
+    refuse to cut it into bins."""
+    finite = values[np.isfinite(values)]
+    lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
+    pad = max(1e-6 * max(abs(lo), abs(hi)), 1e-12)
+    if hi - lo < 2 * pad:
+        lo, hi = lo - pad * 30, hi + pad * 30
+    return lo, hi
+
+
 def plot_histograms(result: SweepResult, *, dpi: int = 110) -> bytes:
     """PNG of the manipulability histogram and of the inverse condition number (log scale),
     with the near-singular threshold marked."""
@@ -860,14 +874,16 @@ def plot_histograms(result: SweepResult, *, dpi: int = 110) -> bytes:
     fig = Figure(figsize=(11, 3.8), dpi=dpi, layout="constrained")
     FigureCanvasAgg(fig)
     ax1, ax2 = fig.subplots(1, 2)
-    ax1.hist(result.manipulability, bins=60, color="#3a6ea5")
+    ax1.hist(
+        result.manipulability, bins=60, range=_hist_range(result.manipulability), color="#3a6ea5"
+    )
     ax1.set_xlabel("manipulability sqrt(det J J^T)")
     ax1.set_ylabel("configurations")
     ax1.set_title("manipulability")
     inv = result.inverse_condition
     floor = 1e-12
     logs = np.log10(np.maximum(inv, floor))
-    ax2.hist(logs, bins=60, color="#a55a3a")
+    ax2.hist(logs, bins=60, range=_hist_range(logs), color="#a55a3a")
     ax2.axvline(
         math.log10(max(result.near_singular_threshold, floor)),
         color="k",
