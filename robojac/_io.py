@@ -22,7 +22,7 @@ _BINARY = {
     ast.Sub: operator.sub,
     ast.Mult: operator.mul,
     ast.Div: operator.truediv,
-    ast.Pow: operator.pow,
+    ast.Pow: lambda a, b: math.pow(a, b),  # float power: 9**9**9 overflows at once
 }
 _UNARY = {ast.UAdd: operator.pos, ast.USub: operator.neg}
 _NAMES = {"pi": math.pi, "tau": math.tau, "e": math.e, "inf": math.inf}
@@ -46,7 +46,11 @@ def parse_number(text: str) -> float:
     def ev(node: ast.AST) -> float:
         if isinstance(node, ast.Expression):
             return ev(node.body)
-        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)):
+        if (
+            isinstance(node, ast.Constant)
+            and isinstance(node.value, (int, float))
+            and not isinstance(node.value, bool)
+        ):
             return float(node.value)
         if isinstance(node, ast.Name) and node.id.lower() in _NAMES:
             return _NAMES[node.id.lower()]
@@ -65,9 +69,12 @@ def parse_number(text: str) -> float:
         raise InvalidArgument(f"not a number or expression of pi: {text!r}")
 
     try:
-        return float(ev(tree))
+        value = float(ev(tree))
     except ZeroDivisionError:
         raise InvalidArgument(f"division by zero in {text!r}") from None
+    except (OverflowError, ValueError) as exc:  # 10**400, sqrt(-1)
+        raise InvalidArgument(f"cannot evaluate {text!r}: {exc}") from None
+    return value
 
 
 def parse_vector(text: str, *, length: int | None = None, what: str = "vector") -> np.ndarray:

@@ -6,6 +6,7 @@ import json
 import subprocess
 import sys
 
+import pytest
 from conftest import DATA, ROBOTS
 
 from robojac.cli import main
@@ -86,3 +87,29 @@ def test_console_script_runs():
     )
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["dof"] == 3
+
+
+def test_negative_values_need_no_equals_sign(capsys):
+    code, out, _ = run(capsys, "jacobian", "planar_3r", "--q", "-pi/2,0,0", "--json")
+    assert code == 0
+    # the arm points along -y: the tool moves along +x when j1 turns
+    assert json.loads(out)["jacobian"][0] == pytest.approx([4, 2, 1])
+
+
+def test_negative_seed_is_a_usage_error(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["sweep", "planar_3r", "--seed", "-1"])
+    assert info.value.code == 2 and "--seed must be a non-negative" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("value", ["10**400", "9**9**9", "sqrt(-1)", "True"])
+def test_unevaluable_numbers_exit_1(capsys, value):
+    code, _, err = run(capsys, "jacobian", "planar_3r", "--q", f"{value},0,0")
+    assert code == 1 and value in err and "Traceback" not in err
+
+
+def test_output_path_errors_name_the_path(capsys, tmp_path):
+    blocker = tmp_path / "afile"
+    blocker.write_text("")
+    code, _, err = run(capsys, "snapshot", "planar_3r", "-o", str(blocker / "x.json"))
+    assert code == 1 and str(blocker) in err

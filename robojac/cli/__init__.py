@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import re
 import sys
 from collections.abc import Sequence
 
@@ -38,19 +39,42 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+# `--q -pi/2,0,0`: argparse takes a value that starts with "-" for an option and refuses it;
+# a value that reads as a number expression is glued to its option (`--q=-pi/2,0,0`).
+_NEGATIVE_VALUE = re.compile(r"^-(\d|\.\d|pi\b|tau\b|sqrt\(|deg\(|\()")
+
+
+def _glue_negative_values(argv: Sequence[str]) -> list[str]:
+    out: list[str] = []
+    for token in argv:
+        if out and out[-1].startswith("--") and "=" not in out[-1] and _NEGATIVE_VALUE.match(token):
+            out[-1] = f"{out[-1]}={token}"
+        else:
+            out.append(token)
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
+    argv = _glue_negative_values(sys.argv[1:] if argv is None else list(argv))
     args = parser.parse_args(argv)
+    seed = getattr(args, "seed", None)
+    if isinstance(seed, int) and seed < 0:
+        parser.error(f"--seed must be a non-negative integer, got {seed}")
     try:
         code = args.handler(args)
     except RobojacError as exc:
         print(f"robojac {args.command}: error: {exc}", file=sys.stderr)
         return 1
+    except BrokenPipeError:  # e.g. `robojac inspect ur5 | head`
+        return 0
+    except OSError as exc:  # an output path that is a file, a read-only folder, a full disk
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"robojac {args.command}: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print(f"robojac {args.command}: interrupted", file=sys.stderr)
         return 130
-    except BrokenPipeError:  # e.g. `robojac inspect ur5 | head`
-        return 0
     return int(code or 0)
 
 
