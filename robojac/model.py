@@ -894,14 +894,16 @@ def _root_link(root: ET.Element) -> str:
 
 
 _TOOL_HINTS = ("tcp", "tool", "end_effector", "endeffector", "eef", "ee", "flange", "grasp")
-_GRIPPER_JOINT = re.compile(r"finger|gripper|jaw|knuckle|thumb|palm", re.IGNORECASE)
+_GRIPPER_JOINT = re.compile(
+    r"finger|gripper|jaw|knuckle|thumb|palm|hand|index|middle|pinky|ring_", re.IGNORECASE
+)
 
 
 def _default_tool(root: ET.Element, frame_names: set[str]) -> str:
-    """End of the longest chain. Follow the subtree with moving joints from the root (gripper
-    and finger joints do not extend the arm), stop where it branches into several moving
-    subtrees, then prefer a fixed-attached descendant named like a tool (``tcp``, ``tool0``,
-    ``ee_link``), else the deepest fixed-attached one (a flange), else the last link."""
+    """End of the longest chain. Follow the deepest subtree of moving joints from the root
+    (gripper and finger joints do not extend the arm; ties go to the first in the file), then
+    prefer a fixed-attached descendant named like a tool (``tcp``, ``tool0``, ``ee_link``),
+    else the deepest fixed-attached one (a flange), else the last link."""
     edges = [
         (
             j.find("parent").get("link"),
@@ -931,9 +933,10 @@ def _default_tool(root: ET.Element, frame_names: set[str]) -> str:
             stack.extend((c, False) for c, _ in children.get(node, []))
     while True:
         moving = [(c, mv) for c, mv in children.get(link, []) if moving_depth[c] + int(mv) > 0]
-        if len(moving) != 1:
+        if not moving:
             break
-        link = moving[0][0]
+        # the deepest moving subtree (the arm, not the wheels); ties: the first in the file
+        link = max(moving, key=lambda cm: moving_depth[cm[0]] + int(cm[1]))[0]
     fixed: list[tuple[str, int]] = []  # fixed-attached descendants of the last link
     stack2 = [(link, 0)]
     while stack2:
@@ -946,7 +949,7 @@ def _default_tool(root: ET.Element, frame_names: set[str]) -> str:
         for c, _ in fixed:
             if hint in c.lower() and c in frame_names:
                 return c
-    if fixed and not moving:  # a plain chain: its deepest fixed link is the flange
+    if fixed:  # the chain's end: its deepest fixed-attached link is the flange
         best = max(fixed, key=lambda t: t[1])[0]
         if best in frame_names:
             return best

@@ -289,3 +289,14 @@ def test_robot_without_moving_joints_gives_clear_errors(tmp_path):
         robojac.sweep(robot, samples=3)
     snap = robojac.snapshot(robot, samples=1)  # poses only
     assert snap is not None
+
+
+@pytest.mark.parametrize(
+    ("name", "tool"),
+    [("tiago", "arm_tool_link"), ("pr2", "r_gripper_tool_frame"), ("baxter", "right_gripper")],
+)
+def test_default_tool_of_branched_robots_is_on_the_longest_arm(name, tool):
+    # the longest chain, not the branching link (whose Jacobian would be identically zero)
+    robot = robojac.load(name)
+    assert robot.tool_frame == tool
+    assert np.abs(robojac.jacobian(robot, robot.random_configuration(0))).max() > 0.1
