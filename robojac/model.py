@@ -238,7 +238,15 @@ class Robot:
     def velocity_map(self) -> np.ndarray:
         """(nv, dof) matrix M with ``v = M @ dtheta``: identity for independent joints and
         the mimic multiplier in a follower's row. A Pinocchio Jacobian ``J_pin`` (6, nv) becomes
-        the user Jacobian ``J_pin @ M`` (6, dof), so a leader's column includes its followers."""
+        the user Jacobian ``J_pin @ M`` (6, dof), so a leader's column includes its followers.
+
+        Jacobian columns are velocity coordinates. For every 1-DoF joint (revolute,
+        continuous, prismatic) that is the rate of its user position. For a free-flyer or a
+        URDF planar joint it is Pinocchio's tangent convention: the base's linear and angular
+        velocity in the base's own axes — not the rates of the (x, y, z, rotation vector)
+        numbers used to give its position (those differ by the base rotation and the
+        exponential map's Jacobian). Small errors and steps in these coordinates are applied
+        with ``pin.integrate``."""
         return self._M.copy()
 
     def joint(self, name: str) -> Joint:

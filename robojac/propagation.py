@@ -372,17 +372,25 @@ class _PoseSampler:
         self.data = robot.model.createData()
         self.fid = fid
         self.theta = theta
-        T0 = self._pose(theta)
+        self.q0 = robot.to_pinocchio(theta)
+        self.M = robot.velocity_map
+        T0 = self._pose(self.q0)
         self.p0 = T0.translation.copy()
         self.R0t = T0.rotation.T.copy()
 
-    def _pose(self, theta: np.ndarray) -> pin.SE3:
-        pin.framesForwardKinematics(self.model, self.data, self.robot.to_pinocchio(theta))
+    def _pose(self, q: np.ndarray) -> pin.SE3:
+        pin.framesForwardKinematics(self.model, self.data, q)
         return self.data.oMf[self.fid]
 
     def deviation(self, dtheta: np.ndarray) -> np.ndarray:
-        """(6,) (p - p0 [m]; log3(R R0^T) [rad]) at ``theta + dtheta``."""
-        T = self._pose(self.theta + dtheta)
+        """(6,) (p - p0 [m]; log3(R R0^T) [rad]) after the joint error ``dtheta``.
+
+        The error moves the configuration along the Jacobian's own coordinates
+        (``pin.integrate`` of ``M dtheta``): the joint's position for every 1-DoF joint (a
+        mimic follower moving with its leader), the base twist in its own frame for a
+        free-flyer or planar base.
+        """
+        T = self._pose(pin.integrate(self.model, self.q0, self.M @ dtheta))
         out = np.empty(6)
         out[:3] = T.translation - self.p0
         out[3:] = pin.log3(T.rotation @ self.R0t)

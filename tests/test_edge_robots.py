@@ -53,3 +53,18 @@ def one_joint_file(tmp_path) -> str:
     path = tmp_path / "pendulum.urdf"
     path.write_text(ONE_JOINT)
     return str(path)
+
+
+def test_floating_base_columns_are_the_base_twist_and_errors_follow_them():
+    # the free-flyer's columns are Pinocchio's tangent (base-frame) velocities; an error in
+    # "root_joint.x" moves the base along its own x axis, which after a quarter turn about z is
+    # world y, and the Monte Carlo check through the true kinematics agrees with first order
+    robot = robojac.load("ur5", floating_base=True)
+    q = robot.as_array({"root_joint.rz": math.pi / 2})
+    J = robojac.jacobian(robot, q)
+    np.testing.assert_allclose(J[:3, 0], [0, 1, 0], atol=1e-12)
+    errors = np.zeros(robot.dof)
+    errors[0] = 0.01
+    report = robojac.propagate_errors(robot, q, errors, monte_carlo=50, seed=0)
+    np.testing.assert_allclose(report.worst_case[:3], [0, 0.01, 0], atol=1e-12)
+    assert report.monte_carlo.relative_deviation < 1e-9
