@@ -778,7 +778,18 @@ def compare(
     if not tool_missing and old.configurations.shape[0]:
         old_cols = [c for c, _ in columns]
         new_cols = [c for _, c in columns]
-        dJ = np.abs(new.jacobians[:, :, new_cols] - old.jacobians[:, :, old_cols])  # (n, 6, k)
+        # common columns are compared with each other; a column only one side has (a joint
+        # added, removed or no longer moving) is compared with zero: it is all change
+        old_only = [c for c in range(old.jacobians.shape[2]) if c not in set(old_cols)]
+        new_only = [c for c in range(new.jacobians.shape[2]) if c not in set(new_cols)]
+        dJ = np.concatenate(
+            [
+                np.abs(new.jacobians[:, :, new_cols] - old.jacobians[:, :, old_cols]),
+                np.abs(old.jacobians[:, :, old_only]),
+                np.abs(new.jacobians[:, :, new_only]),
+            ],
+            axis=2,
+        )  # (n, 6, k)
         per_sample = dJ.reshape(dJ.shape[0], -1).max(axis=1) if dJ.size else np.zeros(len(dJ))
         jac = float(per_sample.max())
         jac_sample = int(np.argmax(per_sample))

@@ -228,7 +228,8 @@ def test_joint_made_fixed_drops_its_samples(planar_snapshot, tmp_path):
 def test_new_joint_held_at_zero(planar_snapshot, tmp_path):
     """Turning the fixed tool joint into a revolute one adds a degree of freedom; carried
     over by name, the old joints keep their samples and the new one sits at 0, so no frame
-    moves and the shared Jacobian columns are unchanged."""
+    moves; the shared Jacobian columns are unchanged, but the new column is all change: a
+    revolute joint about z at the tool's own origin, (0, 0, 0, 0, 0, 1), max entry 1."""
     text = edit_joint(
         PLANAR,
         "tool_joint",
@@ -240,7 +241,8 @@ def test_new_joint_held_at_zero(planar_snapshot, tmp_path):
     kinds = {(c.joint, c.kind) for c in robot.joint_changes}
     assert ("tool_joint", "type") in kinds and ("tool_joint", "limit") in kinds
     assert any("new (held at 0): tool_joint" in n for n in robot.notes)
-    assert robot.moved_frames == () and robot.jacobian_change == 0
+    assert robot.moved_frames == () and robot.jacobian_change == pytest.approx(1.0)
+    assert robot.jacobian_changed and not robot.ok
 
 
 def test_renamed_link_removes_and_adds_frames(planar_snapshot, tmp_path):
