@@ -115,7 +115,11 @@ def parse_joint_values(text: str) -> list[float] | dict[str, float]:
 
 
 def to_jsonable(value: Any) -> Any:
-    """Convert numpy arrays/scalars, tuples, dataclasses with ``to_dict`` and paths to JSON."""
+    """Convert numpy arrays/scalars, tuples, dataclasses with ``to_dict`` and paths to JSON.
+
+    Non-finite floats (an infinite condition number at a singularity, a missing value)
+    become ``null``: strict JSON has no ``Infinity`` or ``NaN``.
+    """
     if hasattr(value, "to_dict") and callable(value.to_dict):
         return to_jsonable(value.to_dict())
     if isinstance(value, dict):
@@ -131,7 +135,7 @@ def to_jsonable(value: Any) -> Any:
     if isinstance(value, (float, np.floating)):
         f = float(value)
         if math.isnan(f) or math.isinf(f):
-            return None if math.isnan(f) else (1e308 if f > 0 else -1e308)
+            return None  # JSON has no inf/nan: e.g. the condition number at a singularity
         return f
     if isinstance(value, Path):
         return str(value)

@@ -113,3 +113,8 @@ def test_output_path_errors_name_the_path(capsys, tmp_path):
     blocker.write_text("")
     code, _, err = run(capsys, "snapshot", "planar_3r", "-o", str(blocker / "x.json"))
     assert code == 1 and str(blocker) in err
+
+
+def test_check_refuses_folders_and_devices(capsys, tmp_path):
+    code, out, _ = run(capsys, "check", str(tmp_path), "/dev/null")
+    assert code == 1 and "a folder" in out and "a device or pipe" in out

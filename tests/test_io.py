@@ -100,3 +100,14 @@ def test_atomic_write_gives_ordinary_permissions(tmp_path):
     existing.chmod(0o755)
     atomic_write_text(existing, "new")
     assert existing.stat().st_mode & 0o777 == 0o755 and existing.read_text() == "new"
+
+
+def test_json_non_finite_is_null():
+    assert dumps_json([np.inf, -np.inf, np.nan, 1.5]).split() == [
+        "[",
+        "null,",
+        "null,",
+        "null,",
+        "1.5",
+        "]",
+    ]

@@ -78,3 +78,13 @@ def print_json(value: Any) -> None:
 
 def warn(msg: str) -> None:
     print(f"warning: {msg}", file=sys.stderr)
+
+
+def number(text: str) -> float:
+    """argparse type: a number or an expression of pi (``pi/100``, ``1e-3``)."""
+    from robojac._io import parse_number
+
+    try:
+        return parse_number(text)
+    except InvalidArgument as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None

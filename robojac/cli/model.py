@@ -99,6 +99,18 @@ def cmd_check(args: argparse.Namespace) -> int:
     results = []
     for f in args.files:
         path = Path(f)
+        if path.exists() and not path.is_file():
+            from robojac.preflight import CheckResult, Problem
+
+            what = "a folder" if path.is_dir() else "a device or pipe"
+            results.append(
+                CheckResult(
+                    file=f,
+                    errors=(Problem(f"{f}: {what}, not a URDF file", None, None),),
+                    warnings=(),
+                )
+            )
+            continue
         if not path.is_file():
             from robojac.preflight import CheckResult, Problem
 

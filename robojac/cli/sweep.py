@@ -11,7 +11,7 @@ import shlex
 import sys
 
 from robojac._io import format_number, format_table, parse_joint_values
-from robojac.cli._common import add_json_arg, add_robot_args, load_robot, print_json
+from robojac.cli._common import add_json_arg, add_robot_args, load_robot, number, print_json
 from robojac.exceptions import InvalidArgument
 from robojac.jacobian import REFERENCES
 
@@ -102,7 +102,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("-o", "--out", required=True, metavar="DIR", help="output folder")
     p.add_argument(
         "--joint-error",
-        type=float,
+        type=number,
         default=DEFAULT_JOINT_ERROR,
         metavar="E",
         help=f"joint error bound per joint [rad or m] (default: {DEFAULT_JOINT_ERROR:g})",
