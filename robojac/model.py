@@ -169,8 +169,6 @@ class Robot:
     _jacobians_cached: bool = field(default=False, repr=False)
 
     def __post_init__(self) -> None:
-        if self._data is None:
-            self._data = self.model.createData()
         self._build_maps()
 
     # -- sizes and names ------------------------------------------------------------------------
@@ -193,6 +191,8 @@ class Robot:
     @property
     def data(self) -> pin.Data:
         """Pinocchio data. Read it only after :meth:`update` (analyses do that for you)."""
+        if self._data is None:  # created on first use: a long chain's Data is costly
+            self._data = self.model.createData()
         return self._data
 
     @property
@@ -461,15 +461,15 @@ class Robot:
             self.require_motion()
         if self._q_cached is None or not np.array_equal(qp, self._q_cached):
             if jacobians:
-                pin.computeJointJacobians(self.model, self._data, qp)
+                pin.computeJointJacobians(self.model, self.data, qp)
             else:
-                pin.forwardKinematics(self.model, self._data, qp)
-            pin.updateFramePlacements(self.model, self._data)
+                pin.forwardKinematics(self.model, self.data, qp)
+            pin.updateFramePlacements(self.model, self.data)
             self._q_cached = qp
             self._jacobians_cached = jacobians
         elif jacobians and not self._jacobians_cached:
-            pin.computeJointJacobians(self.model, self._data, qp)
-            pin.updateFramePlacements(self.model, self._data)
+            pin.computeJointJacobians(self.model, self.data, qp)
+            pin.updateFramePlacements(self.model, self.data)
             self._jacobians_cached = True
         return qp
 
@@ -491,7 +491,7 @@ class Robot:
         """Pose of ``frame`` (default: the tool) in the world at ``q``."""
         fid = self.frame_id(frame)
         self.update(q, jacobians=False)
-        return pin.SE3(self._data.oMf[fid])
+        return pin.SE3(self.data.oMf[fid])
 
     def frame_position(self, q: JointPositions, frame: str | None = None) -> np.ndarray:
         """(3,) position [m] of ``frame`` (default: the tool) in the world at ``q``."""
