@@ -72,6 +72,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         where = f"{exc.filename}: " if exc.filename else ""
         print(f"robojac {args.command}: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return 1
+    except MemoryError:
+        print(
+            f"robojac {args.command}: error: out of memory (ask for fewer samples or a smaller "
+            "robot)",
+            file=sys.stderr,
+        )
+        return 1
     except KeyboardInterrupt:
         print(f"robojac {args.command}: interrupted", file=sys.stderr)
         return 130
