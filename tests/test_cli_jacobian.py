@@ -103,8 +103,13 @@ def test_jacobian_bad_q_text(capsys, q, message):
 
 
 def test_jacobian_unknown_reference(capsys):
-    code, _, err = run(capsys, "jacobian", "planar_3r", "--reference", "global")
-    assert code == 1 and "world, local, local_world_aligned, screw" in err
+    # a bad option value is a usage error (exit 2), as for every command taking --reference
+    with pytest.raises(SystemExit) as info:
+        run(capsys, "jacobian", "planar_3r", "--reference", "global")
+    err = capsys.readouterr().err
+    assert info.value.code == 2 and "world, local, local_world_aligned, screw" in err
+    code, _, _ = run(capsys, "jacobian", "planar_3r", "--reference", "SCREW")
+    assert code == 0  # case-insensitive
 
 
 # -- robojac audit -----------------------------------------------------------------------------

@@ -88,3 +88,33 @@ def number(text: str) -> float:
         return parse_number(text)
     except InvalidArgument as exc:
         raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _reference(text: str) -> str:
+    from robojac.jacobian import check_reference
+
+    try:
+        return check_reference(text)
+    except InvalidArgument as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def add_reference_arg(p: argparse.ArgumentParser) -> None:
+    """--reference: world, local, local_world_aligned (default) or screw (case-insensitive)."""
+    p.add_argument(
+        "--reference",
+        type=_reference,
+        default="local_world_aligned",
+        metavar="R",
+        help="Jacobian reference: world, local, local_world_aligned (default) or screw",
+    )
+
+
+def add_q_arg(p: argparse.ArgumentParser) -> None:
+    """--q: joint positions in `inspect` order or name=value pairs (default: zeros)."""
+    p.add_argument(
+        "--q",
+        default=None,
+        metavar="Q",
+        help="joint positions in `inspect` order, e.g. 0,pi/2,0 or j2=pi/2 (default: all zero)",
+    )

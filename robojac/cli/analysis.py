@@ -11,12 +11,13 @@ import argparse
 from robojac._io import format_number, format_table, parse_joint_values
 from robojac.cli._common import (
     add_json_arg,
+    add_q_arg,
+    add_reference_arg,
     add_robot_args,
     joint_positions,
     load_robot,
     print_json,
 )
-from robojac.jacobian import REFERENCES
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -30,13 +31,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "shoulder classification from the joint axes.",
     )
     add_robot_args(p)
-    p.add_argument("--q", default=None, help="joint positions, e.g. 0,pi/2,0 (default: zeros)")
-    p.add_argument(
-        "--reference",
-        default="local_world_aligned",
-        choices=REFERENCES,
-        help="Jacobian reference (default: local_world_aligned)",
-    )
+    add_q_arg(p)
+    add_reference_arg(p)
     p.add_argument(
         "--axes",
         default=None,
@@ -62,7 +58,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "forward kinematics. One value applies to every joint.",
     )
     add_robot_args(p)
-    p.add_argument("--q", default=None, help="joint positions, e.g. 0,pi/2,0 (default: zeros)")
+    add_q_arg(p)
     group = p.add_mutually_exclusive_group(required=True)
     group.add_argument(
         "--joint-error",

@@ -9,6 +9,8 @@ import sys
 from robojac._io import format_number, format_table
 from robojac.cli._common import (
     add_json_arg,
+    add_q_arg,
+    add_reference_arg,
     add_robot_args,
     joint_positions,
     load_robot,
@@ -27,18 +29,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "are the joints in `inspect` order.",
     )
     add_robot_args(p)
-    p.add_argument(
-        "--q",
-        default=None,
-        metavar="Q",
-        help="joint positions in `inspect` order, e.g. 0,pi/2,0 or j2=pi/2 (default: all zero)",
-    )
-    p.add_argument(
-        "--reference",
-        default="local_world_aligned",
-        metavar="R",
-        help="world, local, local_world_aligned (default) or screw",
-    )
+    add_q_arg(p)
+    add_reference_arg(p)
     add_json_arg(p)
     p.set_defaults(handler=cmd_jacobian)
 

@@ -11,9 +11,15 @@ import shlex
 import sys
 
 from robojac._io import format_number, format_table, parse_joint_values
-from robojac.cli._common import add_json_arg, add_robot_args, load_robot, number, print_json
+from robojac.cli._common import (
+    add_json_arg,
+    add_reference_arg,
+    add_robot_args,
+    load_robot,
+    number,
+    print_json,
+)
 from robojac.exceptions import InvalidArgument
-from robojac.jacobian import REFERENCES
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -44,12 +50,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help=f"configurations (default: {DEFAULT_SAMPLES})",
     )
     p.add_argument("--seed", type=int, default=0, help="sampling seed (default: 0)")
-    p.add_argument(
-        "--reference",
-        default="local_world_aligned",
-        choices=REFERENCES,
-        help="Jacobian reference (default: local_world_aligned)",
-    )
+    add_reference_arg(p)
     p.add_argument(
         "--axes",
         default=None,

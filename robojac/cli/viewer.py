@@ -11,7 +11,14 @@ import warnings
 from pathlib import Path
 from typing import Any
 
-from robojac.cli._common import add_json_arg, add_robot_args, joint_positions, load_robot, warn
+from robojac.cli._common import (
+    add_json_arg,
+    add_q_arg,
+    add_robot_args,
+    joint_positions,
+    load_robot,
+    warn,
+)
 from robojac.exceptions import InvalidArgument
 
 _SHOWABLE = ("screws", "ellipsoid", "frames", "lost", "trace")
@@ -28,7 +35,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "http://127.0.0.1:7000/static/.",
     )
     add_robot_args(p)
-    p.add_argument("--q", default=None, help="joint positions, e.g. '0,pi/2,0' (default 0)")
+    add_q_arg(p)
     p.add_argument(
         "--host", default="127.0.0.1", help="interface to listen on (default: %(default)s)"
     )
