@@ -42,15 +42,27 @@ singular root) counts as converged.
 
 ``solve_ik_batch`` runs the same lm/dls for many targets at once (see its docstring).
 
-Success is never the solver's word: the returned ``q`` is evaluated again by a separate forward
-kinematics pass (:meth:`Robot.transform_frame_to_world` after :meth:`Robot.invalidate`) and
-``success`` is true only when the position error <= ``position_tolerance``, the orientation error
-<= ``orientation_tolerance`` (both on the task axes) and ``q`` is within the joint limits.
+Where to compute (``kinematics=``): lm and dls run either as a Python loop over Pinocchio's
+``computeFrameJacobian`` (~20 us an iteration) or, with numba installed, compiled whole
+(:mod:`robojac._ik_numba`, ~1 us an iteration): the same loop, operation for operation, on a
+forward kinematics of the frame's chain built from Pinocchio's joint placements and axes (tested
+against Pinocchio to 1e-12). ``"auto"`` picks the compiled loop once a process has asked for
+100 targets, so a single ``robojac ik`` command does not pay numba's ~0.5 s import; the first
+compilation on a machine takes ~15 s and is cached (``cache=True``). A trace always comes from
+the Python loop.
+
+Success is never the solver's word: the returned ``q`` is evaluated again by a separate
+Pinocchio forward kinematics pass (``forwardKinematics`` and ``updateFramePlacement`` in a
+``pin.Data`` no solver uses, and ``pin.log3``) and ``success`` is true only when the position
+error <= ``position_tolerance``, the orientation error <= ``orientation_tolerance`` (both on
+the task axes) and ``q`` is within the joint limits.
 """
 
 from __future__ import annotations
 
 import math
+import operator
+import os
 import time
 import weakref
 from collections.abc import Sequence
@@ -189,7 +201,8 @@ class IKBatchResult:
         method: ``lm`` or ``dls``.
         frame: the frame that was placed.
         axes: the task axes.
-        kinematics: ``"numpy"`` (vectorised chain) or ``"pinocchio"`` (a loop over targets).
+        kinematics: ``"numba"`` (the compiled loop), ``"numpy"`` (vectorised chain) or
+            ``"pinocchio"`` (a loop over targets).
     """
 
     q: np.ndarray
@@ -343,8 +356,14 @@ def _as_target(target: Any) -> tuple[pin.SE3, bool]:
 # The problem: kinematics in a private pin.Data, the residual and its Jacobian
 
 
+_SEED_SEQUENCES: dict[int, np.random.SeedSequence] = {}
+
+
 class _LazyRng:
-    """A seeded ``numpy.random.Generator`` made on first use (most solves never restart)."""
+    """A seeded ``numpy.random.Generator`` made on first use (most solves never restart).
+
+    The stream is ``numpy.random.default_rng(seed)``'s; the seed's ``SeedSequence`` (half the
+    cost of making the generator) is kept for the next solve with the same seed."""
 
     def __init__(self, seed: int | None):
         self.seed = seed
@@ -352,7 +371,16 @@ class _LazyRng:
 
     def get(self) -> np.random.Generator:
         if self._rng is None:
-            self._rng = np.random.default_rng(self.seed)
+            seed = self.seed
+            if isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0:
+                seq = _SEED_SEQUENCES.get(seed)
+                if seq is None:
+                    seq = _SEED_SEQUENCES.setdefault(seed, np.random.SeedSequence(seed))
+                    if len(_SEED_SEQUENCES) > 1024:  # callers that vary the seed every solve
+                        _SEED_SEQUENCES.clear()
+                self._rng = np.random.Generator(np.random.PCG64(seq))
+            else:
+                self._rng = np.random.default_rng(seed)
         return self._rng
 
 
@@ -391,8 +419,20 @@ class _Static:
         self.has_wraps = bool(self.wraps.any())
         self.clip_lower = np.where(self.clipped, self.lower, -np.inf)
         self.clip_upper = np.where(self.clipped, self.upper, np.inf)
+        self.lower_list = self.lower.tolist()  # for checks of one q without numpy's overhead
+        self.upper_list = self.upper.tolist()
+        # Robot.random_configurations' sampling box (unlimited joints: [-pi, pi]), so that
+        # random starts need not run its loop over the joints
+        self.sample_lower = np.where(np.isfinite(self.lower), self.lower, -math.pi)
+        self.sample_span = (
+            np.where(np.isfinite(self.upper), self.upper, math.pi) - self.sample_lower
+        )
         self.model = robot.model
         self.data = robot.model.createData()  # never disturbs the robot's cached kinematics
+        self.check_data = robot.model.createData()  # the independent check's own pin.Data
+        self._kernel: _Kernel | bool | None = False  # False: not built yet
+        self._tasks: dict[tuple[str, ...], dict] = {}
+        self._merged: dict[tuple[str, ...], dict] = {}
         M = robot.velocity_map
         self.M = None if M.shape[0] == M.shape[1] and np.array_equal(M, np.eye(len(M))) else M
         self.plain = robot.nq == robot.dof and all(
@@ -419,6 +459,48 @@ class _Static:
                 iq, col, mul, off = (np.array(v) for v in zip(*rows))
                 setattr(self, name, (iq.astype(int), col.astype(int), mul, off))
 
+    def kernel(self) -> _Kernel | None:
+        """The compiled lm/dls for this chain (None without numba or for a chain it does not
+        model), built on first use."""
+        if self._kernel is False:
+            mod = _numba_module()
+            chain = _ChainKinematics.build(self) if mod is not None else None
+            self._kernel = None if chain is None else _Kernel(self, mod, chain)
+        return self._kernel  # type: ignore[return-value]
+
+    def task(self, axes: tuple[str, ...]) -> dict:
+        """What a task's axes imply (row indices, flags), cached per axes."""
+        info = self._tasks.get(axes)
+        if info is None:
+            rows = np.array([AXES.index(a) for a in axes], dtype=np.int64)
+            pos_rows = [int(i) for i in rows if i < 3]
+            rot_rows = [int(i) for i in rows if i >= 3]
+            info = {
+                "axes": axes,
+                "rows": rows,
+                "pos_rows": pos_rows,
+                "rot_rows": rot_rows,
+                "pos_index": np.array(pos_rows, dtype=int),
+                "rot_index": np.array(rot_rows, dtype=int) - 3,
+                "m": len(axes),
+                "full": axes == AXES,
+                "pos_only": not rot_rows,
+                "has_pos": bool(pos_rows),
+                "has_rot": bool(rot_rows),
+            }
+            self._tasks[axes] = info
+        return info
+
+    def problem_dict(self, axes: tuple[str, ...]) -> dict:
+        """The attributes a :class:`_Problem` on these axes starts from (this object's and the
+        task's), merged once per axes."""
+        merged = self._merged.get(axes)
+        if merged is None:
+            merged = {**self.__dict__, **self.task(axes)}
+            merged.pop("_merged")
+            self._merged[axes] = merged
+        return merged
+
     @property
     def robot(self) -> Robot:
         robot = self._robot_ref()
@@ -442,6 +524,12 @@ def _static(robot: Robot, frame: str | None) -> _Static:
     return st
 
 
+def _random_starts(st: _Static, rng: _LazyRng, n: int) -> np.ndarray:
+    """(n, dof) uniform within the limits: ``Robot.random_configurations(n, rng)``, the same
+    numbers (tested) without its loop over the joints."""
+    return st.sample_lower + st.sample_span * rng.get().random((n, st.dof))
+
+
 class _Problem:
     """Robot + frame + task axes + target; evaluates f(theta) and df/dtheta quickly.
 
@@ -462,22 +550,22 @@ class _Problem:
         return prob
 
     def _setup(self, st: _Static, axes: tuple[str, ...], target: pin.SE3) -> None:
-        self.__dict__.update(st.__dict__)  # shared, read-only arrays
-        self.robot = st.robot
-        self.axes = axes
-        self.rows = np.array([AXES.index(a) for a in axes], dtype=int)
-        self.pos_rows = [i for i in self.rows if i < 3]
-        self.rot_rows = [i for i in self.rows if i >= 3]
-        self.pos_index = np.array(self.pos_rows, dtype=int)
-        self.rot_index = np.array(self.rot_rows, dtype=int) - 3
-        self.m = len(axes)
-        self.full = axes == AXES
-        self.pos_only = not self.rot_rows
-        self.has_pos = bool(self.pos_rows)
-        self.has_rot = bool(self.rot_rows)
+        self.__dict__.update(st.problem_dict(axes))  # shared, read-only arrays
+        self.st = st
+        self.kernel: _Kernel | None = None  # set by the caller that wants the compiled loop
+        self.kvec: np.ndarray | None = None  # the kernel's target and settings, see _Kernel
+        self.kvec_key: tuple | None = None
         self.target = target
-        self.p_target = np.array(target.translation)
-        self.R_target_T = np.array(target.rotation).T.copy()
+        vec = np.empty(12)  # position (3), transposed rotation (9): the kernel's target
+        vec[:3] = target.translation
+        vec[3:].reshape(3, 3)[:] = target.rotation.T
+        self.target_vec = vec
+        self.p_target = vec[:3]
+        self.R_target_T = vec[3:].reshape(3, 3)
+
+    @property
+    def robot(self) -> Robot:
+        return self.st.robot
 
     def q_pin(self, theta: np.ndarray) -> np.ndarray:
         """User theta (dof,) -> Pinocchio q (nq,)."""
@@ -519,6 +607,13 @@ class _Problem:
     def clip(self, theta: np.ndarray) -> np.ndarray:
         return np.minimum(np.maximum(theta, self.lower), self.upper)
 
+    def inside(self, q: np.ndarray) -> bool:
+        """Whether q (dof,) is within the joint limits."""
+        ql = q.tolist()
+        return all(map(operator.le, self.lower_list, ql)) and all(
+            map(operator.le, ql, self.upper_list)
+        )
+
     def tidy(self, theta: np.ndarray) -> np.ndarray:
         """Same pose, tidier numbers: continuous joints wrapped to [-pi, pi), revolute joints
         outside their limits shifted by a multiple of 2 pi into them when one fits."""
@@ -526,7 +621,7 @@ class _Problem:
         if self.has_continuous:
             c = self.continuous
             q[c] = (q[c] + math.pi) % (2 * math.pi) - math.pi
-        if self.has_revolute and not ((q >= self.lower).all() and (q <= self.upper).all()):
+        if self.has_revolute and not self.inside(q):
             out = self.revolute & ((q < self.lower) | (q > self.upper))
             for i in np.flatnonzero(out):
                 k = math.ceil((self.lower[i] - q[i]) / (2 * math.pi))
@@ -538,20 +633,21 @@ class _Problem:
         return q
 
     def random_starts(self, rng: _LazyRng, n: int) -> np.ndarray:
-        return self.robot.random_configurations(n, rng.get())
+        return _random_starts(self, rng, n)
 
     def verify(
         self, q: np.ndarray, position_tolerance: float, orientation_tolerance: float
     ) -> tuple[bool, float | None, float | None, bool]:
-        """The independent check: a fresh FK pass of the robot itself.
+        """The independent check: a fresh Pinocchio forward kinematics of ``q``
+        (``forwardKinematics`` and ``updateFramePlacement`` in a ``pin.Data`` that no solver
+        uses; ``q`` mapped as :meth:`Robot.to_pinocchio` maps it, tested equal).
 
         Returns:
             (success, position error [m] or None, orientation error [rad] or None, within
             limits).
         """
-        robot = self.robot
-        robot.invalidate()
-        T = robot.transform_frame_to_world(q, self.frame)
+        pin.forwardKinematics(self.model, self.check_data, self.q_pin(q))
+        T = pin.updateFramePlacement(self.model, self.check_data, self.fid)
         pe = oe = None
         if self.has_pos:
             dp = T.translation - self.p_target
@@ -559,17 +655,109 @@ class _Problem:
                 dp = dp[self.pos_index]
             pe = math.sqrt(dp.dot(dp))
         if self.has_rot:
-            dr = pin.log3(T.rotation @ self.R_target_T)
+            dr = pin.log3(T.rotation.dot(self.R_target_T))
             if len(self.rot_rows) < 3:
                 dr = dr[self.rot_index]
             oe = math.sqrt(dr.dot(dr))
-        inside = bool((q >= self.lower).all() and (q <= self.upper).all())
+        inside = self.inside(q)
         ok = (
             inside
             and (pe is None or pe <= position_tolerance)
             and (oe is None or oe <= orientation_tolerance)
         )
         return bool(ok), pe, oe, inside
+
+
+# --------------------------------------------------------------------------------------------
+# The compiled kernel (numba), when installed
+
+
+_NUMBA: Any = None  # robojac._ik_numba once imported, False when numba is missing or disabled
+# kinematics="auto" loads the kernel once the process has asked for this many targets: loading
+# numba and the cached machine code takes ~0.5 s (a first compilation on a machine ~15 s), the
+# price of ~1000 solves in the Pinocchio loop, too much for one `robojac ik` command
+_AUTO_AFTER = 100
+_auto_targets = 0
+
+
+def _auto_kernel(st: _Static, targets: int) -> _Kernel | None:
+    """The kernel ``kinematics="auto"`` uses for ``targets`` more targets, or None."""
+    global _auto_targets
+    if _NUMBA is None:
+        _auto_targets += targets
+        if _auto_targets < _AUTO_AFTER:
+            return None
+    return st.kernel()
+
+
+def _numba_module() -> Any:
+    """robojac._ik_numba, or None when numba is not importable or ``ROBOJAC_NUMBA=0``."""
+    global _NUMBA
+    if _NUMBA is None:
+        _NUMBA = False
+        if os.environ.get("ROBOJAC_NUMBA", "1") != "0":
+            try:
+                from robojac import _ik_numba
+
+                _NUMBA = _ik_numba
+            except ImportError:
+                pass
+    return _NUMBA or None
+
+
+class _Kernel:
+    """The compiled lm/dls of :mod:`robojac._ik_numba` for one (robot, frame): the chain, the
+    limits and the solver's constants packed into one array, and a workspace."""
+
+    name = "numba"
+
+    def __init__(self, st: _Static, mod: Any, chain: _ChainKinematics):
+        self.mod = mod
+        self.n = len(chain.steps)
+        limits = np.vstack([st.lower, st.upper, st.clip_lower, st.clip_upper])
+        self.mf = mod.pack_model(
+            chain.steps, chain.R_frame, chain.t_frame, limits, st.has_clipped,
+            (_LAM0, _LAMBDA_MAX, _PLATEAU_WINDOW, _PLATEAU_FACTOR),
+        )  # fmt: skip
+        self.ws = np.empty(mod.workspace_shape(self.n, st.dof, 6, _PLATEAU_WINDOW))
+
+    @staticmethod
+    def cfg(task: dict, lm: bool, tol: float, accept: float) -> np.ndarray:
+        """The kernel's settings: tol, accept, lm, has rotation rows, m, the task rows."""
+        return np.array([tol, accept, float(lm), float(task["has_rot"]), task["m"], *task["rows"]])
+
+    def kvec(self, prob: _Problem, lm: bool, tol: float, accept: float) -> np.ndarray:
+        """Target and settings of one problem for :func:`robojac._ik_numba.descend` (cached on
+        the problem: every start of a solve shares them)."""
+        key = (lm, tol, accept)
+        if prob.kvec_key != key:
+            prob.kvec = np.concatenate([prob.target_vec, self.cfg(prob.__dict__, lm, tol, accept)])
+            prob.kvec_key = key
+        return prob.kvec
+
+    def descend_many(
+        self,
+        task: dict,
+        thetas: np.ndarray,
+        targets: np.ndarray,
+        budgets: np.ndarray,
+        *,
+        lm: bool,
+        tol: float,
+        accept: float,
+        plateau: bool,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """One start for each target (in parallel threads): thetas (n, dof), targets (n, 12),
+        budgets (n,) -> (theta (n, dof), |f| (n,), iterations (n,), reason codes (n,))."""
+        out = np.array(thetas, dtype=float, order="C")
+        err, its, codes = self.mod.descend_many(
+            out, np.ascontiguousarray(targets), np.ascontiguousarray(budgets, dtype=np.int64),
+            self.cfg(task, lm, tol, accept), self.mf, plateau,
+        )  # fmt: skip
+        return out, err, its, codes
+
+
+_KERNEL_REASONS = ("converged", "stalled", "budget")
 
 
 # --------------------------------------------------------------------------------------------
@@ -602,7 +790,20 @@ def _descend(
     ``accept``: an error norm below which a stall counts as converged (the numerical floor of a
     singular root lies between ``tol`` and the user's tolerances). ``plateau=False`` keeps going
     while the error still falls at all (to polish a best effort at a non-zero minimum).
+
+    Without a trace, the compiled kernel ``prob.kernel`` (when set) runs the same loop; it
+    cannot read the clock, so ``deadline`` is then checked before the start only.
     """
+    if prob.kernel is not None and trace is None:
+        late = deadline is not None and time.perf_counter() > deadline
+        k = prob.kernel
+        out = np.array(theta, dtype=float)  # the start in, the end point out
+        err, its, code = k.mod.descend(
+            out, k.kvec(prob, method == "lm", float(tol), float(accept)), k.mf, k.ws,
+            0 if late else int(budget), plateau,
+        )  # fmt: skip
+        reason = _KERNEL_REASONS[code]
+        return _Attempt(out, err, its, "time" if late and reason != "converged" else reason)
     lower, upper = prob.lower, prob.upper
     has_clipped = prob.has_clipped
     clip_lo, clip_hi = prob.clip_lower, prob.clip_upper
@@ -798,6 +999,7 @@ def solve_ik(
     all_solutions: bool = False,
     position_tolerance: float = 1e-6,
     orientation_tolerance: float = 1e-6,
+    kinematics: Literal["auto", "numba", "pinocchio"] = "auto",
 ) -> IKResult:
     """Joint positions that place ``frame`` at ``target``.
 
@@ -825,6 +1027,14 @@ def solve_ik(
             range spans a full turn compared modulo 2 pi, so each posture counts once).
         position_tolerance: success threshold on the position error [m].
         orientation_tolerance: success threshold on the orientation error [rad].
+        kinematics: how lm/dls evaluate f and df/dtheta. ``"numba"``: the whole loop of a
+            start compiled by numba (``robojac._ik_numba``; the frame's chain built from
+            Pinocchio's joint placements; ``max_time`` is then checked between starts);
+            ``"pinocchio"``: a Python loop over Pinocchio's ``computeFrameJacobian``; ``"auto"``
+            (default): numba when it is installed, the chain is modelled, no ``trace`` is
+            asked for and the process has asked for 100 targets (loading numba costs ~0.5 s,
+            which a single solve should not pay), else Pinocchio. newton always runs the
+            Python loop. Either way the answer is checked by Pinocchio.
 
     Returns:
         An :class:`IKResult`; an unreachable target gives ``success=False`` with the best
@@ -846,7 +1056,16 @@ def solve_ik(
             f"{prob.dof} axes (e.g. --axes x,y,rz for a planar 3R arm) or use method 'lm'"
         )
     _check_budgets(tol, max_iterations, max_time, restarts, position_tolerance)
-    start = robot.as_array(robot.neutral() if q0 is None else q0)
+    prob.kernel = _single_kernel(prob.st, kinematics, method, trace)
+    if (
+        type(q0) is np.ndarray
+        and q0.shape == (prob.dof,)
+        and q0.dtype == np.float64
+        and math.isfinite(q0.sum())  # NaN and inf propagate; an overflow takes the long way
+    ):
+        start = q0.copy()
+    else:
+        start = robot.as_array(robot.neutral() if q0 is None else q0)
     deadline = None if max_time is None else time.perf_counter() + max_time
     rng = _LazyRng(seed)
     accept = min(position_tolerance, orientation_tolerance) * 1e-2
@@ -875,6 +1094,32 @@ def solve_ik(
         prob, method, theta, iterations, n_restarts, reason, rows,
         position_tolerance, orientation_tolerance,
     )  # fmt: skip
+
+
+def _single_kernel(st: _Static, kinematics: str, method: str, trace: bool) -> _Kernel | None:
+    """The compiled kernel solve_ik uses, or None for the Python loop."""
+    if kinematics not in ("auto", "numba", "pinocchio"):
+        raise InvalidArgument(f"kinematics must be auto, numba or pinocchio, got {kinematics!r}")
+    if kinematics == "pinocchio" or (kinematics == "auto" and (trace or method == "newton")):
+        return None
+    if kinematics == "auto":
+        return _auto_kernel(st, 1)
+    if kinematics == "numba":
+        if method == "newton" or trace:
+            raise InvalidArgument(
+                "kinematics='numba' runs lm and dls without a trace; newton and trace=True use "
+                "the Python loop (kinematics='auto' or 'pinocchio')"
+            )
+        if _numba_module() is None:
+            raise InvalidArgument(
+                "kinematics='numba' needs numba (pip install numba); 'auto' falls back to "
+                "Pinocchio without it"
+            )
+        if st.kernel() is None:
+            raise InvalidArgument(
+                f"the chain of frame {st.frame!r} has a joint the compiled kernel does not model"
+            )
+    return st.kernel()
 
 
 def _with_restarts(
@@ -1365,12 +1610,15 @@ def solve_ik_batch(
     seed: int | None = 0,
     position_tolerance: float = 1e-6,
     orientation_tolerance: float = 1e-6,
-    kinematics: Literal["auto", "numpy", "pinocchio"] = "auto",
+    kinematics: Literal["auto", "numba", "numpy", "pinocchio"] = "auto",
 ) -> IKBatchResult:
     """Solve many targets at once: :func:`solve_ik`'s ``lm``/``dls`` with the linear algebra
     vectorised across targets.
 
-    Every iteration evaluates the kinematics of all unfinished targets in one call — a
+    With numba installed (``kinematics="numba"``, the default then), every start of every
+    target runs :func:`solve_ik`'s compiled loop, the targets spread over threads; rounds of
+    starts follow one another until each target has converged or spent its restarts.
+    Otherwise every iteration evaluates the kinematics of all unfinished targets in one call — a
     vectorised numpy forward kinematics of the frame's chain built from Pinocchio's joint
     placements (``kinematics="numpy"``, the default when the chain allows it), or a loop over
     Pinocchio (``"pinocchio"``) — then forms the stacked (n, m, m) damped systems and solves them
@@ -1387,7 +1635,10 @@ def solve_ik_batch(
         q0: (dof,) start shared by all targets or (N, dof) one per target; default zeros.
         max_iterations: iteration budget per target over all its starts; default 50 per start.
         max_time: wall-clock budget for the whole batch [s].
-        kinematics: ``"auto"``, ``"numpy"`` or ``"pinocchio"``.
+        kinematics: ``"numba"`` (every target's lm/dls compiled, targets spread over threads;
+            ``max_time`` is checked between rounds of starts), ``"numpy"``, ``"pinocchio"``, or
+            ``"auto"`` (numba when installed, the chain is modelled and the process has asked
+            for 100 targets, this batch included; else numpy, else Pinocchio).
 
     Returns:
         An :class:`IKBatchResult` (``result[i]`` is the :class:`IKResult` of target i).
@@ -1402,16 +1653,32 @@ def solve_ik_batch(
     task_axes = parse_axes(axes, has_rotation=has_rotation)
     st = _static(robot, frame)
     N = len(P)
-    if kinematics not in ("auto", "numpy", "pinocchio"):
-        raise InvalidArgument(f"kinematics must be auto, numpy or pinocchio, got {kinematics!r}")
-    kin: Any = None if kinematics == "pinocchio" else _ChainKinematics.build(st)
+    if kinematics not in ("auto", "numba", "numpy", "pinocchio"):
+        raise InvalidArgument(
+            f"kinematics must be auto, numba, numpy or pinocchio, got {kinematics!r}"
+        )
+    kernel = None
+    if kinematics in ("auto", "numba"):
+        if kinematics == "numba" and _numba_module() is None:
+            raise InvalidArgument(
+                "kinematics='numba' needs numba (pip install numba); 'auto' falls back to "
+                "numpy without it"
+            )
+        kernel = st.kernel() if kinematics == "numba" else _auto_kernel(st, N)
+        if kernel is None and kinematics == "numba":
+            raise InvalidArgument(
+                f"the chain of frame {st.frame!r} has a joint the compiled kernel does not model"
+            )
+    kin: Any = kernel
+    if kin is None:
+        kin = None if kinematics == "pinocchio" else _ChainKinematics.build(st)
     if kin is None:
         if kinematics == "numpy":
             raise InvalidArgument(
                 f"the chain of frame {st.frame!r} has a joint the numpy kinematics does not model"
             )
         kin = _LoopKinematics(st)
-    task = _BatchTask(st, kin, task_axes, P, np.transpose(Rt, (0, 2, 1)).copy())
+    RT = np.transpose(Rt, (0, 2, 1)).copy()
     if q0 is None:
         theta = np.zeros((N, st.dof))
     else:
@@ -1427,11 +1694,19 @@ def solve_ik_batch(
     deadline = None if max_time is None else time.perf_counter() + max_time
     accept = min(position_tolerance, orientation_tolerance) * 1e-2
     rng = _LazyRng(seed)
-    theta, iterations, n_restarts, reasons = _batch_descend(
-        st, task, np.minimum(np.maximum(theta, st.clip_lower), st.clip_upper),
-        method=method, tol=tol, budget=budget, restarts=restarts, deadline=deadline,
-        accept=accept, rng=rng,
-    )  # fmt: skip
+    theta = np.minimum(np.maximum(theta, st.clip_lower), st.clip_upper)
+    if kernel is not None:
+        theta, iterations, n_restarts, reasons = _kernel_batch(
+            st, kernel, st.task(task_axes), np.hstack([P, RT.reshape(N, 9)]), theta,
+            method=method, tol=tol, budget=budget, restarts=restarts, deadline=deadline,
+            accept=accept, rng=rng,
+        )  # fmt: skip
+    else:
+        theta, iterations, n_restarts, reasons = _batch_descend(
+            st, _BatchTask(st, kin, task_axes, P, RT), theta,
+            method=method, tol=tol, budget=budget, restarts=restarts, deadline=deadline,
+            accept=accept, rng=rng,
+        )  # fmt: skip
     return _batch_finish(
         st, robot, task_axes, method, kin.name, P, Rt, theta, iterations, n_restarts, reasons,
         position_tolerance, orientation_tolerance,
@@ -1633,6 +1908,70 @@ def _batch_descend(
 _BATCH_REASONS = ("converged", "unreachable", "budget", "time")
 
 
+def _kernel_batch(
+    st: _Static,
+    kernel: _Kernel,
+    task: dict,
+    targets: np.ndarray,
+    theta: np.ndarray,
+    *,
+    method: str,
+    tol: float,
+    budget: int,
+    restarts: int,
+    deadline: float | None,
+    accept: float,
+    rng: _LazyRng,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_with_restarts` for every target at once with the compiled kernel: each round
+    runs one start of every target still going (``targets`` (N, 12): positions and transposed
+    rotations); -> as :func:`_batch_descend`."""
+    N = len(theta)
+    lm = method == "lm"
+    its = np.zeros(N, dtype=int)
+    n_restarts = np.zeros(N, dtype=int)
+    reason = np.full(N, -1)
+    best_theta = theta.copy()
+    best_err = np.full(N, np.inf)
+    best_code = np.full(N, -1)
+    active = np.arange(N)
+    starts = theta
+    while len(active):
+        if deadline is not None and time.perf_counter() > deadline:
+            reason[active] = 3
+            break
+        out, err, it, code = kernel.descend_many(
+            task, starts, targets[active], np.minimum(_ATTEMPT_CAP, budget - its[active]),
+            lm=lm, tol=tol, accept=accept, plateau=True,
+        )  # fmt: skip
+        its[active] += it
+        better = err < best_err[active]
+        k = active[better]
+        best_theta[k], best_err[k], best_code[k] = out[better], err[better], code[better]
+        done = code == 0
+        reason[active[done]] = 0
+        spent = ~done & (its[active] >= budget)
+        reason[active[spent]] = 2
+        going = ~done & ~spent
+        out_of_restarts = going & (n_restarts[active] >= restarts)
+        reason[active[out_of_restarts]] = 1
+        active = active[going & ~out_of_restarts]
+        n_restarts[active] += 1
+        starts = _random_starts(st, rng, len(active))
+    # every start stalled: polish the best one into its (non-zero) minimum
+    k = np.flatnonzero((reason == 1) & (best_code == 1) & (its < budget))
+    if len(k) and not (deadline is not None and time.perf_counter() > deadline):
+        out, err, it, code = kernel.descend_many(
+            task, best_theta[k], targets[k], np.minimum(_ATTEMPT_CAP, budget - its[k]),
+            lm=lm, tol=tol, accept=accept, plateau=False,
+        )  # fmt: skip
+        its[k] += it
+        better = err <= best_err[k]
+        best_theta[k[better]], best_err[k[better]] = out[better], err[better]
+        reason[k[code == 0]] = 0
+    return best_theta, its, n_restarts, reason
+
+
 def _batch_finish(
     st: _Static,
     robot: Robot,
@@ -1660,7 +1999,7 @@ def _batch_finish(
         lo, hi = st.lower[w], st.upper[w]
         inside = (Q[:, w] >= lo) & (Q[:, w] <= hi)
         Q[:, w] = np.where(inside, Q[:, w], np.clip(lo + np.mod(Q[:, w] - lo, 2 * math.pi), lo, hi))
-    model, data = st.model, st.model.createData()
+    model, data, fid = st.model, st.model.createData(), st.fid
     rows = [AXES.index(a) for a in axes]
     pos_rows = [i for i in rows if i < 3]
     rot_rows = [i - 3 for i in rows if i >= 3]
@@ -1668,16 +2007,23 @@ def _batch_finish(
     oe = np.full(N, np.nan)
     inside = np.all((st.lower <= Q) & (st.upper >= Q), axis=1)
     qmap = _Problem.q_pin  # equals Robot.to_pinocchio (tests/test_ik.py), without its loop
-    for k in range(N):
-        qp = Q[k] if st.plain else qmap(st, Q[k])
-        pin.framesForwardKinematics(model, data, qp)
-        oMf = data.oMf[st.fid]
-        if pos_rows:
-            dp = (oMf.translation - P[k])[pos_rows]
-            pe[k] = math.sqrt(dp.dot(dp))
-        if rot_rows:
-            dr = pin.log3(oMf.rotation @ Rt[k].T)[rot_rows]
-            oe[k] = math.sqrt(dr.dot(dr))
+    Qp = Q if st.plain else np.array([qmap(st, Q[k]) for k in range(N)])
+    P_world = np.empty((N, 3))
+    R_world = np.empty((N, 3, 3))
+    fk, place = pin.forwardKinematics, pin.updateFramePlacement
+    for k in range(N):  # Pinocchio's forward kinematics, target by target
+        fk(model, data, Qp[k])
+        oMf = place(model, data, fid)
+        P_world[k] = oMf.translation
+        R_world[k] = oMf.rotation
+    if pos_rows:
+        dp = (P_world - P)[:, pos_rows]
+        pe = np.sqrt(np.einsum("ni,ni->n", dp, dp))
+    if rot_rows:
+        R_rel = R_world @ np.transpose(Rt, (0, 2, 1))
+        log3 = pin.log3
+        dr = np.array([log3(R_rel[k]) for k in range(N)])[:, rot_rows]
+        oe = np.sqrt(np.einsum("ni,ni->n", dr, dr))
     ok = inside.copy()
     if pos_rows:
         ok &= pe <= position_tolerance

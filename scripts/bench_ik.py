@@ -9,9 +9,10 @@ error <= 1e-6 m, the orientation error <= 1e-6 rad and the joints are within the
 
 Solvers:
 
-* robojac single — ``robojac.solve_ik(method="lm")`` target by target;
-* robojac batched — one ``robojac.solve_ik_batch`` call for all N targets (vectorised numpy
-  kinematics), and once more with the Pinocchio loop kinematics;
+* robojac single — ``robojac.solve_ik(method="lm")`` target by target, with the compiled loop
+  (``kinematics="numba"``, when numba is installed) and with the Python loop over Pinocchio;
+* robojac batched — one ``robojac.solve_ik_batch`` call for all N targets: compiled (numba,
+  targets spread over threads), vectorised numpy kinematics, and the Pinocchio loop;
 * Robotics Toolbox ``ik_LM`` (C++) on the same URDF, with its defaults (``tol=1e-6`` on
   ``E = 0.5 e^T e``: it claims success at errors near 1e-3) and with ``tol=1e-14`` (the same
   accuracy as the 1e-6 criterion), started from the same q0;
@@ -20,7 +21,9 @@ Solvers:
 
 Peers missing from the environment are skipped with a message
 (``pip install "robojac[bench]"`` installs them). Single solves are interleaved target by
-target so that a change of machine load hits every solver alike.
+target so that a change of machine load hits every solver alike. The first call of the compiled
+kernel in the process (numba's import and loading, or on a new machine compiling, its machine
+code) is timed apart and printed; it is not in the table.
 
 Usage::
 
@@ -165,18 +168,34 @@ def bench_robot(name: str, n: int, seed: int, ikpy_n: int) -> list[Runs]:
     finally:
         os.unlink(urdf)
 
-    single = Runs("robojac single (lm)")
+    numba_note = "" if robojac.ik._numba_module() is not None else "numba is not installed"
+    singles = [
+        (Runs("robojac single (lm, numba)", note=numba_note), "numba"),
+        (Runs("robojac single (lm, pinocchio loop)"), "pinocchio"),
+    ]
     rtb_default = Runs("RTB ik_LM (defaults)", note=rtb_note)
     rtb_tight = Runs("RTB ik_LM (tol=1e-14)", note=rtb_note)
-    solve_ik(robot, targets[0], q0=starts[0])  # warm-up (caches, imports)
+    first_calls = {}
+    for runs, kin in singles:  # warm-up (caches, imports, the kernel's machine code)
+        if not runs.note:
+            t0 = time.perf_counter()
+            solve_ik(robot, targets[0], q0=starts[0], kinematics=kin)
+            first_calls[f"single ({kin})"] = time.perf_counter() - t0
+    if not numba_note:
+        t0 = time.perf_counter()
+        solve_ik_batch(robot, targets[:4], q0=starts[:4], kinematics="numba")
+        first_calls["batched (numba)"] = time.perf_counter() - t0
     for k in range(n):
         T, q0 = targets[k], starts[k]
-        t0 = time.perf_counter()
-        res = solve_ik(robot, T, q0=q0)
-        single.times.append(time.perf_counter() - t0)
-        single.iterations.append(res.iterations)
-        single.claimed.append(res.success)
-        single.success.append(check(robot, res.q, T))
+        for runs, kin in singles:
+            if runs.note:
+                continue
+            t0 = time.perf_counter()
+            res = solve_ik(robot, T, q0=q0, kinematics=kin)
+            runs.times.append(time.perf_counter() - t0)
+            runs.iterations.append(res.iterations)
+            runs.claimed.append(res.success)
+            runs.success.append(check(robot, res.q, T))
         if ets is None:
             continue
         for runs, kwargs in ((rtb_default, {}), (rtb_tight, {"tol": 1e-14})):
@@ -190,9 +209,13 @@ def bench_robot(name: str, n: int, seed: int, ikpy_n: int) -> list[Runs]:
             runs.claimed.append(bool(sol.success))
             runs.success.append(check(robot, q, T))
 
-    out = [single]
-    for kin in ("numpy", "pinocchio"):
+    out = [runs for runs, _ in singles]
+    for kin in ("numba", "numpy", "pinocchio"):
         batched = Runs(f"robojac batched ({kin} kinematics)")
+        if kin == "numba" and numba_note:
+            batched.note = numba_note
+            out.append(batched)
+            continue
         t0 = time.perf_counter()
         res = solve_ik_batch(robot, targets, q0=starts, kinematics=kin)
         batched.total = time.perf_counter() - t0
@@ -220,10 +243,10 @@ def bench_robot(name: str, n: int, seed: int, ikpy_n: int) -> list[Runs]:
                 q[: int(mask.sum())] = sol[mask]
                 ikpy_runs.success.append(check(robot, q, T))
     out.append(ikpy_runs)
-    return out
+    return out, first_calls
 
 
-def summarise(name: str, runs: list[Runs]) -> None:
+def summarise(name: str, runs: list[Runs], first_calls: dict[str, float]) -> None:
     print(f"\n## {name}\n")
     header = (
         f"{'solver':38} {'success':>8} {'95% Wilson':>17} {'claimed':>8} "
@@ -237,8 +260,8 @@ def summarise(name: str, runs: list[Runs]) -> None:
     ref = next((r for r in runs if r.name.startswith("RTB ik_LM (tol") and r.times), None)
     ref_median = float(np.median(ref.times)) if ref else None
     for r in runs:
-        if r.note and not r.success:
-            print(f"{r.name:38} skipped: {r.note}")
+        if not r.success:
+            print(f"{r.name:38} skipped: {r.note or 'no targets'}")
             continue
         k, m = sum(r.success), len(r.success)
         lo, hi = wilson(k, m)
@@ -264,15 +287,22 @@ def summarise(name: str, runs: list[Runs]) -> None:
             f"{r.name:38} {100 * k / m:7.2f}% [{100 * lo:6.2f}, {100 * hi:6.2f}]% {claimed:>8} "
             f"{mtxt} {ptxt} {1e6 * mean:9.1f} {it_txt} {ratio}"
         )
-    single = runs[0]
-    batched = runs[1]
-    if single.times and batched.total:
+    singles = [r for r in runs if r.name.startswith("robojac single") and r.times]
+    batches = [r for r in runs if r.name.startswith("robojac batched") and r.total]
+    if singles and batches:
+        single, batched = singles[0], batches[0]  # the fastest kinds: numba when installed
         per_target = batched.total / len(batched.success)
         print(
-            f"\nbatched (numpy) per target vs single: {np.median(single.times) / per_target:.1f}x "
-            f"below the single median, {np.mean(single.times) / per_target:.1f}x below the "
-            f"single mean"
+            f"\n{batched.name[8:]} per target vs {single.name[8:]}: "
+            f"{np.median(single.times) / per_target:.1f}x below the single median, "
+            f"{np.mean(single.times) / per_target:.1f}x below the single mean"
             + (f", {ref_median / per_target:.2f}x below the RTB median" if ref_median else "")
+        )
+    if first_calls:
+        print(
+            "first call in this process (not in the table; numba's import and loading its "
+            "cached machine code, or compiling it on a new machine): "
+            + ", ".join(f"{k} {v:.2f} s" for k, v in first_calls.items())
         )
     print(
         "\nsuccess: independent Pinocchio FK, position <= 1e-6 m, orientation <= 1e-6 rad, "
@@ -292,13 +322,15 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.n < 1:
         parser.error("--n must be at least 1")
+    kernel = robojac.ik._numba_module()
+    numba_version = kernel.numba.__version__ if kernel is not None else "not installed"
     print(
         f"bench_ik: N = {args.n} targets per robot, seed {args.seed}, "
         f"python {sys.version.split()[0]}, pinocchio {pin.__version__}, "
-        f"numpy {np.__version__}, {os.cpu_count()} CPUs"
+        f"numpy {np.__version__}, numba {numba_version}, {os.cpu_count()} CPUs"
     )
     for name in [s.strip() for s in args.robots.split(",") if s.strip()]:
-        summarise(name, bench_robot(name, args.n, args.seed, args.ikpy_n))
+        summarise(name, *bench_robot(name, args.n, args.seed, args.ikpy_n))
     return 0
 
 

@@ -23,6 +23,13 @@ import robojac
 from robojac.exceptions import InvalidArgument, InvalidConfiguration, RobojacError
 from robojac.ik import IKResult, parse_axes, solve_ik, solve_ik_batch, target_pose
 
+# the compiled kernel is optional (numba installed, ROBOJAC_NUMBA not 0): without it its tests
+# skip and everything else runs the Python loop
+HAVE_NUMBA = robojac.ik._numba_module() is not None
+needs_numba = pytest.mark.skipif(not HAVE_NUMBA, reason="numba is not installed or disabled")
+NUMBA = pytest.param("numba", marks=needs_numba)
+KINEMATICS = ["pinocchio", NUMBA]  # the two loops of solve_ik's lm / dls
+
 # -- the chapter's planar 3R (l1 = 2, l2 = 1, l3 = 1), in numpy --------------------------------
 
 L1, L2, L3 = 2.0, 1.0, 1.0
@@ -259,13 +266,15 @@ def test_bad_arguments_are_robojac_errors():
 # -- lm / dls ----------------------------------------------------------------------------------
 
 
+@pytest.mark.parametrize("kinematics", KINEMATICS)
 @pytest.mark.parametrize("method", ["lm", "dls"])
-def test_lm_and_dls_reach_a_random_ur5_pose(method):
+def test_lm_and_dls_reach_a_random_ur5_pose(method, kinematics):
     robot = cached_robot("ur5")
     rng = np.random.default_rng(3)
     for _ in range(5):
         target = robot.transform_frame_to_world(robot.random_configuration(rng))
-        result = solve_ik(robot, target, method=method, q0=robot.random_configuration(rng))
+        q0 = robot.random_configuration(rng)
+        result = solve_ik(robot, target, method=method, q0=q0, kinematics=kinematics)
         assert result.success, result.status
         T = robot.transform_frame_to_world(result.q)  # independent check
         assert np.linalg.norm(T.translation - target.translation) <= 1e-6
@@ -309,12 +318,19 @@ def test_lm_from_the_puma_wrist_singularity():
     assert np.linalg.norm(pin.log3(T.rotation @ target.rotation.T)) <= 1e-9
 
 
-@pytest.mark.parametrize("method", ["lm", "dls", "newton"])
-def test_unreachable_target_gives_best_effort_without_exception(method):
+@pytest.mark.parametrize(
+    ("method", "kinematics"),
+    [("lm", "pinocchio"), ("dls", "pinocchio"), ("newton", "auto")]
+    + [pytest.param(m, "numba", marks=needs_numba) for m in ("lm", "dls")],
+)
+def test_unreachable_target_gives_best_effort_without_exception(method, kinematics):
     robot = cached_robot("planar_3r")
     axes = "x,y" if method != "newton" else "x,y,rz"
     target = [5.0, 0.0, 0.0] if method != "newton" else target_pose([5, 0, 0])
-    result = solve_ik(robot, target, axes=axes, method=method, q0=[0.3, 0.2, 0.1], restarts=3)
+    result = solve_ik(
+        robot, target, axes=axes, method=method, q0=[0.3, 0.2, 0.1], restarts=3,
+        kinematics=kinematics,
+    )  # fmt: skip
     assert not result.success
     assert result.status in ("unreachable", "max_iterations", "singular", "diverged")
     if method != "newton":  # the closest point of the workspace is the arm stretched along x
@@ -332,11 +348,13 @@ def test_success_is_decided_by_the_independent_check():
     assert result.position_error > 1e-3
 
 
-def test_budgets_end_a_solve_with_their_status():
+@pytest.mark.parametrize("kinematics", KINEMATICS)
+def test_budgets_end_a_solve_with_their_status(kinematics):
     robot = cached_robot("planar_3r")
     far = [5.0, 0.0, 0.0]
-    assert solve_ik(robot, far, axes="x,y", max_iterations=3).status == "max_iterations"
-    assert solve_ik(robot, far, axes="x,y", max_time=1e-9).status == "max_time"
+    kw = {"axes": "x,y", "kinematics": kinematics}
+    assert solve_ik(robot, far, max_iterations=3, **kw).status == "max_iterations"
+    assert solve_ik(robot, far, max_time=1e-9, **kw).status == "max_time"
 
 
 def test_q0_by_joint_name_and_another_frame():
@@ -355,6 +373,7 @@ def test_q0_by_joint_name_and_another_frame():
     seed=st.integers(0, 2**31 - 1), reachable=st.booleans(), name=st.sampled_from(["panda", "ur5"])
 )
 def test_limits_are_never_violated(seed, reachable, name):  # fmt: skip
+    """The Python loop, with every iterate of the trace checked too."""
     robot = cached_robot(name)
     rng = np.random.default_rng(seed)
     if reachable:
@@ -374,39 +393,68 @@ def test_limits_are_never_violated(seed, reachable, name):  # fmt: skip
         assert np.linalg.norm(pin.log3(T.rotation @ target.rotation.T)) <= 1e-6
 
 
-def test_solutions_against_a_limit_are_found_within_it():
+@needs_numba
+@settings(max_examples=30, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    reachable=st.booleans(),
+    name=st.sampled_from(["panda", "ur5"]),
+    method=st.sampled_from(["lm", "dls"]),
+)
+def test_limits_are_never_violated_by_the_compiled_loop(seed, reachable, name, method):  # fmt: skip
+    robot = cached_robot(name)
+    rng = np.random.default_rng(seed)
+    if reachable:
+        target = robot.transform_frame_to_world(robot.random_configuration(rng))
+    else:
+        target = target_pose(rng.uniform(-1.5, 1.5, 3), rpy=rng.uniform(-3, 3, 3))
+    lo, hi = robot.lower, robot.upper
+    q0 = rng.uniform(lo - 1.0, hi + 1.0)
+    result = solve_ik(robot, target, q0=q0, restarts=2, method=method, kinematics="numba")
+    assert np.all(result.q >= lo) and np.all(result.q <= hi) and result.within_limits
+    if result.success:
+        T = robot.transform_frame_to_world(result.q)
+        assert np.linalg.norm(T.translation - target.translation) <= 1e-6
+        assert np.linalg.norm(pin.log3(T.rotation @ target.rotation.T)) <= 1e-6
+
+
+@pytest.mark.parametrize("kinematics", KINEMATICS)
+def test_solutions_against_a_limit_are_found_within_it(kinematics):
     robot = cached_robot("panda")
     q = robot.random_configuration(5)
     q[3] = robot.upper[3]  # joint 4 at its upper limit (-0.0698 rad)
     q[5] = robot.lower[5]
     target = robot.transform_frame_to_world(q)
-    result = solve_ik(robot, target, q0=robot.random_configuration(6))
+    result = solve_ik(robot, target, q0=robot.random_configuration(6), kinematics=kinematics)
     assert result.success and robot.within_limits(result.q)
 
 
 # -- continuous and mimic joints ---------------------------------------------------------------
 
 
-def test_continuous_joints_solve_and_are_wrapped():
+@pytest.mark.parametrize("kinematics", KINEMATICS)
+def test_continuous_joints_solve_and_are_wrapped(kinematics):
     robot = cached_robot(CONTINUOUS)
     rng = np.random.default_rng(2)
     for _ in range(4):
         q = robot.random_configuration(rng)
         goal = robot.frame_position(q)
         q0 = robot.random_configuration(rng) + np.array([6.0, 0.0, -6.0, 0.0])  # many turns
-        result = solve_ik(robot, goal, q0=q0)
+        result = solve_ik(robot, goal, q0=q0, kinematics=kinematics)
         assert result.success
         np.testing.assert_allclose(robot.frame_position(result.q), goal, atol=1e-9)
         assert -math.pi <= result.q[0] < math.pi and -math.pi <= result.q[2] < math.pi
 
 
-def test_mimic_followers_move_with_their_leader():
+@pytest.mark.parametrize("kinematics", KINEMATICS)
+def test_mimic_followers_move_with_their_leader(kinematics):
     robot = cached_robot(MIMIC)
     rng = np.random.default_rng(4)
     for _ in range(3):
         q = robot.random_configuration(rng)
         target = robot.transform_frame_to_world(q)
-        result = solve_ik(robot, target, axes="x,y,z", q0=robot.random_configuration(rng))
+        q0 = robot.random_configuration(rng)
+        result = solve_ik(robot, target, axes="x,y,z", q0=q0, kinematics=kinematics)
         assert result.success
         assert len(result.q) == robot.dof == 3  # the follower is not a variable
         T = robot.transform_frame_to_world(result.q)  # applies j3 = 0.5 j1 + 0.1
@@ -520,7 +568,7 @@ def test_batched_rotation_helpers_equal_pinocchio():
     np.testing.assert_allclose(_jlinv_apply(logs, W), expected, atol=1e-8)
 
 
-@pytest.mark.parametrize("kinematics", ["numpy", "pinocchio"])
+@pytest.mark.parametrize("kinematics", ["numpy", "pinocchio", NUMBA])
 def test_batch_solves_many_targets(kinematics):
     robot = cached_robot("ur5")
     rng = np.random.default_rng(21)
@@ -542,10 +590,11 @@ def test_batch_solves_many_targets(kinematics):
     assert d["count"] == n and len(d["results"]) == n
 
 
-def test_batch_flags_the_unreachable_targets_only():
+@pytest.mark.parametrize("kinematics", ["numpy", NUMBA])
+def test_batch_flags_the_unreachable_targets_only(kinematics):
     robot = cached_robot("planar_3r")
     positions = np.array([[2.0, 1.0, 0.0], [5.0, 0.0, 0.0], [0.5, -2.5, 0.0], [1.0, 1.0, 0.3]])
-    result = solve_ik_batch(robot, positions, restarts=3)
+    result = solve_ik_batch(robot, positions, restarts=3, kinematics=kinematics)
     assert result.axes == ("x", "y", "z")
     assert result.success.tolist() == [True, False, True, False]
     assert result.position_error[1] == pytest.approx(1.0, abs=1e-6)
@@ -554,11 +603,13 @@ def test_batch_flags_the_unreachable_targets_only():
     assert np.all(result.q >= robot.lower) and np.all(result.q <= robot.upper)
 
 
-def test_batch_respects_limits_and_mimic_joints():
+@pytest.mark.parametrize("kinematics", ["numpy", NUMBA])
+def test_batch_respects_limits_and_mimic_joints(kinematics):
     robot = cached_robot(MIMIC)
     Q = robot.random_configurations(15, 8)
     goals = np.array([robot.frame_position(q) for q in Q])
-    result = solve_ik_batch(robot, goals, q0=robot.random_configurations(15, 9))
+    q0 = robot.random_configurations(15, 9)
+    result = solve_ik_batch(robot, goals, q0=q0, kinematics=kinematics)
     assert result.success.all()
     assert np.all(result.q >= robot.lower) and np.all(result.q <= robot.upper)
     for k in range(len(Q)):
@@ -585,20 +636,204 @@ def test_fast_joint_map_equals_robot_to_pinocchio(name):
         np.testing.assert_allclose(_Problem.q_pin(st, q), robot.to_pinocchio(q), atol=1e-15)
 
 
+@pytest.mark.parametrize("name", ["panda", CONTINUOUS, MIMIC, "rp_planar"])
+def test_random_starts_are_robot_random_configurations(name):
+    from robojac.ik import _LazyRng, _random_starts, _static
+
+    robot = cached_robot(name)
+    st = _static(robot, None)
+    for seed in (0, 7):
+        expected = robot.random_configurations(9, np.random.default_rng(seed))
+        np.testing.assert_array_equal(_random_starts(st, _LazyRng(seed), 9), expected)
+        np.testing.assert_array_equal(_random_starts(st, _LazyRng(seed), 9), expected)  # cached
+
+
 def test_unsupported_joints_are_named():
     robot = cached_robot("ur5", floating_base=True)
     with pytest.raises(InvalidArgument, match="root_joint"):
         solve_ik(robot, [0.3, 0.2, 0.4])
 
 
-def test_batch_dls_and_a_time_budget():
+@pytest.mark.parametrize("kinematics", ["numpy", NUMBA])
+def test_batch_dls_and_a_time_budget(kinematics):
     robot = cached_robot("puma560")
     Q = robot.random_configurations(20, 12)
     poses = np.array([robot.transform_frame_to_world(q).homogeneous for q in Q])
-    result = solve_ik_batch(robot, poses, method="dls", q0=robot.random_configurations(20, 13))
+    q0 = robot.random_configurations(20, 13)
+    result = solve_ik_batch(robot, poses, method="dls", q0=q0, kinematics=kinematics)
     assert result.success.all() and result.method == "dls"
     for k in range(len(Q)):
         T = robot.transform_frame_to_world(result.q[k])
         np.testing.assert_allclose(T.homogeneous, poses[k], atol=1e-6)
-    late = solve_ik_batch(robot, poses[:3], max_time=1e-9)
+    late = solve_ik_batch(robot, poses[:3], max_time=1e-9, kinematics=kinematics)
     assert late.status == ("max_time",) * 3 and not late.success.any()
+
+
+# -- the compiled kernel (numba) ---------------------------------------------------------------
+
+FIXTURES = ["ur5", "panda", "puma560", "planar_3r", "rp_planar", CONTINUOUS, MIMIC]
+
+
+def kernel_of(robot, frame=None):
+    from robojac.ik import _static
+
+    kernel = _static(robot, frame).kernel()
+    assert kernel is not None
+    return kernel
+
+
+@needs_numba
+@pytest.mark.parametrize("name", FIXTURES)
+def test_kernel_kinematics_equals_pinocchio(name):
+    robot = cached_robot(name)
+    kernel = kernel_of(robot)
+    Q = robot.random_configurations(25, 17)
+    Q[:5] *= 3.0  # beyond the limits too (continuous joints, many turns)
+    for q in Q:
+        p, R, J = kernel.mod.chain_kinematics(q, kernel.mf)
+        T = robot.transform_frame_to_world(q)
+        np.testing.assert_allclose(p, T.translation, atol=1e-12)
+        np.testing.assert_allclose(R, T.rotation, atol=1e-12)
+        np.testing.assert_allclose(J, robojac.jacobian(robot, q), atol=1e-12)
+
+
+@needs_numba
+def test_kernel_kinematics_of_another_frame():
+    robot = cached_robot("puma560")
+    kernel = kernel_of(robot, "wrist_centre")
+    for q in robot.random_configurations(10, 3):
+        p, _, J = kernel.mod.chain_kinematics(q, kernel.mf)
+        np.testing.assert_allclose(p, robot.frame_position(q, "wrist_centre"), atol=1e-12)
+        expected = robojac.jacobian(robot, q, frame="wrist_centre")
+        np.testing.assert_allclose(J, expected, atol=1e-12)
+
+
+@needs_numba
+@pytest.mark.parametrize(
+    ("name", "axes"),
+    [("ur5", AXES_ALL := ("x", "y", "z", "rx", "ry", "rz")), ("panda", ("x", "y", "z", "rz")),
+     ("planar_3r", ("x", "y", "rz")), (MIMIC, ("x", "y", "z")), (CONTINUOUS, ("x", "y"))],
+)  # fmt: skip
+def test_kernel_residual_and_jacobian_equal_the_python_loop(name, axes):
+    from robojac.ik import _Problem
+
+    robot = cached_robot(name)
+    kernel = kernel_of(robot)
+    rng = np.random.default_rng(5)
+    target = robot.transform_frame_to_world(robot.random_configuration(rng))
+    prob = _Problem(robot, None, axes, target)
+    rows = prob.rows.astype(float)
+    for q in robot.random_configurations(15, rng):
+        f, J = kernel.mod.task(q, prob.target_vec, rows, prob.has_rot, kernel.mf)
+        f_py, J_py = prob.evaluate(q)  # Pinocchio's computeFrameJacobian, log3 and Jlog3
+        np.testing.assert_allclose(f, f_py, atol=1e-12)
+        np.testing.assert_allclose(J, J_py, atol=1e-10)
+
+
+@needs_numba
+def test_kernel_log3_equals_pinocchio():
+    from robojac import _ik_numba
+
+    rng = np.random.default_rng(0)
+    vecs = list(rng.normal(size=(200, 3)))
+    vecs += [np.array([0, 0, math.pi - 1e-7]), np.array([1e-9, 0, 0]), np.zeros(3)]
+    vecs += [np.array([1.0, 1.0, 0.0]) / math.sqrt(2) * (math.pi - 1e-5)]
+    vecs += [v / np.linalg.norm(v) * (math.pi - 1e-4) for v in rng.normal(size=(20, 3))]
+    for v in vecs:
+        R = pin.exp3(v)
+        np.testing.assert_allclose(_ik_numba.log3(R), pin.log3(R), atol=1e-10)
+
+
+@needs_numba
+@pytest.mark.parametrize("name", ["ur5", "panda", "puma560", MIMIC])
+def test_compiled_and_python_loops_take_the_same_steps(name):
+    """Operation for operation the same algorithm: on seeded targets both loops end at the same
+    joint positions after as many iterations and restarts (rounding may part them on a rare
+    target, so a few mismatches are allowed, never a different verdict on success)."""
+    robot = cached_robot(name)
+    rng = np.random.default_rng(23)
+    axes = "x,y,z" if name == MIMIC else None
+    same = 0
+    n = 12
+    for _ in range(n):
+        target = robot.transform_frame_to_world(robot.random_configuration(rng))
+        q0 = robot.random_configuration(rng)
+        a = solve_ik(robot, target, q0=q0, axes=axes, kinematics="numba")
+        b = solve_ik(robot, target, q0=q0, axes=axes, kinematics="pinocchio")
+        assert a.success and b.success
+        if (a.iterations, a.restarts) == (b.iterations, b.restarts) and np.allclose(
+            a.q, b.q, atol=1e-8
+        ):
+            same += 1
+    assert same >= n - 2, same
+
+
+@needs_numba
+def test_compiled_batch_equals_single_solves():
+    robot = cached_robot("panda")
+    rng = np.random.default_rng(31)
+    Q = robot.random_configurations(30, rng)
+    poses = [robot.transform_frame_to_world(q) for q in Q]
+    starts = robot.random_configurations(30, rng)
+    batch = solve_ik_batch(robot, poses, q0=starts, kinematics="numba")
+    assert batch.kinematics == "numba" and batch.success.all()
+    for k in range(len(Q)):
+        one = solve_ik(robot, poses[k], q0=starts[k], kinematics="numba")
+        if one.restarts == 0:  # the same first start, the same loop (restarts draw differently)
+            assert batch.iterations[k] == one.iterations
+            np.testing.assert_allclose(batch.q[k], one.q, atol=1e-12)
+
+
+@needs_numba
+def test_compiled_all_solutions_count_the_postures():
+    robot = cached_robot("torus_3r_short")
+    result = solve_ik(
+        robot, [0.6, 0.5, 0.5], all_solutions=True, restarts=60, seed=1, kinematics="numba"
+    )
+    assert result.success and len(result.solutions) == 4
+
+
+def test_kinematics_argument_is_validated():
+    robot = cached_robot("planar_3r")
+    with pytest.raises(InvalidArgument, match="kinematics"):
+        solve_ik(robot, [1.0, 1.0, 0.0], axes="x,y", kinematics="cuda")
+    with pytest.raises(InvalidArgument, match="kinematics"):
+        solve_ik_batch(robot, [[1.0, 1.0, 0.0]], kinematics="cuda")
+    if HAVE_NUMBA:
+        with pytest.raises(InvalidArgument, match="trace"):
+            solve_ik(robot, [1.0, 1.0, 0.0], axes="x,y", trace=True, kinematics="numba")
+        target = target_pose([2.5, 1.5, 0.0], rpy=[0, 0, 1.0])
+        with pytest.raises(InvalidArgument, match="newton"):
+            solve_ik(robot, target, axes="x,y,rz", method="newton", kinematics="numba")
+
+
+def test_without_numba_auto_runs_the_python_loop(monkeypatch):
+    """What a machine without numba does: "auto" falls back, "numba" is a clear error."""
+    import robojac.ik as ik
+
+    monkeypatch.setattr(ik, "_NUMBA", False)
+    robot = robojac.load("ur5")  # a fresh robot: no kernel cached for it
+    rng = np.random.default_rng(8)
+    target = robot.transform_frame_to_world(robot.random_configuration(rng))
+    assert ik._static(robot, None).kernel() is None
+    result = solve_ik(robot, target, q0=robot.random_configuration(rng))
+    assert result.success
+    batch = solve_ik_batch(robot, [target] * 3)
+    assert batch.kinematics == "numpy" and batch.success.all()
+    with pytest.raises(InvalidArgument, match="needs numba"):
+        solve_ik(robot, target, kinematics="numba")
+    with pytest.raises(InvalidArgument, match="needs numba"):
+        solve_ik_batch(robot, [target], kinematics="numba")
+
+
+@needs_numba
+def test_auto_switches_to_the_kernel_after_enough_targets(monkeypatch):
+    import robojac.ik as ik
+
+    monkeypatch.setattr(ik, "_NUMBA", None)  # as in a fresh process
+    monkeypatch.setattr(ik, "_auto_targets", 0)
+    robot = robojac.load("planar_3r")
+    st = ik._static(robot, None)
+    assert ik._auto_kernel(st, 1) is None  # one target: not worth numba's import
+    assert ik._auto_kernel(st, ik._AUTO_AFTER) is not None  # a large batch is
+    assert ik._auto_kernel(st, 1) is not None  # and once loaded it stays in use

@@ -1,0 +1,556 @@
+"""The compiled kernel of :mod:`robojac.ik`: lm / dls for serial chains, in numba.
+
+Imported only when numba is installed (``robojac.ik`` falls back to its Pinocchio loop
+otherwise). Every function works in user joint positions theta (dof,) and reproduces, operation
+for operation, ``robojac.ik._descend`` with the residual and Jacobian of ``_Problem.evaluate``:
+
+* the forward kinematics and the ``local_world_aligned`` Jacobian of one frame are built from
+  Pinocchio's own joint placements and axes (:func:`pack_chain`), revolute (and continuous)
+  joints as ``R <- R Rp Rot(axis, q)``, prismatic joints as ``p <- p + (R axis) q``, mimic
+  followers through ``q = multiplier * theta[leader] + offset`` with the multiplier in the
+  leader's Jacobian column; tested against Pinocchio to 1e-12 (``tests/test_ik.py``);
+* ``f = (p - p*, log3(R R*^T))`` and the rotation rows ``Jl^-1(f_rot) omega``;
+* the damped system ``(J J^T + damping I) y = f`` (m <= 6) by a Cholesky factorisation written
+  out here, the step ``h = J^T y``, the joint-limit freeze and clip, the gain ratio, the plateau
+  and stall rules.
+
+Functions are compiled on first use with ``cache=True`` (numba writes the machine code next to
+this file, or in ``NUMBA_CACHE_DIR``), so a machine pays the compilation once.
+
+Reason codes returned: 0 converged, 1 stalled, 2 iteration budget spent.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba  # noqa: F401  (robojac.ik reads numba.__version__ through this module)
+import numpy as np
+from numba import njit, prange
+
+CONVERGED, STALLED, BUDGET = 0, 1, 2
+
+# no nogil: a single solve reuses its kernel's workspace, so two threads must not run it at once
+_JIT = {"cache": True, "error_model": "numpy"}
+
+
+# --------------------------------------------------------------------------------------------
+# Packing a chain (plain Python, once per robot and frame)
+
+
+_HEAD = 8  # model header: n, dof, has_clipped, lam0, lambda_max, window, factor, unused
+_CHAIN_COLS = 19  # axis (3), placement rotation (9), translation (3), mul, off, kind, column
+
+
+def pack_model(
+    steps: list,
+    frame_rotation: np.ndarray,
+    frame_translation: np.ndarray,
+    limits: np.ndarray,
+    has_clipped: bool,
+    constants: tuple[float, float, int, float],
+) -> np.ndarray:
+    """The chain of ``robojac.ik._ChainKinematics``, the limits and the solver's constants as
+    one float64 array (every array argument costs numba an unboxing per call).
+
+    Layout: header (8: n joints, dof, has_clipped, lam0, lambda_max, plateau window, plateau
+    factor, 0), the frame's placement in its joint (rotation (9, row-major), translation (3)),
+    limits (4, dof: lower, upper, clip lower, clip upper), then one row of 19 per joint: axis
+    (3), joint placement rotation (9, row-major) and translation (3), mimic multiplier and
+    offset, kind (0 revolute, 1 prismatic), user column.
+    """
+    n, dof = len(steps), limits.shape[1]
+    lam0, lambda_max, window, factor = constants
+    head = [n, dof, float(has_clipped), lam0, lambda_max, window, factor, 0.0]
+    chain = np.zeros((n, _CHAIN_COLS))
+    for k, (kind, axis, _letter, _K, _K2, Rp, tp, col, mul, off) in enumerate(steps):
+        chain[k, 0:3] = axis
+        chain[k, 3:12] = np.asarray(Rp).reshape(9)
+        chain[k, 12:15] = tp
+        chain[k, 15:19] = (mul, off, 0.0 if kind == "R" else 1.0, col)
+    return np.concatenate(
+        [
+            np.array(head, dtype=float),
+            np.asarray(frame_rotation, dtype=float).reshape(9),
+            np.asarray(frame_translation, dtype=float),
+            np.asarray(limits, dtype=float).reshape(-1),
+            chain.reshape(-1),
+        ]
+    )
+
+
+@njit(inline="always", **_JIT)
+def _unpack(mf):
+    """-> (n, dof, chain (n, 19), frame_f (12,), limits (4, dof)) views into a packed model."""
+    n = int(mf[0])
+    dof = int(mf[1])
+    o = _HEAD
+    frame_f = mf[o : o + 12]
+    o += 12
+    limits = mf[o : o + 4 * dof].reshape((4, dof))
+    o += 4 * dof
+    chain = mf[o : o + _CHAIN_COLS * n].reshape((n, _CHAIN_COLS))
+    return n, dof, chain, frame_f, limits
+
+
+# --------------------------------------------------------------------------------------------
+# Kinematics
+
+
+@njit(inline="always", **_JIT)
+def _kinematics(theta, chain_f, frame_f, p_f, R_f, J6, pj, wj, R, T, p):
+    """Frame position p_f (3,), rotation R_f (3, 3) and Jacobian J6 (6, dof) rows (v; omega),
+    ``local_world_aligned``, at user joint positions theta. pj, wj (n, 3), R, T (3, 3), p (3,):
+    scratch."""
+    n = chain_f.shape[0]
+    for i in range(3):
+        p[i] = 0.0
+        for j in range(3):
+            R[i, j] = 1.0 if i == j else 0.0
+    for k in range(n):
+        # p <- p + R tp ; R <- R Rp
+        for i in range(3):
+            p[i] += R[i, 0] * chain_f[k, 12] + R[i, 1] * chain_f[k, 13] + R[i, 2] * chain_f[k, 14]
+        for i in range(3):
+            for j in range(3):
+                T[i, j] = (
+                    R[i, 0] * chain_f[k, 3 + j]
+                    + R[i, 1] * chain_f[k, 6 + j]
+                    + R[i, 2] * chain_f[k, 9 + j]
+                )
+        ax, ay, az = chain_f[k, 0], chain_f[k, 1], chain_f[k, 2]
+        q = chain_f[k, 15] * theta[int(chain_f[k, 18])] + chain_f[k, 16]
+        # w = R axis (the same before and after the joint's own rotation)
+        for i in range(3):
+            wj[k, i] = T[i, 0] * ax + T[i, 1] * ay + T[i, 2] * az
+        if chain_f[k, 17] == 0.0:
+            c = math.cos(q)
+            s = math.sin(q)
+            t = 1.0 - c
+            # Rot = c I + s [a] + (1 - c) a a^T ; R <- T Rot
+            r00, r01, r02 = c + t * ax * ax, t * ax * ay - s * az, t * ax * az + s * ay
+            r10, r11, r12 = t * ay * ax + s * az, c + t * ay * ay, t * ay * az - s * ax
+            r20, r21, r22 = t * az * ax - s * ay, t * az * ay + s * ax, c + t * az * az
+            for i in range(3):
+                a0, a1, a2 = T[i, 0], T[i, 1], T[i, 2]
+                R[i, 0] = a0 * r00 + a1 * r10 + a2 * r20
+                R[i, 1] = a0 * r01 + a1 * r11 + a2 * r21
+                R[i, 2] = a0 * r02 + a1 * r12 + a2 * r22
+        else:
+            for i in range(3):
+                for j in range(3):
+                    R[i, j] = T[i, j]
+                p[i] += wj[k, i] * q
+        for i in range(3):
+            pj[k, i] = p[i]
+    for i in range(3):
+        p_f[i] = p[i] + R[i, 0] * frame_f[9] + R[i, 1] * frame_f[10] + R[i, 2] * frame_f[11]
+        for j in range(3):
+            R_f[i, j] = R[i, 0] * frame_f[j] + R[i, 1] * frame_f[3 + j] + R[i, 2] * frame_f[6 + j]
+    J6[:, :] = 0.0
+    for k in range(n):
+        col = int(chain_f[k, 18])
+        mul = chain_f[k, 15]
+        wx, wy, wz = wj[k, 0], wj[k, 1], wj[k, 2]
+        if chain_f[k, 17] == 0.0:
+            dx, dy, dz = p_f[0] - pj[k, 0], p_f[1] - pj[k, 1], p_f[2] - pj[k, 2]
+            J6[0, col] += mul * (wy * dz - wz * dy)
+            J6[1, col] += mul * (wz * dx - wx * dz)
+            J6[2, col] += mul * (wx * dy - wy * dx)
+            J6[3, col] += mul * wx
+            J6[4, col] += mul * wy
+            J6[5, col] += mul * wz
+        else:
+            J6[0, col] += mul * wx
+            J6[1, col] += mul * wy
+            J6[2, col] += mul * wz
+
+
+@njit(**_JIT)
+def chain_kinematics(theta, mf):
+    """-> (p (3,), R (3, 3), J (6, dof)) at theta (dof,) for the packed model mf, for tests and
+    callers outside the solver."""
+    n, dof, chain_f, frame_f, _limits = _unpack(mf)
+    p = np.empty(3)
+    R = np.empty((3, 3))
+    J6 = np.empty((6, dof))
+    _kinematics(theta, chain_f, frame_f, p, R, J6, np.empty((n, 3)), np.empty((n, 3)),
+                np.empty((3, 3)), np.empty((3, 3)), np.empty(3))  # fmt: skip
+    return p, R, J6
+
+
+@njit(inline="always", **_JIT)
+def _log3(R, out):
+    """Rotation vector of R (3, 3) into out (3,), robust near 0 and pi (as ``pin.log3``)."""
+    cos = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
+    cos = min(max(cos, -1.0), 1.0)
+    vx, vy, vz = R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]
+    th = math.atan2(0.5 * math.sqrt(vx * vx + vy * vy + vz * vz), cos)
+    if th > math.pi - 1e-3:
+        # near pi the skew part vanishes: the axis from the symmetric part (1 - cos) a a^T
+        best = 0
+        for i in range(1, 3):
+            if R[i, i] > R[best, best]:
+                best = i
+        b = R[best, best] - cos
+        s = math.sqrt(max(b, 1e-300))
+        ax = 0.5 * (R[0, best] + R[best, 0]) / s
+        ay = 0.5 * (R[1, best] + R[best, 1]) / s
+        az = 0.5 * (R[2, best] + R[best, 2]) / s
+        if best == 0:
+            ax = b / s
+        elif best == 1:
+            ay = b / s
+        else:
+            az = b / s
+        nrm = math.sqrt(ax * ax + ay * ay + az * az)
+        ax, ay, az = ax / nrm, ay / nrm, az / nrm
+        if ax * vx + ay * vy + az * vz < 0.0:
+            ax, ay, az = -ax, -ay, -az
+        out[0], out[1], out[2] = th * ax, th * ay, th * az
+        return
+    k = 0.5 + th * th / 12.0 if th < 1e-4 else th / (2.0 * math.sin(th))
+    out[0], out[1], out[2] = k * vx, k * vy, k * vz
+
+
+@njit(**_JIT)
+def log3(R):
+    """Rotation vector (3,) [rad] of R (3, 3) (for tests)."""
+    out = np.empty(3)
+    _log3(R, out)
+    return out
+
+
+@njit(inline="always", **_JIT)
+def _jlinv_rows(phi, J6):
+    """J6[3:6] <- Jl^-1(phi) J6[3:6]: the inverse left Jacobian of SO(3),
+    ``I - [phi]/2 + beta [phi]^2``, ``beta = 1/th^2 - 1/(2 th tan(th/2))``."""
+    x, y, z = phi[0], phi[1], phi[2]
+    th2 = x * x + y * y + z * z
+    th = math.sqrt(th2)
+    if th < 1e-4:
+        beta = 1.0 / 12.0 + th2 / 720.0
+    else:
+        beta = 1.0 / th2 - 1.0 / (2.0 * th * math.tan(0.5 * th))
+    for c in range(J6.shape[1]):
+        wx, wy, wz = J6[3, c], J6[4, c], J6[5, c]
+        dot = x * wx + y * wy + z * wz
+        J6[3, c] = wx - 0.5 * (y * wz - z * wy) + beta * (x * dot - th2 * wx)
+        J6[4, c] = wy - 0.5 * (z * wx - x * wz) + beta * (y * dot - th2 * wy)
+        J6[5, c] = wz - 0.5 * (x * wy - y * wx) + beta * (z * dot - th2 * wz)
+
+
+@njit(inline="always", **_JIT)
+def _task(theta, target, rows, has_rot, chain_f, frame_f, f, J, s):
+    """f (m,) and df/dtheta J (m, dof) at theta; returns |f|^2. ``target`` (12,): position (3),
+    transposed rotation (9, row-major); ``rows`` (m,): task rows (as floats) of
+    ``(x y z rx ry rz)``; ``s``: the scratch tuple of :func:`_scratch`."""
+    p_f, R_f, J6, pj, wj, e6, Re, phi, R, T, p = s
+    _kinematics(theta, chain_f, frame_f, p_f, R_f, J6, pj, wj, R, T, p)
+    for i in range(3):
+        e6[i] = p_f[i] - target[i]
+    if has_rot:
+        for i in range(3):
+            for j in range(3):
+                Re[i, j] = (
+                    R_f[i, 0] * target[3 + j]
+                    + R_f[i, 1] * target[6 + j]
+                    + R_f[i, 2] * target[9 + j]
+                )
+        _log3(Re, phi)
+        e6[3], e6[4], e6[5] = phi[0], phi[1], phi[2]
+        _jlinv_rows(phi, J6)
+    E = 0.0
+    dof = theta.shape[0]
+    for i in range(rows.shape[0]):
+        r = int(rows[i])
+        f[i] = e6[r]
+        E += e6[r] * e6[r]
+        for c in range(dof):
+            J[i, c] = J6[r, c]
+    return E
+
+
+@njit(**_JIT)
+def workspace_shape(n, dof, m, window):
+    """Shape of the float64 workspace :func:`_carve` slices for a chain of n joints, dof user
+    joints, m task rows and a plateau window: (rows, columns)."""
+    return 32 + 2 * n + 4 * m, max(dof, 6, window + 1)
+
+
+@njit(inline="always", **_JIT)
+def _carve(ws, n, dof, m, window):
+    """Views into the 2-D workspace ws, by slicing only (a reshape costs a call per array):
+    the scratch of :func:`_task`, then the arrays of :func:`_descend`."""
+    p_f = ws[0, :3]
+    R_f = ws[1:4, :3]
+    J6 = ws[4:10, :dof]
+    e6 = ws[10, :6]
+    Re = ws[11:14, :3]
+    phi = ws[14, :3]
+    R = ws[15:18, :3]
+    T = ws[18:21, :3]
+    p = ws[21, :3]
+    theta = ws[22, :dof]
+    new = ws[23, :dof]
+    h = ws[24, :dof]
+    best_theta = ws[25, :dof]
+    f = ws[26, :m]
+    f_new = ws[27, :m]
+    r = ws[28, :m]
+    y = ws[29, :m]
+    history = ws[30, : window + 1]
+    frozen = ws[31, :dof]  # 1.0 for a joint frozen at its limit
+    o = 32
+    pj = ws[o : o + n, :3]
+    wj = ws[o + n : o + 2 * n, :3]
+    o += 2 * n
+    J = ws[o : o + m, :dof]
+    J_new = ws[o + m : o + 2 * m, :dof]
+    A = ws[o + 2 * m : o + 3 * m, :m]
+    L = ws[o + 3 * m : o + 4 * m, :m]
+    s = (p_f, R_f, J6, pj, wj, e6, Re, phi, R, T, p)
+    return s, theta, new, h, best_theta, f, f_new, r, y, J, J_new, A, L, history, frozen
+
+
+@njit(**_JIT)
+def _scratch(n, dof):
+    return _carve(np.empty(workspace_shape(n, dof, 0, 0)), n, dof, 0, 0)[0]
+
+
+@njit(**_JIT)
+def task(theta, target, rows, has_rot, mf):
+    """-> (f (m,), J (m, dof)) at theta for a target (12,) and task rows (m,) (for tests)."""
+    n, dof, chain_f, frame_f, _limits = _unpack(mf)
+    m = rows.shape[0]
+    f = np.empty(m)
+    J = np.empty((m, dof))
+    _task(theta, target, rows, has_rot, chain_f, frame_f, f, J, _scratch(n, dof))
+    return f, J
+
+
+# --------------------------------------------------------------------------------------------
+# The damped step
+
+
+@njit(inline="always", **_JIT)
+def _damped_solve(J, frozen, use_frozen, damping, f, A, L, y):
+    """y <- (Jf Jf^T + damping I)^-1 f with Jf = J without the ``frozen`` columns (when
+    ``use_frozen``), by Cholesky. Returns False when the matrix is not positive definite."""
+    m, dof = J.shape
+    for i in range(m):
+        for j in range(i + 1):
+            acc = 0.0
+            for c in range(dof):
+                if not (use_frozen and frozen[c] != 0.0):
+                    acc += J[i, c] * J[j, c]
+            A[i, j] = acc
+            A[j, i] = acc
+        A[i, i] += damping
+    for j in range(m):
+        d = A[j, j]
+        for k in range(j):
+            d -= L[j, k] * L[j, k]
+        if not d > 0.0:
+            return False
+        d = math.sqrt(d)
+        L[j, j] = d
+        for i in range(j + 1, m):
+            acc = A[i, j]
+            for k in range(j):
+                acc -= L[i, k] * L[j, k]
+            L[i, j] = acc / d
+    for i in range(m):  # L z = f
+        acc = f[i]
+        for k in range(i):
+            acc -= L[i, k] * y[k]
+        y[i] = acc / L[i, i]
+    for i in range(m - 1, -1, -1):  # L^T y = z
+        acc = y[i]
+        for k in range(i + 1, m):
+            acc -= L[k, i] * y[k]
+        y[i] = acc / L[i, i]
+    return True
+
+
+@njit(**_JIT)
+def _descend(theta_io, target, cfg, mf, ws, budget, plateau):
+    """One start of lm or dls, as ``robojac.ik._descend`` without trace or clock.
+
+    ``theta_io`` (dof,): the start (within the limits), overwritten with the end point.
+    ``target`` (12,): position, transposed rotation (row-major). ``cfg``: tol, accept, lm (1.0)
+    or dls (0.0), has rotation rows (1.0), m, then the m task rows. ``mf``: the packed model of
+    :func:`pack_model`. ``ws``: a float64 workspace of :func:`workspace_shape`.
+
+    Returns:
+        (|f| at the end point, iterations, reason code).
+    """
+    n, dof, chain_f, frame_f, limits = _unpack(mf)
+    has_clipped = mf[2] != 0.0
+    lam0, lambda_max, window, factor = mf[3], mf[4], int(mf[5]), mf[6]
+    tol, accept, lm, has_rot = cfg[0], cfg[1], cfg[2] != 0.0, cfg[3] != 0.0
+    m = int(cfg[4])
+    rows = cfg[5 : 5 + m]
+    s, theta, new, h, best_theta, f, f_new, r, y, J, J_new, A, L, history, frozen = _carve(
+        ws, n, dof, m, window
+    )  # history: a ring buffer of E after each iteration
+    lower, upper, clip_lo, clip_hi = limits[0], limits[1], limits[2], limits[3]
+    theta[:] = theta_io
+    best_theta[:] = theta_io
+    frozen[:] = 0.0
+    E = _task(theta, target, rows, has_rot, chain_f, frame_f, f, J, s)
+    tol2 = tol * tol
+    accept2 = accept * accept
+    lam = -1.0
+    lam_scale = 1.0
+    nu = 2.0
+    slow = 0
+    rejected = 0
+    since_best = 0
+    best_E = E
+    history[0] = E
+    it = 0
+    reason = BUDGET
+    ended = False
+    while it < budget:
+        if tol2 >= E:
+            reason = CONVERGED
+            ended = True
+            break
+        if lam < 0.0:
+            diag = 1e-12
+            for i in range(m):
+                acc = 0.0
+                for c in range(dof):
+                    acc += J[i, c] * J[i, c]
+                diag = max(diag, acc)
+            lam_scale = diag
+            lam = lam0 * lam_scale
+        damping = lam if lm else E + 1e-4 * lam_scale
+        if not _damped_solve(J, frozen, False, damping, f, A, L, y):
+            y[:] = np.nan
+        for c in range(dof):
+            acc = 0.0
+            for i in range(m):
+                acc += J[i, c] * y[i]
+            h[c] = acc
+            new[c] = theta[c] - acc
+        exact = True  # h is the undistorted damped step
+        if has_clipped:
+            n_blocked = 0
+            n_frozen = 0
+            for c in range(dof):
+                blocked = new[c] < clip_lo[c] or new[c] > clip_hi[c]
+                freeze = blocked and (theta[c] <= lower[c] or theta[c] >= upper[c])
+                frozen[c] = 1.0 if freeze else 0.0
+                n_blocked += blocked
+                n_frozen += freeze
+            if n_blocked:
+                if n_frozen:  # freeze the joints pushed through a limit; re-solve the others
+                    if not _damped_solve(J, frozen, True, damping, f, A, L, r):
+                        r[:] = np.nan
+                    for c in range(dof):
+                        acc = 0.0
+                        if frozen[c] == 0.0:
+                            for i in range(m):
+                                acc += J[i, c] * r[i]
+                        new[c] = theta[c] - acc
+                for c in range(dof):
+                    new[c] = min(max(new[c], clip_lo[c]), clip_hi[c])
+                    h[c] = theta[c] - new[c]
+                exact = False
+        it += 1
+        E_new = _task(new, target, rows, has_rot, chain_f, frame_f, f_new, J_new, s)
+        accepted = True
+        if lm:
+            if exact:
+                yy = 0.0
+                for i in range(m):
+                    yy += y[i] * y[i]
+                predicted = E - damping * damping * yy
+            else:
+                rr = 0.0
+                for i in range(m):
+                    acc = f[i]
+                    for c in range(dof):
+                        acc -= J[i, c] * h[c]
+                    rr += acc * acc
+                predicted = E - rr
+            if E_new < E and predicted > 0:
+                rho = (E - E_new) / predicted
+                lam *= max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
+                nu = 2.0
+                slow = slow + 1 if E - E_new < 1e-9 * E else 0
+                rejected = 0
+            else:
+                lam *= nu
+                nu *= 2.0
+                rejected += 1
+                accepted = False
+        if accepted:
+            floor = E_new <= accept2 and E_new > 0.25 * E
+            theta, new = new, theta
+            f, f_new = f_new, f
+            J, J_new = J_new, J
+            E = E_new
+            if floor:  # below the acceptance floor and no longer quadratic
+                reason = CONVERGED
+                ended = True
+                break
+        history[it % (window + 1)] = E
+        if plateau and it >= window and factor * history[(it - window) % (window + 1)] < E:
+            reason = STALLED  # a plateau: a local minimum, often against a joint limit
+            ended = True
+            break
+        if lm:
+            if lam > lambda_max * lam_scale or slow >= 3 or rejected >= 6:
+                reason = STALLED
+                ended = True
+                break
+        elif best_E * (1 - 1e-9) > E:
+            best_E = E
+            best_theta[:] = theta
+            since_best = 0
+        else:
+            since_best += 1
+            if since_best >= 10:
+                reason = STALLED
+                ended = True
+                break
+    if not ended and tol2 >= E:
+        reason = CONVERGED
+    if not lm and best_E < E:
+        theta[:] = best_theta
+        E = best_E
+    if reason == STALLED and accept2 >= E:
+        reason = CONVERGED
+    theta_io[:] = theta
+    return math.sqrt(E), it, reason
+
+
+@njit(**_JIT)
+def descend(theta_io, kvec, mf, ws, budget, plateau):
+    """One start for one target: ``kvec`` is the target (12,) followed by the cfg of
+    :func:`_descend`. -> (|f|, iterations, reason code); theta_io holds the end point."""
+    return _descend(theta_io, kvec[:12], kvec[12:], mf, ws, budget, plateau)
+
+
+@njit(parallel=True, **_JIT)
+def descend_many(thetas, targets, budgets, cfg, mf, plateau):
+    """One start for each of N targets, in parallel threads: thetas (N, dof) (overwritten with
+    the end points), targets (N, 12), budgets (N,) -> (|f| (N,), iterations (N,), reason
+    codes (N,))."""
+    N, dof = thetas.shape
+    err = np.empty(N)
+    its = np.empty(N, dtype=np.int64)
+    reasons = np.empty(N, dtype=np.int64)
+    shape = workspace_shape(int(mf[0]), dof, int(cfg[4]), int(mf[5]))
+    chunk = 16  # targets per workspace
+    for c in prange((N + chunk - 1) // chunk):
+        ws = np.empty(shape)
+        for k in range(c * chunk, min(N, (c + 1) * chunk)):
+            e, i, r = _descend(thetas[k], targets[k], cfg, mf, ws, budgets[k], plateau)
+            err[k] = e
+            its[k] = i
+            reasons[k] = r
+    return err, its, reasons
