@@ -57,17 +57,19 @@ def pack_model(
     factor, 0), the frame's placement in its joint (rotation (9, row-major), translation (3)),
     limits (4, dof: lower, upper, clip lower, clip upper), then one row of 19 per joint: axis
     (3), joint placement rotation (9, row-major) and translation (3), mimic multiplier and
-    offset, kind (0 revolute, 1 prismatic), user column.
+    offset, kind (0 revolute about any axis, 1 prismatic, 2, 3, 4 revolute about x, y, z),
+    user column.
     """
     n, dof = len(steps), limits.shape[1]
     lam0, lambda_max, window, factor = constants
     head = [n, dof, float(has_clipped), lam0, lambda_max, window, factor, 0.0]
     chain = np.zeros((n, _CHAIN_COLS))
-    for k, (kind, axis, _letter, _K, _K2, Rp, tp, col, mul, off) in enumerate(steps):
+    for k, (kind, axis, letter, _K, _K2, Rp, tp, col, mul, off) in enumerate(steps):
         chain[k, 0:3] = axis
         chain[k, 3:12] = np.asarray(Rp).reshape(9)
         chain[k, 12:15] = tp
-        chain[k, 15:19] = (mul, off, 0.0 if kind == "R" else 1.0, col)
+        code = 1.0 if kind == "P" else {"X": 2.0, "Y": 3.0, "Z": 4.0}.get(letter, 0.0)
+        chain[k, 15:19] = (mul, off, code, col)
     return np.concatenate(
         [
             np.array(head, dtype=float),
@@ -123,7 +125,17 @@ def _kinematics(theta, chain_f, frame_f, p_f, R_f, J6, pj, wj, R, T, p):
         # w = R axis (the same before and after the joint's own rotation)
         for i in range(3):
             wj[k, i] = T[i, 0] * ax + T[i, 1] * ay + T[i, 2] * az
-        if chain_f[k, 17] == 0.0:
+        kind = chain_f[k, 17]
+        if kind >= 2.0:  # about a joint-frame axis: a plane rotation of two columns of T
+            c = math.cos(q)
+            s = math.sin(q)
+            i0, i1, i2 = (1, 2, 0) if kind == 2.0 else ((2, 0, 1) if kind == 3.0 else (0, 1, 2))
+            for i in range(3):
+                a, b = T[i, i0], T[i, i1]
+                R[i, i0] = c * a + s * b
+                R[i, i1] = c * b - s * a
+                R[i, i2] = T[i, i2]
+        elif kind == 0.0:
             c = math.cos(q)
             s = math.sin(q)
             t = 1.0 - c
@@ -152,7 +164,7 @@ def _kinematics(theta, chain_f, frame_f, p_f, R_f, J6, pj, wj, R, T, p):
         col = int(chain_f[k, 18])
         mul = chain_f[k, 15]
         wx, wy, wz = wj[k, 0], wj[k, 1], wj[k, 2]
-        if chain_f[k, 17] == 0.0:
+        if chain_f[k, 17] != 1.0:
             dx, dy, dz = p_f[0] - pj[k, 0], p_f[1] - pj[k, 1], p_f[2] - pj[k, 2]
             J6[0, col] += mul * (wy * dz - wz * dy)
             J6[1, col] += mul * (wz * dx - wx * dz)
@@ -341,35 +353,39 @@ def _damped_solve(J, frozen, use_frozen, damping, f, A, L, y):
     for i in range(m):
         for j in range(i + 1):
             acc = 0.0
-            for c in range(dof):
-                if not (use_frozen and frozen[c] != 0.0):
+            if use_frozen:
+                for c in range(dof):
+                    if frozen[c] == 0.0:
+                        acc += J[i, c] * J[j, c]
+            else:
+                for c in range(dof):
                     acc += J[i, c] * J[j, c]
             A[i, j] = acc
-            A[j, i] = acc
         A[i, i] += damping
+    # L L^T = A (lower triangle of A), with 1 / L[j, j] kept on the diagonal
     for j in range(m):
         d = A[j, j]
         for k in range(j):
             d -= L[j, k] * L[j, k]
         if not d > 0.0:
             return False
-        d = math.sqrt(d)
-        L[j, j] = d
+        inv = 1.0 / math.sqrt(d)
+        L[j, j] = inv
         for i in range(j + 1, m):
             acc = A[i, j]
             for k in range(j):
                 acc -= L[i, k] * L[j, k]
-            L[i, j] = acc / d
+            L[i, j] = acc * inv
     for i in range(m):  # L z = f
         acc = f[i]
         for k in range(i):
             acc -= L[i, k] * y[k]
-        y[i] = acc / L[i, i]
+        y[i] = acc * L[i, i]
     for i in range(m - 1, -1, -1):  # L^T y = z
         acc = y[i]
         for k in range(i + 1, m):
             acc -= L[k, i] * y[k]
-        y[i] = acc / L[i, i]
+        y[i] = acc * L[i, i]
     return True
 
 

@@ -67,7 +67,7 @@ import time
 import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
 import eigenpy
 import numpy as np
@@ -421,6 +421,8 @@ class _Static:
         self.clip_upper = np.where(self.clipped, self.upper, np.inf)
         self.lower_list = self.lower.tolist()  # for checks of one q without numpy's overhead
         self.upper_list = self.upper.tolist()
+        self.revolute_list = np.flatnonzero(self.revolute).tolist()
+        self.wraps_list = self.wraps.tolist()
         # Robot.random_configurations' sampling box (unlimited joints: [-pi, pi]), so that
         # random starts need not run its loop over the joints
         self.sample_lower = np.where(np.isfinite(self.lower), self.lower, -math.pi)
@@ -621,15 +623,25 @@ class _Problem:
         if self.has_continuous:
             c = self.continuous
             q[c] = (q[c] + math.pi) % (2 * math.pi) - math.pi
-        if self.has_revolute and not self.inside(q):
-            out = self.revolute & ((q < self.lower) | (q > self.upper))
-            for i in np.flatnonzero(out):
-                k = math.ceil((self.lower[i] - q[i]) / (2 * math.pi))
-                shifted = q[i] + 2 * math.pi * k
-                if shifted <= self.upper[i]:
-                    q[i] = shifted
-                elif self.wraps[i]:  # a range of 2 pi less rounding: the same angle, clipped
-                    q[i] = min(max(shifted - 2 * math.pi, self.lower[i]), self.upper[i])
+        if self.has_revolute:  # Python floats: a numpy scalar per joint costs more than this
+            ql = q.tolist()
+            lower, upper = self.lower_list, self.upper_list
+            moved = False
+            for i in self.revolute_list:
+                x = ql[i]
+                if lower[i] <= x <= upper[i]:
+                    continue
+                k = math.ceil((lower[i] - x) / (2 * math.pi))
+                shifted = x + 2 * math.pi * k
+                if shifted <= upper[i]:
+                    ql[i] = shifted
+                elif self.wraps_list[i]:  # a range of 2 pi less rounding: the same angle, clipped
+                    ql[i] = min(max(shifted - 2 * math.pi, lower[i]), upper[i])
+                else:
+                    continue
+                moved = True
+            if moved:
+                q = np.array(ql)
         return q
 
     def random_starts(self, rng: _LazyRng, n: int) -> np.ndarray:
@@ -720,19 +732,27 @@ class _Kernel:
             (_LAM0, _LAMBDA_MAX, _PLATEAU_WINDOW, _PLATEAU_FACTOR),
         )  # fmt: skip
         self.ws = np.empty(mod.workspace_shape(self.n, st.dof, 6, _PLATEAU_WINDOW))
+        self._cfgs: dict[tuple, np.ndarray] = {}
 
-    @staticmethod
-    def cfg(task: dict, lm: bool, tol: float, accept: float) -> np.ndarray:
+    def cfg(self, task: dict, lm: bool, tol: float, accept: float) -> np.ndarray:
         """The kernel's settings: tol, accept, lm, has rotation rows, m, the task rows."""
-        return np.array([tol, accept, float(lm), float(task["has_rot"]), task["m"], *task["rows"]])
+        key = (task["axes"], lm, tol, accept)
+        cfg = self._cfgs.get(key)
+        if cfg is None:
+            head = [tol, accept, float(lm), float(task["has_rot"]), task["m"]]
+            cfg = self._cfgs[key] = np.array(head + task["rows"].tolist(), dtype=float)
+        return cfg
 
     def kvec(self, prob: _Problem, lm: bool, tol: float, accept: float) -> np.ndarray:
-        """Target and settings of one problem for :func:`robojac._ik_numba.descend` (cached on
+        """Target and settings of one problem for :func:`robojac._ik_numba.descend` (kept on
         the problem: every start of a solve shares them)."""
         key = (lm, tol, accept)
         if prob.kvec_key != key:
-            prob.kvec = np.concatenate([prob.target_vec, self.cfg(prob.__dict__, lm, tol, accept)])
-            prob.kvec_key = key
+            cfg = self.cfg(prob.__dict__, lm, tol, accept)
+            kv = np.empty(12 + len(cfg))
+            kv[:12] = prob.target_vec
+            kv[12:] = cfg
+            prob.kvec, prob.kvec_key = kv, key
         return prob.kvec
 
     def descend_many(
@@ -764,8 +784,7 @@ _KERNEL_REASONS = ("converged", "stalled", "budget")
 # One start of lm / dls
 
 
-@dataclass
-class _Attempt:
+class _Attempt(NamedTuple):
     theta: np.ndarray
     error: float  # |f| at theta
     iterations: int
@@ -1145,7 +1164,7 @@ def _with_restarts(
         (best theta, iterations, restarts, reason: converged | time | budget | unreachable).
     """
     best: _Attempt | None = None
-    pending: np.ndarray = np.empty((0, prob.dof))
+    pending: np.ndarray | None = None
     while True:
         att = _descend(
             prob,
@@ -1170,7 +1189,7 @@ def _with_restarts(
         if n_restarts >= restarts:
             reason = "unreachable"
             break
-        if not len(pending):
+        if pending is None or not len(pending):
             pending = prob.random_starts(rng, 8)
         theta, pending = pending[0], pending[1:]
         n_restarts += 1

@@ -20,8 +20,9 @@ Solvers:
   ``--ikpy-n`` targets (it takes milliseconds per solve).
 
 Peers missing from the environment are skipped with a message
-(``pip install "robojac[bench]"`` installs them). Single solves are interleaved target by
-target so that a change of machine load hits every solver alike. The first call of the compiled
+(``pip install "robojac[bench]"`` installs them). The fastest robojac single solve and RTB's are
+interleaved target by target so that a change of machine load hits both alike (the slower
+robojac loop runs in a pass of its own). The first call of the compiled
 kernel in the process (numba's import and loading, or on a new machine compiling, its machine
 code) is timed apart and printed; it is not in the table.
 
@@ -185,17 +186,21 @@ def bench_robot(name: str, n: int, seed: int, ikpy_n: int) -> list[Runs]:
         t0 = time.perf_counter()
         solve_ik_batch(robot, targets[:4], q0=starts[:4], kinematics="numba")
         first_calls["batched (numba)"] = time.perf_counter() - t0
+
+    def solve_one(runs: Runs, kin: str, k: int) -> None:
+        t0 = time.perf_counter()
+        res = solve_ik(robot, targets[k], q0=starts[k], kinematics=kin)
+        runs.times.append(time.perf_counter() - t0)
+        runs.iterations.append(res.iterations)
+        runs.claimed.append(res.success)
+        runs.success.append(check(robot, res.q, targets[k]))
+
+    # the fastest robojac single and RTB interleaved target by target; the other single row in
+    # a pass of its own (a third solver in between would thrash the caches of both)
+    (first, first_kin), (second, second_kin) = singles if not numba_note else singles[::-1]
     for k in range(n):
         T, q0 = targets[k], starts[k]
-        for runs, kin in singles:
-            if runs.note:
-                continue
-            t0 = time.perf_counter()
-            res = solve_ik(robot, T, q0=q0, kinematics=kin)
-            runs.times.append(time.perf_counter() - t0)
-            runs.iterations.append(res.iterations)
-            runs.claimed.append(res.success)
-            runs.success.append(check(robot, res.q, T))
+        solve_one(first, first_kin, k)
         if ets is None:
             continue
         for runs, kwargs in ((rtb_default, {}), (rtb_tight, {"tol": 1e-14})):
@@ -209,6 +214,9 @@ def bench_robot(name: str, n: int, seed: int, ikpy_n: int) -> list[Runs]:
             runs.claimed.append(bool(sol.success))
             runs.success.append(check(robot, q, T))
 
+    if not second.note:
+        for k in range(n):
+            solve_one(second, second_kin, k)
     out = [runs for runs, _ in singles]
     for kin in ("numba", "numpy", "pinocchio"):
         batched = Runs(f"robojac batched ({kin} kinematics)")
