@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 
-import numba  # noqa: F401  (robojac.ik reads numba.__version__ through this module)
+import numba
 import numpy as np
 from numba import njit, prange
 
@@ -551,8 +551,16 @@ def descend(theta_io, kvec, mf, ws, budget, plateau):
     return _descend(theta_io, kvec[:12], kvec[12:], mf, ws, budget, plateau)
 
 
-@njit(parallel=True, **_JIT)
 def descend_many(thetas, targets, budgets, cfg, mf, plateau):
+    """:func:`_descend_many` with its chunks of targets handed to the threads one at a time
+    (numba's default splits the range evenly in advance, so a thread the OS has put aside,
+    on a busy machine, holds up the whole batch)."""
+    with numba.parallel_chunksize(1):
+        return _descend_many(thetas, targets, budgets, cfg, mf, plateau)
+
+
+@njit(parallel=True, **_JIT)
+def _descend_many(thetas, targets, budgets, cfg, mf, plateau):
     """One start for each of N targets, in parallel threads: thetas (N, dof) (overwritten with
     the end points), targets (N, 12), budgets (N,) -> (|f| (N,), iterations (N,), reason
     codes (N,))."""
@@ -570,3 +578,64 @@ def descend_many(thetas, targets, budgets, cfg, mf, plateau):
             its[k] = i
             reasons[k] = r
     return err, its, reasons
+
+
+@njit(parallel=True, **_JIT)
+def _solve_many(
+    starts, pool, targets, its, n_restarts, best_theta, best_err, best_code, status,
+    budget, cap, restarts, cfg, mf,
+):  # fmt: skip
+    """``robojac.ik._with_restarts`` (without the polish) for N targets in parallel threads.
+
+    Target k runs from ``starts[k]``, then from ``pool[k, 0]``, ``pool[k, 1]``, ... while its
+    starts stall. In/out: ``its``, ``n_restarts`` (N,) spent so far, the best end point
+    ``best_theta`` (N, dof), its ``best_err`` |f| and ``best_code`` (reason code). Out:
+    ``status`` (N,): 0 converged, 1 restarts spent (unreachable), 2 budget spent, 4 the pool ran
+    out (the caller draws more starts).
+    """
+    N, dof = starts.shape
+    P = pool.shape[1]
+    shape = workspace_shape(int(mf[0]), dof, int(cfg[4]), int(mf[5]))
+    chunk = 8  # targets per workspace
+    for c in prange((N + chunk - 1) // chunk):
+        ws = np.empty(shape)
+        th = np.empty(dof)
+        for k in range(c * chunk, min(N, (c + 1) * chunk)):
+            th[:] = starts[k]
+            used = 0
+            while True:
+                e, i, r = _descend(
+                    th, targets[k], cfg, mf, ws, min(cap, budget - its[k]), True
+                )  # fmt: skip
+                its[k] += i
+                if e < best_err[k]:
+                    best_err[k] = e
+                    best_theta[k, :] = th
+                    best_code[k] = r
+                if r == CONVERGED:
+                    status[k] = 0
+                    break
+                if its[k] >= budget:
+                    status[k] = 2
+                    break
+                if n_restarts[k] >= restarts:
+                    status[k] = 1
+                    break
+                if used == P:
+                    status[k] = 4
+                    break
+                th[:] = pool[k, used]
+                used += 1
+                n_restarts[k] += 1
+
+
+def solve_many(
+    starts, pool, targets, its, n_restarts, best_theta, best_err, best_code, status,
+    budget, cap, restarts, cfg, mf,
+):  # fmt: skip
+    """:func:`_solve_many` with its chunks of targets handed to the threads one at a time."""
+    with numba.parallel_chunksize(1):
+        _solve_many(
+            starts, pool, targets, its, n_restarts, best_theta, best_err, best_code, status,
+            budget, cap, restarts, cfg, mf,
+        )  # fmt: skip

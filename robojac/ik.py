@@ -1945,37 +1945,39 @@ def _kernel_batch(
     """:func:`_with_restarts` for every target at once with the compiled kernel: each round
     runs one start of every target still going (``targets`` (N, 12): positions and transposed
     rotations); -> as :func:`_batch_descend`."""
-    N = len(theta)
+    N, dof = theta.shape
     lm = method == "lm"
-    its = np.zeros(N, dtype=int)
-    n_restarts = np.zeros(N, dtype=int)
+    its = np.zeros(N, dtype=np.int64)
+    n_restarts = np.zeros(N, dtype=np.int64)
     reason = np.full(N, -1)
-    best_theta = theta.copy()
+    best_theta = np.array(theta, dtype=float)
     best_err = np.full(N, np.inf)
-    best_code = np.full(N, -1)
+    best_code = np.full(N, -1, dtype=np.int64)
+    cfg = kernel.cfg(task, lm, float(tol), float(accept))
+    targets = np.ascontiguousarray(targets)
     active = np.arange(N)
-    starts = theta
+    starts = np.array(theta, dtype=float)
+    pool_size = 8  # random starts drawn ahead per target and round
     while len(active):
         if deadline is not None and time.perf_counter() > deadline:
             reason[active] = 3
             break
-        out, err, it, code = kernel.descend_many(
-            task, starts, targets[active], np.minimum(_ATTEMPT_CAP, budget - its[active]),
-            lm=lm, tol=tol, accept=accept, plateau=True,
+        n = len(active)
+        ahead = min(pool_size, restarts)
+        pool = _random_starts(st, rng, n * ahead).reshape(n, ahead, dof)
+        sub = [its[active], n_restarts[active], best_theta[active], best_err[active]]
+        sub += [best_code[active], np.empty(n, dtype=np.int64)]
+        kernel.mod.solve_many(
+            starts, pool, targets[active], *sub, int(budget), _ATTEMPT_CAP, int(restarts), cfg,
+            kernel.mf,
         )  # fmt: skip
-        its[active] += it
-        better = err < best_err[active]
-        k = active[better]
-        best_theta[k], best_err[k], best_code[k] = out[better], err[better], code[better]
-        done = code == 0
-        reason[active[done]] = 0
-        spent = ~done & (its[active] >= budget)
-        reason[active[spent]] = 2
-        going = ~done & ~spent
-        out_of_restarts = going & (n_restarts[active] >= restarts)
-        reason[active[out_of_restarts]] = 1
-        active = active[going & ~out_of_restarts]
-        n_restarts[active] += 1
+        its[active], n_restarts[active], best_theta[active], best_err[active] = sub[:4]
+        best_code[active] = sub[4]
+        status = sub[5]
+        done = status != 4
+        reason[active[done]] = status[done]
+        active = active[~done]
+        n_restarts[active] += 1  # the pool ran out: one more start, drawn afresh
         starts = _random_starts(st, rng, len(active))
     # every start stalled: polish the best one into its (non-zero) minimum
     k = np.flatnonzero((reason == 1) & (best_code == 1) & (its < budget))

@@ -22,9 +22,9 @@ Solvers:
 Peers missing from the environment are skipped with a message
 (``pip install "robojac[bench]"`` installs them). The fastest robojac single solve and RTB's are
 interleaved target by target so that a change of machine load hits both alike (the slower
-robojac loop runs in a pass of its own). The first call of the compiled
-kernel in the process (numba's import and loading, or on a new machine compiling, its machine
-code) is timed apart and printed; it is not in the table.
+robojac loop runs in a pass of its own). numba's import and the first
+call of the compiled kernel in the process (loading, or on a new machine compiling, its machine
+code) are timed apart and printed; they are not in the table.
 
 Usage::
 
@@ -170,13 +170,13 @@ def bench_robot(name: str, n: int, seed: int, ikpy_n: int) -> list[Runs]:
         os.unlink(urdf)
 
     numba_note = "" if robojac.ik._numba_module() is not None else "numba is not installed"
+    first_calls = {}
     singles = [
         (Runs("robojac single (lm, numba)", note=numba_note), "numba"),
         (Runs("robojac single (lm, pinocchio loop)"), "pinocchio"),
     ]
     rtb_default = Runs("RTB ik_LM (defaults)", note=rtb_note)
     rtb_tight = Runs("RTB ik_LM (tol=1e-14)", note=rtb_note)
-    first_calls = {}
     for runs, kin in singles:  # warm-up (caches, imports, the kernel's machine code)
         if not runs.note:
             t0 = time.perf_counter()
@@ -308,8 +308,8 @@ def summarise(name: str, runs: list[Runs], first_calls: dict[str, float]) -> Non
         )
     if first_calls:
         print(
-            "first call in this process (not in the table; numba's import and loading its "
-            "cached machine code, or compiling it on a new machine): "
+            "first call in this process (not in the table; loading the kernel's cached "
+            "machine code, or compiling it on a new machine): "
             + ", ".join(f"{k} {v:.2f} s" for k, v in first_calls.items())
         )
     print(
@@ -330,8 +330,13 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.n < 1:
         parser.error("--n must be at least 1")
+    t0 = time.perf_counter()
     kernel = robojac.ik._numba_module()
-    numba_version = kernel.numba.__version__ if kernel is not None else "not installed"
+    numba_version = (
+        f"{kernel.numba.__version__} (import {time.perf_counter() - t0:.2f} s)"
+        if kernel is not None
+        else "not installed"
+    )
     print(
         f"bench_ik: N = {args.n} targets per robot, seed {args.seed}, "
         f"python {sys.version.split()[0]}, pinocchio {pin.__version__}, "
