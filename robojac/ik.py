@@ -1580,11 +1580,8 @@ def _as_targets(targets: Any) -> tuple[np.ndarray, np.ndarray, bool]:
         and targets
         and all(isinstance(T, pin.SE3) for T in targets)
     ):
-        return (
-            np.array([T.translation for T in targets]),
-            np.array([T.rotation for T in targets]),
-            True,
-        )
+        H = np.array([T.homogeneous for T in targets])  # one conversion per pose
+        return np.ascontiguousarray(H[:, :3, 3]), np.ascontiguousarray(H[:, :3, :3]), True
     if arr is None:
         try:
             arr = np.array(targets, dtype=float)
