@@ -102,70 +102,105 @@ def _unpack(mf):
 @njit(inline="always", **_JIT)
 def _kinematics(theta, chain_f, frame_f, p_f, R_f, J6, pj, wj, R, T, p):
     """Frame position p_f (3,), rotation R_f (3, 3) and Jacobian J6 (6, dof) rows (v; omega),
-    ``local_world_aligned``, at user joint positions theta. pj, wj (n, 3), R, T (3, 3), p (3,):
-    scratch."""
+    ``local_world_aligned``, at user joint positions theta. pj, wj (n, 3): scratch; R, T, p are
+    unused (the running pose lives in scalars, which stay in registers)."""
     n = chain_f.shape[0]
-    for i in range(3):
-        p[i] = 0.0
-        for j in range(3):
-            R[i, j] = 1.0 if i == j else 0.0
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
+    px, py, pz = 0.0, 0.0, 0.0
     for k in range(n):
-        # p <- p + R tp ; R <- R Rp
-        for i in range(3):
-            p[i] += R[i, 0] * chain_f[k, 12] + R[i, 1] * chain_f[k, 13] + R[i, 2] * chain_f[k, 14]
-        for i in range(3):
-            for j in range(3):
-                T[i, j] = (
-                    R[i, 0] * chain_f[k, 3 + j]
-                    + R[i, 1] * chain_f[k, 6 + j]
-                    + R[i, 2] * chain_f[k, 9 + j]
-                )
-        ax, ay, az = chain_f[k, 0], chain_f[k, 1], chain_f[k, 2]
-        q = chain_f[k, 15] * theta[int(chain_f[k, 18])] + chain_f[k, 16]
-        # w = R axis (the same before and after the joint's own rotation)
-        for i in range(3):
-            wj[k, i] = T[i, 0] * ax + T[i, 1] * ay + T[i, 2] * az
-        kind = chain_f[k, 17]
-        if kind >= 2.0:  # about a joint-frame axis: a plane rotation of two columns of T
+        c_ = chain_f[k]
+        # p <- p + R tp ; T <- R Rp
+        tx, ty, tz = c_[12], c_[13], c_[14]
+        px += r00 * tx + r01 * ty + r02 * tz
+        py += r10 * tx + r11 * ty + r12 * tz
+        pz += r20 * tx + r21 * ty + r22 * tz
+        b00, b01, b02, b10, b11, b12, b20, b21, b22 = (
+            c_[3], c_[4], c_[5], c_[6], c_[7], c_[8], c_[9], c_[10], c_[11]
+        )  # fmt: skip
+        t00 = r00 * b00 + r01 * b10 + r02 * b20
+        t01 = r00 * b01 + r01 * b11 + r02 * b21
+        t02 = r00 * b02 + r01 * b12 + r02 * b22
+        t10 = r10 * b00 + r11 * b10 + r12 * b20
+        t11 = r10 * b01 + r11 * b11 + r12 * b21
+        t12 = r10 * b02 + r11 * b12 + r12 * b22
+        t20 = r20 * b00 + r21 * b10 + r22 * b20
+        t21 = r20 * b01 + r21 * b11 + r22 * b21
+        t22 = r20 * b02 + r21 * b12 + r22 * b22
+        ax, ay, az = c_[0], c_[1], c_[2]
+        q = c_[15] * theta[int(c_[18])] + c_[16]
+        # w = T axis (the same before and after the joint's own rotation)
+        wx = t00 * ax + t01 * ay + t02 * az
+        wy = t10 * ax + t11 * ay + t12 * az
+        wz = t20 * ax + t21 * ay + t22 * az
+        wj[k, 0], wj[k, 1], wj[k, 2] = wx, wy, wz
+        kind = c_[17]
+        if kind == 4.0:  # about z: columns 0 and 1 of T turn
             c = math.cos(q)
             s = math.sin(q)
-            i0, i1, i2 = (1, 2, 0) if kind == 2.0 else ((2, 0, 1) if kind == 3.0 else (0, 1, 2))
-            for i in range(3):
-                a, b = T[i, i0], T[i, i1]
-                R[i, i0] = c * a + s * b
-                R[i, i1] = c * b - s * a
-                R[i, i2] = T[i, i2]
-        elif kind == 0.0:
+            r00, r01, r02 = c * t00 + s * t01, c * t01 - s * t00, t02
+            r10, r11, r12 = c * t10 + s * t11, c * t11 - s * t10, t12
+            r20, r21, r22 = c * t20 + s * t21, c * t21 - s * t20, t22
+        elif kind == 2.0:  # about x: columns 1 and 2
+            c = math.cos(q)
+            s = math.sin(q)
+            r00, r01, r02 = t00, c * t01 + s * t02, c * t02 - s * t01
+            r10, r11, r12 = t10, c * t11 + s * t12, c * t12 - s * t11
+            r20, r21, r22 = t20, c * t21 + s * t22, c * t22 - s * t21
+        elif kind == 3.0:  # about y: columns 2 and 0
+            c = math.cos(q)
+            s = math.sin(q)
+            r00, r01, r02 = c * t00 - s * t02, t01, c * t02 + s * t00
+            r10, r11, r12 = c * t10 - s * t12, t11, c * t12 + s * t10
+            r20, r21, r22 = c * t20 - s * t22, t21, c * t22 + s * t20
+        elif kind == 0.0:  # about any axis: Rot = c I + s [a] + (1 - c) a a^T ; R <- T Rot
             c = math.cos(q)
             s = math.sin(q)
             t = 1.0 - c
-            # Rot = c I + s [a] + (1 - c) a a^T ; R <- T Rot
-            r00, r01, r02 = c + t * ax * ax, t * ax * ay - s * az, t * ax * az + s * ay
-            r10, r11, r12 = t * ay * ax + s * az, c + t * ay * ay, t * ay * az - s * ax
-            r20, r21, r22 = t * az * ax - s * ay, t * az * ay + s * ax, c + t * az * az
-            for i in range(3):
-                a0, a1, a2 = T[i, 0], T[i, 1], T[i, 2]
-                R[i, 0] = a0 * r00 + a1 * r10 + a2 * r20
-                R[i, 1] = a0 * r01 + a1 * r11 + a2 * r21
-                R[i, 2] = a0 * r02 + a1 * r12 + a2 * r22
-        else:
-            for i in range(3):
-                for j in range(3):
-                    R[i, j] = T[i, j]
-                p[i] += wj[k, i] * q
-        for i in range(3):
-            pj[k, i] = p[i]
-    for i in range(3):
-        p_f[i] = p[i] + R[i, 0] * frame_f[9] + R[i, 1] * frame_f[10] + R[i, 2] * frame_f[11]
-        for j in range(3):
-            R_f[i, j] = R[i, 0] * frame_f[j] + R[i, 1] * frame_f[3 + j] + R[i, 2] * frame_f[6 + j]
+            m00, m01, m02 = c + t * ax * ax, t * ax * ay - s * az, t * ax * az + s * ay
+            m10, m11, m12 = t * ay * ax + s * az, c + t * ay * ay, t * ay * az - s * ax
+            m20, m21, m22 = t * az * ax - s * ay, t * az * ay + s * ax, c + t * az * az
+            r00 = t00 * m00 + t01 * m10 + t02 * m20
+            r01 = t00 * m01 + t01 * m11 + t02 * m21
+            r02 = t00 * m02 + t01 * m12 + t02 * m22
+            r10 = t10 * m00 + t11 * m10 + t12 * m20
+            r11 = t10 * m01 + t11 * m11 + t12 * m21
+            r12 = t10 * m02 + t11 * m12 + t12 * m22
+            r20 = t20 * m00 + t21 * m10 + t22 * m20
+            r21 = t20 * m01 + t21 * m11 + t22 * m21
+            r22 = t20 * m02 + t21 * m12 + t22 * m22
+        else:  # prismatic
+            r00, r01, r02, r10, r11, r12, r20, r21, r22 = (
+                t00,
+                t01,
+                t02,
+                t10,
+                t11,
+                t12,
+                t20,
+                t21,
+                t22,
+            )
+            px += wx * q
+            py += wy * q
+            pz += wz * q
+        pj[k, 0], pj[k, 1], pj[k, 2] = px, py, pz
+    fx, fy, fz = frame_f[9], frame_f[10], frame_f[11]
+    p_f[0] = px + r00 * fx + r01 * fy + r02 * fz
+    p_f[1] = py + r10 * fx + r11 * fy + r12 * fz
+    p_f[2] = pz + r20 * fx + r21 * fy + r22 * fz
+    for j in range(3):
+        a, b, c = frame_f[j], frame_f[3 + j], frame_f[6 + j]
+        R_f[0, j] = r00 * a + r01 * b + r02 * c
+        R_f[1, j] = r10 * a + r11 * b + r12 * c
+        R_f[2, j] = r20 * a + r21 * b + r22 * c
     J6[:, :] = 0.0
+    qx, qy, qz = p_f[0], p_f[1], p_f[2]
     for k in range(n):
         col = int(chain_f[k, 18])
         mul = chain_f[k, 15]
         wx, wy, wz = wj[k, 0], wj[k, 1], wj[k, 2]
         if chain_f[k, 17] != 1.0:
-            dx, dy, dz = p_f[0] - pj[k, 0], p_f[1] - pj[k, 1], p_f[2] - pj[k, 2]
+            dx, dy, dz = qx - pj[k, 0], qy - pj[k, 1], qz - pj[k, 2]
             J6[0, col] += mul * (wy * dz - wz * dy)
             J6[1, col] += mul * (wz * dx - wx * dz)
             J6[2, col] += mul * (wx * dy - wy * dx)
