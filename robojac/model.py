@@ -170,6 +170,8 @@ class Robot:
 
     def __post_init__(self) -> None:
         self._build_maps()
+        if self._limit_notes:
+            self.warnings = (*self.warnings, *self._limit_notes)
 
     # -- sizes and names ------------------------------------------------------------------------
 
@@ -226,7 +228,8 @@ class Robot:
 
     @property
     def lower(self) -> np.ndarray:
-        """(dof,) lower limits in user coordinates [rad or m]; -inf where unlimited."""
+        """(dof,) lower limits in user coordinates [rad or m]; -inf where unlimited. A mimic
+        leader's range is narrowed to what keeps its followers within their own limits."""
         return self._lower.copy()
 
     @property
@@ -329,6 +332,26 @@ class Robot:
                 M[j.idx_v, leader.dof_index] = j.mimic.multiplier
         self._M = M
         self._by_name = by_name
+        # A follower's limits bound its leader: lo_f <= m * q_leader + c <= hi_f
+        notes = []
+        for j in self.joints:
+            if j.mimic is None or j.type not in ("revolute", "prismatic"):
+                continue
+            m, c = j.mimic.multiplier, j.mimic.offset
+            if m == 0:
+                continue
+            lo, hi = sorted(((j.lower[0] - c) / m, (j.upper[0] - c) / m))
+            k = by_name[j.mimic.leader].dof_index
+            new_lo, new_hi = max(self._lower[k], lo), min(self._upper[k], hi)
+            if new_lo > new_hi:
+                notes.append(
+                    f"mimic joint {j.name!r}: its limits [{j.lower[0]:g}, {j.upper[0]:g}] "
+                    f"cannot be met by any position of its leader {j.mimic.leader!r} within "
+                    "the leader's own limits; the follower's limits are ignored"
+                )
+                continue
+            self._lower[k], self._upper[k] = new_lo, new_hi
+        self._limit_notes = tuple(notes)
 
     def as_array(self, q: JointPositions) -> np.ndarray:
         """User joint positions as a (dof,) float array, validated.

@@ -300,3 +300,22 @@ def test_default_tool_of_branched_robots_is_on_the_longest_arm(name, tool):
     robot = robojac.load(name)
     assert robot.tool_frame == tool
     assert np.abs(robojac.jacobian(robot, robot.random_configuration(0))).max() > 0.1
+
+
+def test_mimic_follower_limits_bound_the_leader():
+    # j3 = 0.5 * j1 + 0.1 limited to [-0.2, 0.2] allows only j1 in [-0.6, 0.2]
+    text = (DATA / "mimic_gripper.urdf").read_text()
+    start = text.index('<joint name="j3"')
+    end = text.index("</joint>", start)
+    block = text[start:end]
+    import re
+
+    tight = re.sub(r'lower="[^"]*"', 'lower="-0.2"', block)
+    tight = re.sub(r'upper="[^"]*"', 'upper="0.2"', tight)
+    robot = robojac.load(text[:start] + tight + text[end:])
+    j1 = robot.joint("j1").dof_index
+    assert robot.lower[j1] == pytest.approx(-0.6) and robot.upper[j1] == pytest.approx(0.2)
+    assert not robot.within_limits([1.0, 0.0, 0.0])
+    qs = robot.random_configurations(100, rng=0)
+    follower = 0.5 * qs[:, j1] + 0.1
+    assert np.all(np.abs(follower) <= 0.2 + 1e-12)
