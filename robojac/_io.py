@@ -4,6 +4,7 @@ readable tables, and atomic file writes. Used by the CLI and by every writer of 
 from __future__ import annotations
 
 import ast
+import errno
 import json
 import math
 import operator
@@ -158,8 +159,17 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> None:
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
     """Binary variant of :func:`atomic_write_text`."""
     target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    if target.is_dir():
+        raise IsADirectoryError(21, "is a folder, not a file", str(target))
+    if not target.name:
+        raise IsADirectoryError(21, "no file name given", str(target))
+    if target.exists() and not target.is_file():  # never replace a device or a pipe
+        raise OSError(errno.EINVAL, "not a regular file; refusing to replace it", str(target))
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    except OSError as exc:  # name the file the user asked for, not the temporary one
+        raise type(exc)(exc.errno, exc.strerror, str(target)) from None
     try:
         # mkstemp makes the file 0600; give it the mode an ordinary write would (or keep the
         # mode of the file it replaces)
@@ -175,11 +185,13 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, target)
-    except BaseException:
+    except BaseException as exc:
         try:
             os.unlink(tmp)
         except FileNotFoundError:
             pass
+        if isinstance(exc, OSError) and exc.errno is not None:
+            raise type(exc)(exc.errno, exc.strerror, str(target)) from None
         raise
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -111,3 +112,12 @@ def test_json_non_finite_is_null():
         "1.5",
         "]",
     ]
+
+
+def test_atomic_write_refuses_folders_and_devices(tmp_path):
+    with pytest.raises(IsADirectoryError) as info:
+        atomic_write_text(tmp_path, "x")
+    assert info.value.filename == str(tmp_path)
+    with pytest.raises(OSError, match="not a regular file"):
+        atomic_write_text("/dev/null", "x")
+    assert Path("/dev/null").is_char_device()
