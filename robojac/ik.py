@@ -589,6 +589,8 @@ class _Problem:
         J = pin.computeFrameJacobian(
             self.model, self.data, self.q_pin(theta), self.fid, pin.LOCAL_WORLD_ALIGNED
         )  # (6, nv); also places the frame in data.oMf
+        if J.ndim == 1:  # Pinocchio returns (6,) when nv == 1
+            J = J.reshape(6, 1)
         if self.M is not None:
             J = J @ self.M
         oMf = self.data.oMf[self.fid]
@@ -829,6 +831,7 @@ def _descend(
     evaluate = prob.evaluate
     llt = eigenpy.LLT
     eye = np.eye(prob.m)
+    one_row = prob.m == 1
     lm = method == "lm"
     f, J = evaluate(theta)
     E = f.dot(f)
@@ -857,6 +860,8 @@ def _descend(
         damping = lam if lm else E + 1e-4 * lam_scale
         A += damping * eye
         y = llt(A).solve(f)
+        if one_row:  # eigenpy returns a (1, 1) matrix for a vector of one entry
+            y = y.reshape(1)
         h = JT.dot(y)  # the step (J^T J + damping I)^-1 J^T f: theta_new = theta - h
         new = theta - h
         exact = True  # h is the undistorted damped step
@@ -870,7 +875,7 @@ def _descend(
                     Jf[:, frozen] = 0.0
                     A = Jf.dot(Jf.T)
                     A += damping * eye
-                    new = theta - Jf.T.dot(llt(A).solve(f))
+                    new = theta - Jf.T.dot(llt(A).solve(f).reshape(prob.m))
                 new = np.minimum(np.maximum(new, clip_lo), clip_hi)
                 h = theta - new
                 exact = False
@@ -1488,7 +1493,7 @@ class _LoopKinematics:
         for k in range(n):
             Jk = pin.computeFrameJacobian(
                 st.model, self.data, qmap(st, theta[k]), st.fid, pin.LOCAL_WORLD_ALIGNED
-            )
+            ).reshape(6, -1)  # (6,) when nv == 1
             J[k] = Jk if st.M is None else Jk @ st.M
             oMf = self.data.oMf[st.fid]
             P[k] = oMf.translation

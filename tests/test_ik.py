@@ -365,6 +365,77 @@ def test_q0_by_joint_name_and_another_frame():
     np.testing.assert_allclose(robot.frame_position(result.q, "wrist_centre"), goal, atol=1e-9)
 
 
+# -- one joint, one task row ------------------------------------------------------------------
+
+ONE_JOINT_URDF = """<?xml version="1.0"?>
+<robot name="one_r">
+  <link name="base"/>
+  <link name="arm"/>
+  <link name="tool"/>
+  <joint name="j1" type="revolute">
+    <parent link="base"/><child link="arm"/>
+    <origin xyz="0 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="1" velocity="1"/>
+  </joint>
+  <joint name="tool_joint" type="fixed">
+    <parent link="arm"/><child link="tool"/>
+    <origin xyz="1 0 0"/>
+  </joint>
+</robot>
+"""
+
+
+@pytest.fixture(scope="module")
+def one_joint(tmp_path_factory):
+    """A revolute joint about z with the tool 1 m along x: the tool is (cos q, sin q, 0)."""
+    path = tmp_path_factory.mktemp("one_joint") / "one_r.urdf"
+    path.write_text(ONE_JOINT_URDF)
+    return robojac.load(str(path))
+
+
+ONE_JOINT_GOAL = (0.6, 0.8)  # a point of the unit circle: q = atan2(0.8, 0.6)
+
+
+@pytest.mark.parametrize(
+    ("method", "axes", "kinematics"),
+    [("lm", None, "pinocchio"), ("dls", None, "pinocchio"), ("lm", "x,y", "pinocchio")]
+    + [("dls", "y", "pinocchio"), ("newton", "rz", "pinocchio"), ("newton", "y", "pinocchio")]
+    + [pytest.param(m, None, "numba", marks=needs_numba) for m in ("lm", "dls")],
+)
+def test_one_joint_robot_solves_to_atan2(one_joint, method, axes, kinematics):
+    """Pinocchio returns (6,) Jacobians when nv == 1 (and eigenpy a (1, 1) matrix for a
+    one-row system): every method must still solve."""
+    x, y = ONE_JOINT_GOAL
+    q = math.atan2(y, x)
+    target = target_pose([x, y, 0.0], rpy=[0.0, 0.0, q])
+    trace = kinematics != "numba"  # a trace comes from the Python loop
+    result = solve_ik(
+        one_joint, target, method=method, axes=axes, q0=[0.3], kinematics=kinematics, trace=trace
+    )
+    assert result.success and result.status == "converged"
+    np.testing.assert_allclose(result.q, [q], atol=1e-9)
+    assert all(row.jacobian.shape == (len(result.axes), 1) for row in result.trace)
+
+
+@pytest.mark.parametrize("kinematics", ["numpy", "pinocchio", NUMBA])
+def test_one_joint_robot_batch(one_joint, kinematics):
+    angles = np.linspace(-2.5, 2.5, 40)
+    targets = np.column_stack([np.cos(angles), np.sin(angles), np.zeros(40)])
+    result = solve_ik_batch(one_joint, targets, axes="x,y", kinematics=kinematics)
+    assert result.success.all()
+    np.testing.assert_allclose(result.q[:, 0], np.arctan2(targets[:, 1], targets[:, 0]), atol=1e-9)
+
+
+@pytest.mark.parametrize("kinematics", KINEMATICS)
+@pytest.mark.parametrize("method", ["lm", "dls"])
+def test_one_row_task_on_planar_3r(method, kinematics):
+    """Only x = 1.5: any posture with book_fk(q)[0] = 1.5 is an answer."""
+    robot = cached_robot("planar_3r")
+    result = solve_ik(robot, [1.5, 0.0, 0.0], axes="x", method=method, kinematics=kinematics)
+    assert result.success
+    assert book_fk(result.q)[0] == pytest.approx(1.5, abs=1e-9)
+
+
 # -- joint limits ------------------------------------------------------------------------------
 
 
