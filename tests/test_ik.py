@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -530,6 +531,53 @@ def test_mimic_followers_move_with_their_leader(kinematics):
         assert len(result.q) == robot.dof == 3  # the follower is not a variable
         T = robot.transform_frame_to_world(result.q)  # applies j3 = 0.5 j1 + 0.1
         np.testing.assert_allclose(T.translation, target.translation, atol=1e-9)
+
+
+@pytest.fixture(scope="module")
+def mimic_tight(tmp_path_factory):
+    """mimic_gripper with the follower j3 (= 0.5 j1 + 0.1) limited to [-0.2, 0.2], so the
+    leader j1 may only move within [-0.6, 0.2]."""
+    text = Path(MIMIC).read_text()
+    start = text.index('<joint name="j3"')
+    full = 'lower="-3.14159265358979" upper="3.14159265358979"'
+    at = text.index(full, start)
+    text = text[:at] + 'lower="-0.2" upper="0.2"' + text[at + len(full) :]
+    path = tmp_path_factory.mktemp("mimic_tight") / "mimic_tight.urdf"
+    path.write_text(text)
+    return robojac.load(str(path))
+
+
+def follower_j3(q):
+    return 0.5 * q[0] + 0.1
+
+
+@pytest.mark.parametrize(
+    ("method", "kinematics"),
+    [("lm", "pinocchio"), ("dls", "pinocchio")]
+    + [pytest.param(m, "numba", marks=needs_numba) for m in ("lm", "dls")],
+)
+def test_mimic_follower_limits_bound_the_answer(mimic_tight, method, kinematics):
+    """The tool's orientation is Rz(j1) Ry(j2 + j3): a full pose fixes j1 to 2.0 or 2.0 - pi,
+    and both put j3 = 0.5 j1 + 0.1 outside [-0.2, 0.2]: no answer within the limits exists,
+    so none may be claimed, and the best effort keeps the follower within its limits."""
+    loose = cached_robot(MIMIC)  # the same kinematics with j3 in [-pi, pi]
+    for j1, solvable in ((2.0, False), (-0.3, True)):
+        target = loose.transform_frame_to_world([j1, 0.7, 0.01])
+        result = solve_ik(mimic_tight, target, method=method, kinematics=kinematics, restarts=5)
+        assert -0.2 <= follower_j3(result.q) <= 0.2, result.q
+        assert result.within_limits
+        assert result.success is solvable, (j1, result.status)
+        if solvable:
+            T = loose.transform_frame_to_world(result.q)
+            assert np.linalg.norm(T.translation - target.translation) <= 1e-6
+            assert np.linalg.norm(pin.log3(T.rotation @ target.rotation.T)) <= 1e-6
+            assert result.q[0] == pytest.approx(j1, abs=1e-6)
+    batch = solve_ik_batch(
+        mimic_tight, [loose.transform_frame_to_world([j, 0.7, 0.0]) for j in (2.0, -0.3)] * 20,
+        method=method, restarts=5,
+    )  # fmt: skip
+    assert np.all((follower_j3(batch.q.T) >= -0.2) & (follower_j3(batch.q.T) <= 0.2))
+    assert batch.success.tolist() == [False, True] * 20
 
 
 # -- exercise 6.1: postures of the torus robots ------------------------------------------------
