@@ -2,8 +2,9 @@
 
 ``Viewer(robot)`` starts meshcat's web server (the websocket bridge of ``meshcat-server``) on
 ``host:port`` without opening a browser, loads the robot's visual geometry (``package://``
-meshes resolved with :meth:`robojac.Robot.mesh_resolver`; a missing mesh becomes a small box,
-with a warning), poses it, and points the camera at it::
+meshes resolved with :meth:`robojac.Robot.mesh_resolver`; a mesh that is missing or cannot be
+read becomes a small box, with a warning, and the others stay meshes), poses it, and points the
+camera at it::
 
     with robojac.Viewer(robojac.load("puma560"), port=7000) as viewer:
         viewer.display([0, 0.3, 0, 0, 0.5, 0])
@@ -64,7 +65,7 @@ import pinocchio as pin
 
 from robojac._io import atomic_write_text
 from robojac.exceptions import InvalidArgument, RobojacError
-from robojac.model import JointPositions, Robot
+from robojac.model import JointPositions, Robot, _capture_stderr
 
 __all__ = [
     "DEFAULT_HOST",
@@ -286,7 +287,7 @@ def visual_urdf(robot: Robot, placeholder: float = PLACEHOLDER_SIZE) -> tuple[st
 
 
 def _boxes_only(urdf: str, placeholder: float) -> str:
-    """``urdf`` with every visual mesh replaced by a box (when Pinocchio cannot load one)."""
+    """``urdf`` with every visual mesh replaced by a box (the last resort)."""
     root = ET.fromstring(urdf)
     for geometry in root.iter("geometry"):
         mesh = geometry.find("mesh")
@@ -296,16 +297,108 @@ def _boxes_only(urdf: str, placeholder: float) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
-def _build_visual_model(robot: Robot) -> tuple[pin.GeometryModel, list[str]]:
-    text, messages = visual_urdf(robot)
-    dirs = [str(p) for p in robot.package_dirs]
+def _cpp_reason(text: str) -> str:
+    """The reason in a coal/Pinocchio C++ exception text, on one line.
+
+    Such a text reads ``From file: ...  in function: ...  at line: ...  message: Could not
+    load resource PATH  <assimp's reason>  Hint: ...``; the source location and the hint are
+    noise to a user, the resource line repeats the path the caller already names.
+    """
+    lines = [line.strip() for line in text.strip().splitlines() if line.strip()]
+    for i, line in enumerate(lines):
+        if line.startswith("message:"):
+            lines = [line[len("message:") :].strip(), *lines[i + 1 :]]
+            break
+    lines = [line for line in lines if line and not line.startswith("Hint:")]
+    if len(lines) > 1 and lines[0].startswith("Could not load resource"):
+        lines = lines[1:]
+    return "; ".join(line.rstrip(".") for line in lines) or "no reason given"
+
+
+def _mesh_problem(path: str) -> str | None:
+    """Why coal (Pinocchio's mesh loader) cannot read the mesh file ``path``, or None."""
     try:
-        model = pin.buildGeomFromUrdfString(robot.model, text, pin.VISUAL, package_dirs=dirs)
-    except (RuntimeError, ValueError) as exc:  # a mesh file that exists but cannot be read
-        messages.append(f"Pinocchio could not load the visual meshes ({exc}); drawing boxes")
-        text = _boxes_only(text, PLACEHOLDER_SIZE)
-        model = pin.buildGeomFromUrdfString(robot.model, text, pin.VISUAL, package_dirs=dirs)
-    return model, messages
+        import coal
+    except ImportError:  # pragma: no cover - Pinocchio built against hpp-fcl (before coal)
+        import hppfcl as coal
+    with _capture_stderr() as err:
+        try:
+            coal.MeshLoader().load(path, np.ones(3))
+        except Exception as exc:  # coal raises ValueError/RuntimeError with a C++ trace
+            return _cpp_reason(f"{exc}\n{err.text()}")
+    return None
+
+
+def _box_unreadable_meshes(urdf: str, placeholder: float) -> tuple[str, list[str]]:
+    """``urdf`` (meshes resolved, see :func:`visual_urdf`) with each visual mesh that cannot be
+    read replaced by a ``placeholder`` box; one message per mesh file, with the reason."""
+    root = ET.fromstring(urdf)
+    problems: dict[str, str | None] = {}
+    users: dict[str, list[str]] = {}
+    for link in root.findall("link"):
+        for visual in link.findall("visual"):
+            geometry = visual.find("geometry")
+            mesh = geometry.find("mesh") if geometry is not None else None
+            if mesh is None:
+                continue
+            filename = (mesh.get("filename") or "").strip()
+            if filename not in problems:
+                problems[filename] = _mesh_problem(filename)
+            if problems[filename] is None:
+                continue
+            users.setdefault(filename, []).append(str(link.get("name")))
+            geometry.remove(mesh)
+            ET.SubElement(geometry, "box", size=f"{placeholder} {placeholder} {placeholder}")
+    messages = []
+    for filename, links in users.items():
+        names = list(dict.fromkeys(links))
+        named = ("link " if len(names) == 1 else "links ") + ", ".join(map(repr, names))
+        messages.append(
+            f"{named}: visual mesh {filename!r} cannot be read ({problems[filename]}); "
+            f"drawn as a {placeholder * 100:g} cm box"
+        )
+    return ET.tostring(root, encoding="unicode"), messages
+
+
+class _GeometryError(Exception):
+    """Pinocchio could not build the visual geometry model; ``reason`` is on one line."""
+
+    def __init__(self, reason: str) -> None:
+        super().__init__(reason)
+        self.reason = reason
+
+
+def _geometry_model(robot: Robot, urdf: str) -> pin.GeometryModel:
+    dirs = [str(p) for p in robot.package_dirs]
+    with _capture_stderr() as err:  # assimp and urdfdom write to fd 2: keep it off the terminal
+        try:
+            return pin.buildGeomFromUrdfString(robot.model, urdf, pin.VISUAL, package_dirs=dirs)
+        except (RuntimeError, ValueError) as exc:
+            failure = f"{exc}\n"
+    raise _GeometryError(_cpp_reason(failure + err.text()))
+
+
+def _build_visual_model(robot: Robot) -> tuple[pin.GeometryModel, list[str]]:
+    """The visual geometry, every mesh that cannot be used replaced by a box, and one message
+    per replaced mesh (missing, or unreadable with the loader's reason).
+
+    Pinocchio's builder throws on the first mesh it cannot load, so when it does each mesh is
+    tried alone and only the failing ones become boxes."""
+    text, messages = visual_urdf(robot)
+    try:
+        return _geometry_model(robot, text), messages
+    except _GeometryError:
+        pass
+    text, unreadable = _box_unreadable_meshes(text, PLACEHOLDER_SIZE)
+    messages += unreadable
+    try:
+        return _geometry_model(robot, text), messages
+    except _GeometryError as exc:  # not one mesh's fault: give up on meshes
+        messages.append(
+            f"Pinocchio could not load the visual geometry ({exc.reason}); every mesh is "
+            f"drawn as a {PLACEHOLDER_SIZE * 100:g} cm box"
+        )
+        return _geometry_model(robot, _boxes_only(text, PLACEHOLDER_SIZE)), messages
 
 
 # --------------------------------------------------------------------------------------------

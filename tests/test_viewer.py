@@ -283,6 +283,36 @@ def test_missing_mesh_is_a_warning_and_a_box_in_the_scene(meshy):
         assert stl["object"]["geometries"][0]["format"] == "stl"
 
 
+@pytest.fixture(scope="module")
+def garbled(tmp_path_factory):
+    """meshy with its base mesh readable and the arm's mesh a file that is not a mesh."""
+    root = tmp_path_factory.mktemp("garbled")
+    (root / "meshy_pkg" / "meshes").mkdir(parents=True)
+    (root / "meshy_pkg" / "meshes" / "base.stl").write_text(STL)
+    (root / "meshy_pkg" / "meshes" / "garbage.stl").write_text("garbage\n")
+    (root / "meshy_pkg" / "urdf").mkdir()
+    path = root / "meshy_pkg" / "urdf" / "meshy.urdf"
+    path.write_text(MESH_URDF.replace("gone.stl", "garbage.stl"))
+    return robojac.load(path)
+
+
+def test_an_unreadable_mesh_becomes_a_box_and_the_others_stay_meshes(garbled, capfd):
+    with pytest.warns(UserWarning) as caught:
+        v = Viewer(garbled, port=0)
+    with v:
+        objects = v._visual_model.geometryObjects
+        assert [type(o.geometry).__name__ for o in objects][1] == "Box"
+        stl = umsgpack.unpackb(scene_node(v, f"robot/visuals/{objects[0].name}").object)
+        assert stl["object"]["geometries"][0]["format"] == "stl"  # not a box: it reads fine
+        assert len(v.warnings) == 1
+        (message,) = v.warnings
+    assert [str(w.message) for w in caught] == [message]
+    assert message.startswith("link 'arm': visual mesh ") and "garbage.stl" in message
+    assert "cannot be read (Failed to determine STL storage representation" in message
+    assert "\n" not in message and "From file" not in message and "Hint" not in message
+    assert "assimp" not in capfd.readouterr().err  # the C++ trace stays off the terminal
+
+
 def test_visual_transforms_follow_the_configuration(viewer, planar):
     q = np.array([0.3, 0.6, -0.4])
     names = [o.name for o in viewer._visual_model.geometryObjects]
