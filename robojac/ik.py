@@ -35,10 +35,12 @@ limit is frozen for that step and the step re-solved without it); continuous joi
 and a revolute joint whose range spans a full turn is not stopped at its limits: its angle is
 brought back into them by a multiple of 2 pi (the same pose) in the answer and in the trace. A
 start that stalls (the damping blows up, ``|f|^2`` does not halve in 5 iterations, or 200
-iterations pass) is restarted from a seeded random configuration within the limits; when every
-start has stalled, the best one is polished into its (non-zero) minimum and returned as the best
-effort. A start that is below 1e-2 x the tolerances and no longer converging quadratically (a
-singular root) counts as converged.
+iterations pass) is restarted from a seeded random configuration within the limits of the
+joints that move the frame (its chain, a mimic follower standing for its leader; the others,
+another leg or the fingers, keep their start); when every start has stalled, the best one is
+polished into its (non-zero) minimum and returned as the best effort. A start that is below
+1e-2 x the tolerances and no longer converging quadratically (a singular root) counts as
+converged.
 
 ``solve_ik_batch`` runs the same lm/dls for many targets at once (see its docstring).
 
@@ -429,6 +431,18 @@ class _Static:
         self.sample_span = (
             np.where(np.isfinite(self.upper), self.upper, math.pi) - self.sample_lower
         )
+        # the user joints that move the frame: its parent joint's supports, a mimic follower
+        # standing for its leader; random starts perturb only these (the others, e.g. another
+        # leg or the fingers, keep their start) and postures are told apart by these only
+        by_name = {j.name: j for j in robot.joints}
+        supports = set(robot.model.supports[robot.model.frames[fid].parentJoint])
+        self.support = np.zeros(self.dof, dtype=bool)
+        for j in robot.joints:
+            if j.pin_id in supports:
+                lead = j if j.mimic is None else by_name[j.mimic.leader]
+                self.support[lead.dof_index : lead.dof_index + j.nv] = True
+        self.all_support = bool(self.support.all())
+        self.fixed_columns = np.flatnonzero(~self.support)
         self.model = robot.model
         self.data = robot.model.createData()  # never disturbs the robot's cached kinematics
         self.check_data = robot.model.createData()  # the independent check's own pin.Data
@@ -526,10 +540,17 @@ def _static(robot: Robot, frame: str | None) -> _Static:
     return st
 
 
-def _random_starts(st: _Static, rng: _LazyRng, n: int) -> np.ndarray:
+def _random_starts(
+    st: _Static, rng: _LazyRng, n: int, base: np.ndarray | None = None
+) -> np.ndarray:
     """(n, dof) uniform within the limits: ``Robot.random_configurations(n, rng)``, the same
-    numbers (tested) without its loop over the joints."""
-    return st.sample_lower + st.sample_span * rng.get().random((n, st.dof))
+    numbers (tested) without its loop over the joints, except that the joints which do not
+    move the frame keep their value in ``base`` ((dof,) or (n, dof); default zero)."""
+    out = st.sample_lower + st.sample_span * rng.get().random((n, st.dof))
+    if not st.all_support:
+        c = st.fixed_columns
+        out[:, c] = 0.0 if base is None else np.asarray(base)[..., c]
+    return out
 
 
 class _Problem:
@@ -646,8 +667,8 @@ class _Problem:
                 q = np.array(ql)
         return q
 
-    def random_starts(self, rng: _LazyRng, n: int) -> np.ndarray:
-        return _random_starts(self, rng, n)
+    def random_starts(self, rng: _LazyRng, n: int, base: np.ndarray) -> np.ndarray:
+        return _random_starts(self, rng, n, base)
 
     def verify(
         self, q: np.ndarray, position_tolerance: float, orientation_tolerance: float
@@ -1047,8 +1068,9 @@ def solve_ik(
         seed: seed of the random restarts (None: fresh entropy).
         trace: record every iterate (``result.trace``).
         all_solutions: run every start to its end and return the distinct solutions in
-            ``result.solutions`` (angles of continuous joints and of revolute joints whose
-            range spans a full turn compared modulo 2 pi, so each posture counts once).
+            ``result.solutions`` (only the joints that move the frame compared, angles of
+            continuous joints and of revolute joints whose range spans a full turn modulo
+            2 pi, so each posture counts once).
         position_tolerance: success threshold on the position error [m].
         orientation_tolerance: success threshold on the orientation error [rad].
         kinematics: how lm/dls evaluate f and df/dtheta. ``"numba"``: the whole loop of a
@@ -1195,7 +1217,7 @@ def _with_restarts(
             reason = "unreachable"
             break
         if pending is None or not len(pending):
-            pending = prob.random_starts(rng, 8)
+            pending = prob.random_starts(rng, 8, theta)  # lm/dls never move the others
         theta, pending = pending[0], pending[1:]
         n_restarts += 1
     if reason == "unreachable" and best.reason == "stalled" and iterations < budget:
@@ -1281,7 +1303,11 @@ def _all_solutions(
     position_tolerance: float,
     orientation_tolerance: float,
 ) -> IKResult:
-    starts = np.vstack([start, prob.random_starts(rng, restarts)]) if restarts else start[None]
+    if method != "newton":
+        start = prob.clip(start)
+    starts = start[None]
+    if restarts:
+        starts = np.vstack([start, prob.random_starts(rng, restarts, start)])
     per_start = _NEWTON_ITERATIONS if method == "newton" else _ATTEMPT_CAP
     budget_total = per_start * len(starts) if max_iterations is None else max_iterations
     found: list[np.ndarray] = []
@@ -1304,7 +1330,7 @@ def _all_solutions(
             err = float(np.linalg.norm(f)) if np.all(np.isfinite(theta)) else math.inf
         else:
             att = _descend(
-                prob, prob.clip(theta0), method=method, tol=tol, budget=budget,
+                prob, theta0, method=method, tol=tol, budget=budget,
                 deadline=deadline, accept=accept, trace=rows, first_iteration=iterations,
             )  # fmt: skip
             theta, its, why, err = att.theta, att.iterations, att.reason, att.error
@@ -1314,7 +1340,7 @@ def _all_solutions(
         if why == "converged":
             q = prob.tidy(theta)
             if prob.verify(q, position_tolerance, orientation_tolerance)[0] and not any(
-                _same(q, s, prob.continuous | prob.wraps) for s in found
+                _same(q, s, prob.continuous | prob.wraps, prob.support) for s in found
             ):
                 found.append(q)
     if found:
@@ -1327,12 +1353,16 @@ def _all_solutions(
     )  # fmt: skip
 
 
-def _same(a: np.ndarray, b: np.ndarray, periodic: np.ndarray, tol: float = 1e-5) -> bool:
-    """Whether two solutions are one posture: angles of ``periodic`` joints (continuous, and
-    revolute joints whose range spans a full turn) compared modulo 2 pi."""
+def _same(
+    a: np.ndarray, b: np.ndarray, periodic: np.ndarray, support: np.ndarray, tol: float = 1e-5
+) -> bool:
+    """Whether two solutions are one posture: the joints that move the frame (``support``)
+    compared, the angles of ``periodic`` joints (continuous, and revolute joints whose range
+    spans a full turn) modulo 2 pi."""
     d = a - b
     d[periodic] = (d[periodic] + math.pi) % (2 * math.pi) - math.pi
-    return bool(np.abs(d).max() <= tol)
+    d = d[support]
+    return bool(len(d) == 0 or np.abs(d).max() <= tol)
 
 
 # --------------------------------------------------------------------------------------------
@@ -1893,7 +1923,7 @@ def _batch_descend(
         k_restart = k_stall[n_restarts[k_stall] < restarts]
         if len(k_restart):
             n_restarts[k_restart] += 1
-            theta[k_restart] = st.robot.random_configurations(len(k_restart), rng.get())
+            theta[k_restart] = _random_starts(st, rng, len(k_restart), theta[k_restart])
             pending[k_restart] = True
     unfinished = reason != 0
     worse = unfinished & (best_E < E)
@@ -1959,6 +1989,7 @@ def _kernel_batch(
     targets = np.ascontiguousarray(targets)
     active = np.arange(N)
     starts = np.array(theta, dtype=float)
+    base = starts.copy()  # the joints that do not move the frame keep these values
     pool_size = 8  # random starts drawn ahead per target and round
     while len(active):
         if deadline is not None and time.perf_counter() > deadline:
@@ -1966,7 +1997,8 @@ def _kernel_batch(
             break
         n = len(active)
         ahead = min(pool_size, restarts)
-        pool = _random_starts(st, rng, n * ahead).reshape(n, ahead, dof)
+        held = None if st.all_support else np.repeat(base[active], ahead, axis=0)
+        pool = _random_starts(st, rng, n * ahead, held).reshape(n, ahead, dof)
         sub = [its[active], n_restarts[active], best_theta[active], best_err[active]]
         sub += [best_code[active], np.empty(n, dtype=np.int64)]
         kernel.mod.solve_many(
@@ -1980,7 +2012,7 @@ def _kernel_batch(
         reason[active[done]] = status[done]
         active = active[~done]
         n_restarts[active] += 1  # the pool ran out: one more start, drawn afresh
-        starts = _random_starts(st, rng, len(active))
+        starts = _random_starts(st, rng, len(active), base[active])
     # every start stalled: polish the best one into its (non-zero) minimum
     k = np.flatnonzero((reason == 1) & (best_code == 1) & (its < budget))
     if len(k) and not (deadline is not None and time.perf_counter() > deadline):

@@ -580,6 +580,41 @@ def test_mimic_follower_limits_bound_the_answer(mimic_tight, method, kinematics)
     assert batch.success.tolist() == [False, True] * 20
 
 
+def test_restarts_leave_the_joints_off_the_frames_chain_alone():
+    """panda's finger does not move panda_hand_tcp: restarts (an unreachable target forces
+    them) perturb the arm only; the finger keeps its start in every iterate."""
+    robot = cached_robot("panda")
+    finger = robot.dof_names.index("panda_finger_joint1")
+    q0 = np.zeros(robot.dof)
+    q0[finger] = 0.03
+    q0[3] = -1.5  # within panda_joint4's limits
+    far = target_pose([2.0, 0.0, 0.5])
+    result = solve_ik(robot, far, q0=q0, restarts=4, trace=True)
+    assert result.restarts == 4 and not result.success
+    assert {row.q[finger] for row in result.trace} == {0.03}
+    arm = [row.q[:finger] for row in result.trace]
+    assert len({tuple(np.round(q, 6)) for q in arm}) > 5  # the arm did move about
+    for kinematics in ("numpy", "pinocchio") + (("numba",) if HAVE_NUMBA else ()):
+        batch = solve_ik_batch(robot, [far] * 20, q0=q0, restarts=4, kinematics=kinematics)
+        assert batch.restarts.min() == 4
+        assert np.all(batch.q[:, finger] == 0.03), kinematics
+
+
+@pytest.mark.parametrize("kinematics", KINEMATICS)
+def test_all_solutions_count_postures_of_the_frames_joints_only(kinematics):
+    """mimic_gripper: the tool's orientation is Rz(j1) Ry(j2 + j3), its second column
+    (-sin j1, cos j1, 0) fixes j1, then j2 + j3 and so j2 (a full-turn range: modulo 2 pi).
+    One posture; the finger does not move the tool and keeps its start."""
+    robot = cached_robot(MIMIC)
+    q = np.array([0.3, 0.5, 0.02])
+    target = robot.transform_frame_to_world(q)
+    q0 = [0.0, 0.0, 0.01]
+    result = solve_ik(robot, target, q0=q0, all_solutions=True, restarts=20, kinematics=kinematics)
+    assert result.success and len(result.solutions) == 1
+    np.testing.assert_allclose(result.solutions[0][:2], q[:2], atol=1e-9)
+    assert result.solutions[0][2] == 0.01
+
+
 # -- exercise 6.1: postures of the torus robots ------------------------------------------------
 
 
@@ -763,8 +798,13 @@ def test_random_starts_are_robot_random_configurations(name):
     st = _static(robot, None)
     for seed in (0, 7):
         expected = robot.random_configurations(9, np.random.default_rng(seed))
+        expected[:, ~st.support] = 0.0  # joints that do not move the frame keep the base
         np.testing.assert_array_equal(_random_starts(st, _LazyRng(seed), 9), expected)
         np.testing.assert_array_equal(_random_starts(st, _LazyRng(seed), 9), expected)  # cached
+    if not st.all_support:
+        base = np.full(robot.dof, 0.01)
+        starts = _random_starts(st, _LazyRng(0), 9, base)
+        assert np.all(starts[:, ~st.support] == 0.01)
 
 
 def test_unsupported_joints_are_named():
