@@ -29,7 +29,8 @@ distance makes the robot's bounding box fill about 85 % of a 4:3 view.
 Overlays (each redrawn by :meth:`Viewer.display` for the new configuration):
 
 * :meth:`Viewer.show_screws` — each joint's screw axis, a line through ``u_i`` along ``v_i``,
-  from the columns ``(omega_i; s_i)`` of the screw Jacobian (``v = omega``, ``u = v x s``);
+  from the joint's own twist ``(omega_i; s_i)`` in the world (``v = omega``, ``u = v x s``);
+  mimic followers are drawn too, lighter;
 * :meth:`Viewer.show_frames` — the tool frame (and any others) as RGB axes;
 * :meth:`Viewer.show_ellipsoid` — the translational (velocity) manipulability ellipsoid at the
   tool, axes ``U`` and semi-axes ``sigma`` of the SVD of the linear rows of the Jacobian;
@@ -104,6 +105,7 @@ _FOV_DEG = 75.0  # meshcat's default camera
 
 _COLORS = {
     "screw": 0xE6A100,
+    "screw_follower": 0xF5D27A,  # a mimic follower's axis: the screw colour, lighter
     "screw_point": 0x6B4A00,
     "ellipsoid": 0x2A9D8F,
     "lost_linear": 0xE8178A,
@@ -152,13 +154,15 @@ class ScrewAxis:
     """A joint's screw axis as drawn, in world coordinates.
 
     Attributes:
-        joint: the joint name (the user degree of freedom's).
+        joint: the joint name.
         kind: ``revolute`` (a line through ``point`` along ``axis``) or ``prismatic``
             (``axis`` is the direction of translation, drawn through the joint origin).
         axis: (3,) unit vector v_i.
         point: (3,) [m] u_i = v_i x s_i, the point of the axis closest to the world origin
             (for a prismatic joint, the joint origin).
         anchor: (3,) [m] the point of the axis closest to the joint origin, where it is drawn.
+        leader: for a mimic follower, the joint it follows (it has no user degree of freedom
+            of its own); None otherwise.
     """
 
     joint: str
@@ -166,6 +170,12 @@ class ScrewAxis:
     axis: np.ndarray
     point: np.ndarray
     anchor: np.ndarray
+    leader: str | None = None
+
+    @property
+    def label(self) -> str:
+        """The joint's name, and for a follower whom it mimics: ``"j3 (mimics j1)"``."""
+        return self.joint if self.leader is None else f"{self.joint} (mimics {self.leader})"
 
     def to_dict(self) -> dict:
         return {
@@ -174,6 +184,7 @@ class ScrewAxis:
             "axis": self.axis.tolist(),
             "point": self.point.tolist(),
             "anchor": self.anchor.tolist(),
+            "leader": self.leader,
         }
 
 
@@ -1098,36 +1109,47 @@ class Viewer:
         return jacobian(self.robot, theta, self.frame, reference=reference)
 
     def screw_axes(self, q: JointPositions | None = None) -> list[ScrewAxis]:
-        """The joint screw axes at ``q`` (default: shown), from the screw Jacobian's columns.
+        """Every 1-DoF joint's screw axis at ``q`` (default: shown), mimic followers included.
 
-        Column i of ``jacobian(robot, q, reference="screw")`` is ``(omega_i; s_i)``. For a
-        revolute joint the axis is ``v = omega / |omega|`` and ``u = v x s`` (the point of
-        the axis closest to the world origin); for a prismatic joint ``v = s / |s|``. Joints
-        with several degrees of freedom (free-flyer, planar) are skipped.
+        A joint's screw is its own column of Pinocchio's world Jacobian (``getJointJacobian``
+        in ``WORLD``, column ``idx_v``): its unit twist ``(s; omega)`` about the world origin,
+        ``(omega; s)`` in the book's order. Not the user Jacobian's column
+        (``jacobian(reference="screw")``): with mimic joints a leader's user column is the sum
+        of its own twist and its followers' (``J_pin @ velocity_map``), which lies along no
+        joint, and a follower has no column. For a revolute joint the axis is
+        ``v = omega / |omega|`` and ``u = v x s / |omega|`` (the point of the axis closest to
+        the world origin); for a prismatic joint ``v = s / |s|``. Joints with several degrees
+        of freedom (free-flyer, planar) are skipped.
         """
         theta = self._q if q is None else self.robot.as_array(q)
-        J = self._jacobian(theta, "screw")  # (6, dof)
-        out = []
+        out: list[ScrewAxis] = []
+        if self.robot.nv == 0:  # Pinocchio's Jacobians crash the process without joints
+            return out
+        model, data = self.robot.model, self.robot.data
+        self.robot.update(theta)  # joint Jacobians too
         for joint in self.robot.joints:
-            if joint.mimic is not None or joint.nv != 1 or joint.dof_index is None:
+            if joint.nv != 1:
                 continue
-            omega = J[:3, joint.dof_index]
-            s = J[3:, joint.dof_index]
-            origin = self.robot.data.oMi[joint.pin_id].translation.copy()
+            J = pin.getJointJacobian(model, data, joint.pin_id, pin.WORLD)  # (6, nv) (v; omega)
+            twist = np.asarray(J).reshape(6, model.nv)[:, joint.idx_v]
+            s, omega = twist[:3], twist[3:]
+            origin = data.oMi[joint.pin_id].translation.copy()
+            leader = joint.mimic.leader if joint.mimic is not None else None
             if np.linalg.norm(omega) > 1e-9:
                 v = omega / np.linalg.norm(omega)
                 u = np.cross(v, s / np.linalg.norm(omega))
                 anchor = u + v * float(v @ (origin - u))
-                out.append(ScrewAxis(joint.name, "revolute", v, u, anchor))
+                out.append(ScrewAxis(joint.name, "revolute", v, u, anchor, leader))
             elif np.linalg.norm(s) > 1e-9:
                 v = s / np.linalg.norm(s)
-                out.append(ScrewAxis(joint.name, "prismatic", v, origin, origin))
+                out.append(ScrewAxis(joint.name, "prismatic", v, origin, origin, leader))
         self.robot.update(self._q, jacobians=False)
         return out
 
     def show_screws(self, length: float | None = None) -> list[ScrewAxis]:
         """Draw each joint's screw axis: a line through ``u_i`` along ``v_i`` (revolute; drawn
-        centred on the point nearest the joint) or an arrow along ``v_i`` (prismatic).
+        centred on the point nearest the joint) or an arrow along ``v_i`` (prismatic). A mimic
+        follower's axis is drawn lighter, its scene node named ``<i>_<joint>_mimics_<leader>``.
 
         Args:
             length: drawn length [m] of each axis (default: 60 % of the robot's size).
@@ -1143,14 +1165,16 @@ class Viewer:
         self._delete("screws")
         for i, axis in enumerate(axes):
             path = f"screws/{i}_{axis.joint}"
+            color = _COLORS["screw"]
+            if axis.leader is not None:
+                path += f"_mimics_{axis.leader}"
+                color = _COLORS["screw_follower"]
             if axis.kind == "revolute":
                 half = axis.axis * length / 2
-                self._rod(
-                    f"{path}/line", axis.anchor - half, axis.anchor + half, radius, _COLORS["screw"]
-                )
+                self._rod(f"{path}/line", axis.anchor - half, axis.anchor + half, radius, color)
                 self._sphere(f"{path}/point", axis.anchor, 2.2 * radius, _COLORS["screw_point"])
             else:
-                self._arrow(path, axis.anchor, axis.axis * length / 2, radius, _COLORS["screw"])
+                self._arrow(path, axis.anchor, axis.axis * length / 2, radius, color)
         return axes
 
     def show_frames(self, frames: Sequence[str] | None = None, length: float | None = None) -> None:

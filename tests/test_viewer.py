@@ -373,6 +373,31 @@ def test_screw_axes_pass_through_the_joints_along_their_axes(puma):
         assert len([k for k in scene_node(v, "screws") if k != "<object>"]) == 6
 
 
+def test_mimic_robot_screw_axes_are_each_joints_own_axis():
+    # j3 mimics j1 (q3 = 0.5 q1 + 0.1): j1's user Jacobian column mixes both joints' twists
+    robot = robojac.load(ROOT / "tests" / "data" / "mimic_gripper.urdf")
+    q = np.array([0.4, 0.3, 0.02])
+    with Viewer(robot, port=0, q=q) as v:
+        axes = v.show_screws()
+        assert [a.joint for a in axes] == ["j1", "j2", "j3", "finger_left", "finger_right"]
+        assert {a.joint: a.leader for a in axes} == {
+            "j1": None, "j2": None, "j3": "j1", "finger_left": None, "finger_right": "finger_left"
+        }  # fmt: skip
+        assert axes[2].label == "j3 (mimics j1)"
+        robot.update(q)
+        for axis in axes:
+            joint = robot.joint(axis.joint)
+            M = robot.data.oMi[joint.pin_id]
+            np.testing.assert_allclose(axis.axis, M.rotation @ joint.axis, atol=1e-9)
+            d = M.translation - axis.point  # the joint origin is on the drawn line
+            np.testing.assert_allclose(np.cross(d, axis.axis), 0, atol=1e-9)
+            np.testing.assert_allclose(axis.anchor, M.translation, atol=1e-9)
+        drawn = {k for k in scene_node(v, "screws") if k != "<object>"}
+        assert drawn == {
+            "0_j1", "1_j2", "2_j3_mimics_j1", "3_finger_left", "4_finger_right_mimics_finger_left"
+        }  # fmt: skip
+
+
 def test_ellipsoid_radii_are_the_singular_values_of_the_linear_jacobian(planar):
     q = np.array([0.3, 0.6, -0.4])
     with Viewer(planar, port=0, q=q) as v:
