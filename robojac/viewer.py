@@ -24,7 +24,10 @@ process dies its sockets die with it.
 Camera: meshcat 0.3.2's orbit controls always orbit the scene origin, so to put the robot in the
 middle of the view the viewer translates the whole scene (robot, overlays, grid and world axes)
 by ``-centre`` and places the camera at ``distance * direction`` from the origin, where the
-distance makes the robot's bounding box fill about 85 % of a 4:3 view.
+distance makes the robot and the overlays shown fill about 85 % of a 4:3 view. Showing or hiding
+an overlay refits the camera (to the robot as it was framed, plus what is shown then);
+:meth:`Viewer.display` alone does not move it. Overlays are sized in proportion to the robot
+(its size at the first framing), so the view never feeds back into what it frames.
 
 Overlays (each redrawn by :meth:`Viewer.display` for the new configuration):
 
@@ -125,10 +128,13 @@ _COLORS = {
 class CameraView:
     """Where the camera looks from.
 
+    The framed points are the robot's and those of the overlays shown.
+
     Attributes:
-        centre: (3,) [m] world point the camera orbits (the centre of the robot's bounding box).
+        centre: (3,) [m] world point the camera orbits (centred in the view on the framed
+            points).
         position: (3,) [m] world position of the camera.
-        radius: [m] half the diagonal of the robot's bounding box.
+        radius: [m] half the diagonal of the framed points' bounding box.
         lower: (3,) [m] bounding box corner (world axes).
         upper: (3,) [m] opposite bounding box corner.
     """
@@ -723,6 +729,24 @@ def _fit_camera(points: np.ndarray, direction: np.ndarray) -> CameraView:
     )
 
 
+def _unit_sphere_points(n_lat: int = 12, n_lon: int = 24) -> np.ndarray:
+    """(N, 3) points on the unit sphere (poles, then latitude rings), to bound an ellipsoid."""
+    lat = np.linspace(0.0, math.pi, n_lat + 1)[1:-1]
+    lon = np.linspace(0.0, 2 * math.pi, n_lon, endpoint=False)
+    rings = np.stack(
+        [
+            np.outer(np.sin(lat), np.cos(lon)).ravel(),
+            np.outer(np.sin(lat), np.sin(lon)).ravel(),
+            np.repeat(np.cos(lat), n_lon),
+        ],
+        axis=1,
+    )
+    return np.vstack([[[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]], rings])
+
+
+_SPHERE_POINTS = _unit_sphere_points()
+
+
 def _nice_step(x: float) -> float:
     """The number of the form 1, 2 or 5 times a power of ten nearest below ``x``."""
     power = 10 ** math.floor(math.log10(x))
@@ -793,6 +817,11 @@ class Viewer:
         self.warnings: list[str] = []
         self.camera: CameraView | None = None
         self._overlays: dict[str, dict[str, Any]] = {}
+        # (N, 3) world points bounding each overlay drawn, for the camera framing
+        self._extents: dict[str, np.ndarray] = {}
+        self._subject: np.ndarray | None = None  # (N, 3) robot points the camera frames
+        self._direction: np.ndarray | None = None  # towards the camera; None: the default
+        self._robot_radius: float | None = None  # [m] the robot's size, fixed at first framing
         self._ellipsoid_scale: float | None = None
         self._q = robot.neutral() if q is None else robot.as_array(q)
 
@@ -952,7 +981,8 @@ class Viewer:
 
     def display(self, q: JointPositions | Any) -> None:
         """Pose the robot at ``q`` (user joint positions, or an object with ``.q``) and redraw
-        the overlays that are shown. The first call points the camera at the robot."""
+        the overlays that are shown. The first call points the camera at the robot; later
+        calls leave the camera where it is (see :meth:`frame_camera`)."""
         q = getattr(q, "q", q)
         self._q = self.robot.as_array(q)
         for path, T in self._visual_transforms(self._q).items():
@@ -961,12 +991,16 @@ class Viewer:
             self.frame_camera()
         for name, options in list(self._overlays.items()):
             if name != "trace":
-                getattr(self, _SHOW_METHODS[name])(**options)
+                getattr(self, _DRAW_METHODS[name])(**options)
 
     def frame_camera(
         self, q: JointPositions | None = None, direction: Sequence[float] | None = None
     ) -> CameraView:
-        """Point the camera at the robot so that it fills the view.
+        """Point the camera at the robot and the overlays shown so that they fill the view.
+
+        The camera keeps framing the robot at ``q`` as overlays are shown and hidden (each
+        :meth:`show_screws`, :meth:`show_ellipsoid`, ... or :meth:`hide` refits it to the
+        robot and what is shown then); :meth:`display` alone does not move it.
 
         Args:
             q: configuration to frame (default: the one shown).
@@ -977,12 +1011,23 @@ class Viewer:
             The :class:`CameraView` set.
         """
         theta = self._q if q is None else self.robot.as_array(q)
+        if direction is not None:
+            direction = np.asarray(direction, dtype=float)
         return self._frame(self._robot_points(theta), direction)
 
-    def _frame(self, points: np.ndarray, direction: Sequence[float] | None) -> CameraView:
-        view = _fit_camera(
-            points, _VIEW_DIRECTION if direction is None else np.asarray(direction, dtype=float)
-        )
+    def _refit(self) -> None:
+        """Frame the camera's subject again, with the overlays shown now."""
+        if self._subject is not None:
+            self._frame(self._subject, self._direction)
+
+    def _frame(self, subject: np.ndarray, direction: np.ndarray | None) -> CameraView:
+        """Point the camera at ``subject`` (N, 3) (robot points) and the overlays' extents."""
+        self._subject, self._direction = subject, direction
+        if self._robot_radius is None:
+            extent = subject.max(axis=0) - subject.min(axis=0)
+            self._robot_radius = max(float(np.linalg.norm(extent)) / 2, 1e-3)
+        points = np.vstack([subject, *self._extents.values()])
+        view = _fit_camera(points, _VIEW_DIRECTION if direction is None else direction)
         self.robot.update(self._q, jacobians=False)
         # meshcat 0.3.2 orbits the scene origin: shift the scene instead of the target
         shift = _translation(-view.centre)
@@ -992,8 +1037,8 @@ class Viewer:
         # meshcat's 20 m grid is the wrong size for most robots (and its lines that pass
         # behind the camera vanish in software WebGL): draw a floor sized to the robot
         self._send(self._vis["/Grid"].set_property, "visible", False)
-        self._draw_floor(view, float(np.hypot(offset[0], offset[1])))
-        axes_scale = 0.3 * view.radius / 0.5  # meshcat's world axes are 0.5 m long
+        self._draw_floor(view, float(np.hypot(offset[0], offset[1])), float(subject[:, 2].min()))
+        axes_scale = 0.3 * self._size() / 0.5  # meshcat's world axes are 0.5 m long
         self._send(self._vis["/Axes"].set_transform, shift @ np.diag([axes_scale] * 3 + [1.0]))
         camera = self._vis["/Cameras/default/rotated/<object>"]
         # the camera's parent frame is y-up (three.js): world (x, y, z) is (x, z, -y) there
@@ -1003,9 +1048,10 @@ class Viewer:
         self.camera = view
         return view
 
-    def _draw_floor(self, view: CameraView, reach: float) -> None:
-        """A square grid under the robot (at z = min(0, lowest point)), inside ``reach`` [m]
-        of the orbit centre so that no line passes behind the camera."""
+    def _draw_floor(self, view: CameraView, reach: float, lowest: float) -> None:
+        """A square grid under the robot (at z = min(0, ``lowest``), the robot's lowest point:
+        an overlay reaching lower does not sink it), inside ``reach`` [m] of the orbit centre so
+        that no line passes behind the camera."""
         import meshcat.geometry as mg
 
         half = max(min(1.6 * view.radius, 0.95 * reach), 1e-3)
@@ -1013,7 +1059,7 @@ class Viewer:
         n = int(half // spacing)
         cx = round(view.centre[0] / spacing) * spacing
         cy = round(view.centre[1] / spacing) * spacing
-        z = min(0.0, float(view.lower[2]))
+        z = min(0.0, lowest)
         ticks = np.arange(-n, n + 1) * spacing
         segments = []
         for t in ticks:
@@ -1037,22 +1083,38 @@ class Viewer:
         self._send(self._node(name).set_property, "visible", bool(visible))
 
     def hide(self, name: str) -> None:
-        """Remove overlay ``name`` (it is no longer redrawn by :meth:`display`)."""
+        """Remove overlay ``name`` (it is no longer redrawn by :meth:`display`) and refit the
+        camera to what remains."""
         if name not in OVERLAYS:
             raise InvalidArgument(f"unknown overlay {name!r}; use one of: {', '.join(OVERLAYS)}")
         self._overlays.pop(name, None)
         self._delete(name)
+        if self._extents.pop(name, None) is not None:
+            self._refit()
 
     def show(self, names: Iterable[str]) -> None:
-        """Show several overlays by name (``--show`` on the command line); not ``trace``."""
+        """Show several overlays by name (``--show`` on the command line); not ``trace``.
+        The camera is refitted once, to the robot and every overlay shown."""
         for name in names:
             if name not in OVERLAYS or name == "trace":
                 valid = ", ".join(o for o in OVERLAYS if o != "trace")
                 raise InvalidArgument(f"unknown overlay {name!r}; use one of: {valid}")
-            getattr(self, _SHOW_METHODS[name])()
+            getattr(self, _DRAW_METHODS[name])()
+        self._refit()
+
+    def _set_extent(self, name: str, points: Iterable[np.ndarray] | np.ndarray) -> None:
+        """Record the world points (N, 3) bounding what overlay ``name`` draws (the framing
+        takes them in); none: the overlay takes no room."""
+        array = np.asarray(list(points) if not isinstance(points, np.ndarray) else points)
+        if array.size:
+            self._extents[name] = array.reshape(-1, 3)
+        else:
+            self._extents.pop(name, None)
 
     def _size(self) -> float:
-        return self.camera.radius if self.camera is not None else 1.0
+        """[m] the robot's size (half its bounding box diagonal at the first framing): overlays
+        are drawn in proportion to it."""
+        return self._robot_radius if self._robot_radius is not None else 1.0
 
     def _material(self, color: int, opacity: float = 1.0) -> Any:
         import meshcat.geometry as mg
@@ -1150,6 +1212,7 @@ class Viewer:
         """Draw each joint's screw axis: a line through ``u_i`` along ``v_i`` (revolute; drawn
         centred on the point nearest the joint) or an arrow along ``v_i`` (prismatic). A mimic
         follower's axis is drawn lighter, its scene node named ``<i>_<joint>_mimics_<leader>``.
+        The camera is refitted to include the axes.
 
         Args:
             length: drawn length [m] of each axis (default: 60 % of the robot's size).
@@ -1157,12 +1220,18 @@ class Viewer:
         Returns:
             The axes drawn, see :meth:`screw_axes`.
         """
+        axes = self._draw_screws(length)
+        self._refit()
+        return axes
+
+    def _draw_screws(self, length: float | None = None) -> list[ScrewAxis]:
         axes = self.screw_axes()
         self._overlays["screws"] = {"length": length}
         size = self._size()
         length = 0.6 * size if length is None else float(length)
         radius = 0.008 * size
         self._delete("screws")
+        ends = []
         for i, axis in enumerate(axes):
             path = f"screws/{i}_{axis.joint}"
             color = _COLORS["screw"]
@@ -1173,17 +1242,27 @@ class Viewer:
                 half = axis.axis * length / 2
                 self._rod(f"{path}/line", axis.anchor - half, axis.anchor + half, radius, color)
                 self._sphere(f"{path}/point", axis.anchor, 2.2 * radius, _COLORS["screw_point"])
+                ends += [axis.anchor - half, axis.anchor + half]
             else:
                 self._arrow(path, axis.anchor, axis.axis * length / 2, radius, color)
+                ends += [axis.anchor, axis.anchor + axis.axis * length / 2]
+        self._set_extent("screws", ends)
         return axes
 
     def show_frames(self, frames: Sequence[str] | None = None, length: float | None = None) -> None:
-        """Draw frames as red/green/blue (x/y/z) axes; default the viewer's tool frame.
+        """Draw frames as red/green/blue (x/y/z) axes; default the viewer's tool frame. The
+        camera is refitted to include them.
 
         Args:
             frames: frame names.
             length: axis length [m] (default: 15 % of the robot's size).
         """
+        self._draw_frames(frames, length)
+        self._refit()
+
+    def _draw_frames(
+        self, frames: Sequence[str] | None = None, length: float | None = None
+    ) -> None:
         self._overlays["frames"] = {"frames": frames, "length": length}
         names = [self.frame] if frames is None else list(frames)
         ids = [self.robot.frame_id(name) for name in names]
@@ -1192,8 +1271,10 @@ class Viewer:
         radius = 0.008 * size
         self.robot.update(self._q, jacobians=False)
         self._delete("frames")
+        ends = []
         for name, fid in zip(names, ids):
             M = self.robot.data.oMf[fid]
+            ends.append(M.translation.copy())
             for k, axis in enumerate("xyz"):
                 self._arrow(
                     f"frames/{name}/{axis}",
@@ -1202,6 +1283,8 @@ class Viewer:
                     radius,
                     _COLORS[axis],
                 )
+                ends.append(M.translation + M.rotation[:, k] * length)
+        self._set_extent("frames", ends)
 
     def ellipsoid(self, q: JointPositions | None = None) -> Ellipsoid:
         """The translational manipulability ellipsoid of the viewer's frame at ``q``."""
@@ -1225,8 +1308,14 @@ class Viewer:
 
         The semi-axes are the singular values of the linear rows of the Jacobian, times
         :attr:`Ellipsoid.scale` (fixed at the first call), and at least 2 % of the largest so
-        that a flat ellipsoid (a planar arm) shows as a disc.
+        that a flat ellipsoid (a planar arm) shows as a disc. The camera is refitted to
+        include it.
         """
+        e = self._draw_ellipsoid(opacity)
+        self._refit()
+        return e
+
+    def _draw_ellipsoid(self, opacity: float = 0.45) -> Ellipsoid:
         import meshcat.geometry as mg
 
         e = self.ellipsoid()
@@ -1238,6 +1327,7 @@ class Viewer:
         )
         self._set_transform("ellipsoid", _homogeneous(e.axes, e.centre))
         self._overlays["ellipsoid"] = {"opacity": opacity}
+        self._set_extent("ellipsoid", e.centre + (_SPHERE_POINTS * drawn) @ e.axes.T)
         return e
 
     def lost_directions(self, q: JointPositions | None = None, tol: float = 1e-6) -> LostDirections:
@@ -1274,11 +1364,18 @@ class Viewer:
     def show_lost_directions(self, tol: float = 1e-6) -> LostDirections:
         """Draw, at the tool, the directions lost at the shown (singular) configuration: the
         linear part of each lost twist as a pink arrow, the angular part (an axis of rotation)
-        as a purple one. Draws nothing away from singularities."""
+        as a purple one. Draws nothing away from singularities. The camera is refitted to
+        include the arrows."""
+        lost = self._draw_lost_directions(tol)
+        self._refit()
+        return lost
+
+    def _draw_lost_directions(self, tol: float = 1e-6) -> LostDirections:
         lost = self.lost_directions(tol=tol)
         origin = self.robot.transform_frame_to_world(self._q, self.frame).translation.copy()
         size = self._size()
         self._delete("lost")
+        ends = []
         for k, twist in enumerate(lost.directions):
             for part, vec in (("linear", twist[:3]), ("angular", twist[3:])):
                 if np.linalg.norm(vec) > 0.05:
@@ -1289,7 +1386,9 @@ class Viewer:
                         0.012 * size,
                         _COLORS[f"lost_{part}"],
                     )
+                    ends += [origin, origin + 0.45 * size * vec]
         self._overlays["lost"] = {"tol": tol}
+        self._set_extent("lost", ends)
         return lost
 
     def animate(
@@ -1302,7 +1401,8 @@ class Viewer:
                 an object with ``.trace`` (an IK result solved with ``trace=True``).
             fps: configurations per second.
             repetitions: how many times the browser plays it.
-            frame_camera: point the camera at the whole motion (not only the shown pose).
+            frame_camera: point the camera at the whole motion (not only the shown pose) and
+                the overlays shown; False leaves the camera where it is.
 
         Returns:
             The configurations played. The robot is left at the last one.
@@ -1312,8 +1412,6 @@ class Viewer:
         configs = [self.robot.as_array(q) for q in _configurations(trace)]
         if fps <= 0:
             raise InvalidArgument(f"animate(): fps must be positive, got {fps}")
-        if frame_camera:
-            self._frame(np.vstack([self._robot_points(q) for q in configs]), None)
         tool = [self.robot.frame_position(q, self.frame) for q in configs]
         size = self._size()
         self._delete("trace")
@@ -1321,6 +1419,10 @@ class Viewer:
             self._sphere(f"trace/points/{i}", p, 0.015 * size, _COLORS["trace"])
             if i:
                 self._rod(f"trace/path/{i}", tool[i - 1], p, 0.006 * size, _COLORS["trace"])
+        self._set_extent("trace", tool)
+        if frame_camera:
+            motion = np.vstack([self._robot_points(q) for q in configs])
+            self._frame(motion, self._direction)
         # keyframes on the visual nodes; one keyframe per configuration
         anim = ma.Animation(default_framerate=fps)
         for i, q in enumerate(configs):
@@ -1345,10 +1447,11 @@ class Viewer:
         return target
 
 
-_SHOW_METHODS = {
-    "screws": "show_screws",
-    "ellipsoid": "show_ellipsoid",
-    "frames": "show_frames",
-    "lost": "show_lost_directions",
-    "trace": "animate",
+_DRAW_METHODS = {
+    "screws": "_draw_screws",
+    "ellipsoid": "_draw_ellipsoid",
+    "frames": "_draw_frames",
+    "lost": "_draw_lost_directions",
 }
+"""Overlay name -> the method that draws it without moving the camera (``trace`` is drawn by
+:meth:`Viewer.animate`)."""

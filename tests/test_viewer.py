@@ -326,17 +326,23 @@ def test_visual_transforms_follow_the_configuration(viewer, planar):
     np.testing.assert_array_equal(viewer.q, [0.0, 0.0, 0.0])
 
 
-def test_camera_frames_the_robot(viewer):
-    view = viewer.camera
-    points = viewer._robot_points(viewer.q)
+def view_coordinates(view, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(x, y, depth) of world points (N, 3) seen by the camera: x and y in [-1, 1] are in a
+    4:3 view of meshcat's 75 degree field of view, depth > 0 is in front of the camera."""
     back = (view.position - view.centre) / np.linalg.norm(view.position - view.centre)
     right = np.cross(-back, [0, 0, 1])
     right /= np.linalg.norm(right)
     up = np.cross(right, -back)
     rel = points - view.position
     depth = -(rel @ back)
-    x = (rel @ right) / depth / math.tan(math.radians(75) / 2) / (4 / 3)  # in [-1, 1]: visible
+    x = (rel @ right) / depth / math.tan(math.radians(75) / 2) / (4 / 3)
     y = (rel @ up) / depth / math.tan(math.radians(75) / 2)
+    return x, y, depth
+
+
+def test_camera_frames_the_robot(viewer):
+    view = viewer.camera
+    x, y, depth = view_coordinates(view, viewer._robot_points(viewer.q))
     assert np.all(depth > 0)
     assert np.abs(x).max() <= 0.86 and np.abs(y).max() <= 0.86  # inside, with a margin
     assert max(np.abs(x).max(), np.abs(y).max()) >= 0.84  # and filling the view
@@ -349,6 +355,32 @@ def test_camera_frames_the_robot(viewer):
     sent = {p["property"]: p["value"] for p in map(umsgpack.unpackb, cam.properties)}
     offset = view.position - view.centre
     np.testing.assert_allclose(sent["position"], [offset[0], offset[2], -offset[1]])
+
+
+def test_camera_frames_the_overlays_shown_too(puma):
+    # at this pose the ellipsoid reaches far above the robot (the README's screenshot)
+    with Viewer(puma, port=0, q=[0.4, -0.6, 0.9, 0.0, 0.7, 0.0]) as v:
+        robot_only = v.camera
+        screws = v.show_screws()
+        e = v.show_ellipsoid()
+        # the drawn ellipsoid's surface, densely sampled, and the screw lines' ends
+        lat, lon = np.meshgrid(np.linspace(0, math.pi, 90), np.linspace(0, 2 * math.pi, 180))
+        sphere = np.stack([np.sin(lat) * np.cos(lon), np.sin(lat) * np.sin(lon), np.cos(lat)], -1)
+        drawn = np.maximum(e.radii * e.scale, 0.02 * e.radii.max() * e.scale)
+        surface = e.centre + (sphere.reshape(-1, 3) * drawn) @ e.axes.T
+        half = 0.6 * v._size() / 2
+        ends = [a.anchor + sign * half * a.axis for a in screws for sign in (-1, 1)]
+        shown = np.vstack([v._robot_points(v.q), surface, ends])
+        x, y, depth = view_coordinates(v.camera, shown)
+        assert np.all(depth > 0)
+        assert np.abs(x).max() <= 0.87 and np.abs(y).max() <= 0.87  # all in view
+        assert max(np.abs(x).max(), np.abs(y).max()) >= 0.83  # and filling it
+        # overlays keep their size (the robot's), and hiding them frames the robot alone again
+        assert v.show_ellipsoid().scale == e.scale
+        v.hide("ellipsoid")
+        v.hide("screws")
+        np.testing.assert_allclose(v.camera.position, robot_only.position, atol=1e-12)
+        np.testing.assert_allclose(v.camera.centre, robot_only.centre, atol=1e-12)
 
 
 # --------------------------------------------------------------------------------------------
