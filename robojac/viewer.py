@@ -486,11 +486,28 @@ def _bridge_class() -> type:
     """meshcat's ZMQWebSocketBridge, bound to one interface (defined lazily: imports meshcat)."""
     import tornado.httpserver
     import tornado.ioloop
+    import tornado.web
     import zmq
 
     _import_meshcat()
     from meshcat.servers.tree import SceneTree
-    from meshcat.servers.zmqserver import ZMQWebSocketBridge
+    from meshcat.servers.zmqserver import (
+        VIEWER_HTML,
+        VIEWER_ROOT,
+        StaticFileHandlerNoCache,
+        WebSocketHandler,
+        ZMQWebSocketBridge,
+    )
+
+    class _QuietWebSocketHandler(WebSocketHandler):
+        # meshcat's handler prints "opened: <WebSocketHandler ...>" and "closed: ..." to
+        # stderr for every browser tab: the same bookkeeping, without the prints
+        def open(self) -> None:
+            self.bridge.websocket_pool.add(self)
+            self.bridge.send_scene(self)
+
+        def on_close(self) -> None:
+            self.bridge.websocket_pool.discard(self)
 
     class _Bridge(ZMQWebSocketBridge):
         # ZMQWebSocketBridge.__init__ listens on every interface (tornado's default address)
@@ -511,6 +528,18 @@ def _bridge_class() -> type:
             self.http_server.add_sockets(self.sockets)
             self.web_url = f"http://{_url_host(host)}:{self.fileserver_port}/static/"
             self.tree = SceneTree()
+
+        def make_app(self) -> tornado.web.Application:
+            # meshcat's routes; no access log (tornado logs every 404, such as each browser's
+            # /favicon.ico, as a warning that reaches the terminal) and no prints
+            static = {"path": VIEWER_ROOT, "default_filename": VIEWER_HTML}
+            return tornado.web.Application(
+                [
+                    (r"/static/(.*)", StaticFileHandlerNoCache, static),
+                    (r"/", _QuietWebSocketHandler, {"bridge": self}),
+                ],
+                log_function=lambda handler: None,
+            )
 
         def shutdown(self) -> None:
             """Stop listening, drop the browsers, close zmq, stop the loop (loop thread)."""

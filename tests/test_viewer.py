@@ -637,6 +637,51 @@ def test_serve_runs_until_signalled_then_stops_cleanly(sig):
         http_get(info["url"], timeout=2)
 
 
+def _browser_visit(url: str) -> int:
+    """What a browser tab does: fetch /favicon.ico (404) and open the scene's websocket until
+    the first scene message arrives. Returns that message's size [bytes]."""
+    import asyncio
+
+    import tornado.websocket
+
+    with pytest.raises(urllib.error.HTTPError, match="404"):
+        http_get(url.replace("/static/", "/favicon.ico"))
+
+    async def visit() -> int:
+        ws = await tornado.websocket.websocket_connect(
+            url.replace("http:", "ws:")[: -len("static/")]
+        )
+        message = await ws.read_message()
+        ws.close()
+        return len(message)
+
+    return asyncio.run(visit())
+
+
+def test_serve_prints_nothing_when_browsers_connect():
+    # meshcat prints "opened: <WebSocketHandler ...>" per tab, tornado logs each 404
+    proc = subprocess.Popen(
+        [PYTHON, "-m", "robojac", "serve", "planar_3r", "--port", "0", "--json"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
+    )
+    try:
+        info = json.loads(proc.stdout.readline())
+        assert _browser_visit(info["url"]) > 0 and _browser_visit(info["url"]) > 0
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=15) == 0
+        stderr = proc.stderr.read()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        proc.stdout.close()
+        proc.stderr.close()
+    assert stderr == ""
+
+
 def test_a_robot_without_joints_is_shown_with_empty_overlays():
     # Pinocchio crashes the process when asked for the Jacobian of a model without joints
     with pytest.warns(UserWarning, match="tip.stl"):
