@@ -293,7 +293,7 @@ def visual_urdf(robot: Robot, placeholder: float = PLACEHOLDER_SIZE) -> tuple[st
             if found is not None:
                 mesh.set("filename", str(found))
                 continue
-            where = ", ".join(str(d) for d in resolver.search_dirs(filename)[:4]) or "-"
+            where = ", ".join(str(d) for d in resolver.search_dirs(filename)) or "-"
             messages.append(
                 f"link {link.get('name')!r}: visual mesh {filename!r} not found "
                 f"(looked in {where}); drawn as a {placeholder * 100:g} cm box"

@@ -583,6 +583,22 @@ def test_serve_usage_errors(tmp_path):
     assert code == 2 and "65535" in stderr
 
 
+def test_serve_warns_once_per_missing_mesh_and_not_about_dynamics():
+    # the file has a missing mesh (preflight names it at load, the viewer draws a box) and two
+    # links without <inertial>; ur5 has massless frames
+    code, _, stderr = run_cli(
+        "serve", "tests/data/bad/missing_mesh.urdf", "--port", "0", "--no-wait"
+    )  # fmt: skip
+    assert code == 0, stderr
+    lines = stderr.splitlines()
+    assert len([line for line in lines if "tip.stl" in line]) == 1
+    (line,) = [line for line in lines if "tip.stl" in line]
+    assert "drawn as a 5 cm box" in line and "example-robot-data" in line  # every folder tried
+    assert "mass" not in stderr and "inertial" not in stderr
+    code, _, stderr = run_cli("serve", "ur5", "--port", "0", "--no-wait")
+    assert code == 0 and stderr == "robojac serve: stopped\n"
+
+
 def test_serve_trace_file_formats(tmp_path, capsys):
     qs = [[0, 0, 0], [0.2, 0.4, 0.1], [0.4, 0.8, 0.2]]
     for data in (qs, {"trace": qs}, {"trace": [{"q": q, "error": 1.0} for q in qs]}):

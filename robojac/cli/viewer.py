@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import signal
 import sys
 import threading
 import warnings
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -22,6 +24,10 @@ from robojac.cli._common import (
 from robojac.exceptions import InvalidArgument
 
 _SHOWABLE = ("screws", "ellipsoid", "frames", "lost", "trace")
+
+# load warnings about dynamics only (masses, inertias): the viewer draws kinematics
+_DYNAMICS_ONLY = ("mass is zero", "mass is negative", "(zero mass in dynamics)")
+_MISSING_MESH = re.compile(r"\bmesh ('[^']*'|\"[^\"]*\") not found; looked in")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -122,8 +128,6 @@ def run(args: argparse.Namespace) -> int:
     if "trace" in args.show and args.trace is None:
         raise InvalidArgument("--show trace needs --trace FILE (the configurations to play)")
     robot = load_robot(args)
-    for message in robot.warnings:
-        warn(message)
     q = joint_positions(robot, args.q)
     trace = read_trace(args.trace) if args.trace is not None else None
 
@@ -138,7 +142,7 @@ def run(args: argparse.Namespace) -> int:
             q=q,
         )
     try:
-        for message in viewer.warnings:
+        for message in (*_load_warnings(robot.warnings, viewer.warnings), *viewer.warnings):
             warn(message)
         if viewer.port != viewer.requested_port and viewer.requested_port != 0:
             print(
@@ -160,6 +164,21 @@ def run(args: argparse.Namespace) -> int:
     if not args.json:
         print("robojac serve: stopped", file=sys.stderr)
     return 0
+
+
+def _load_warnings(loaded: Sequence[str], drawn: Sequence[str]) -> list[str]:
+    """The robot's load warnings worth printing next to the viewer's ``drawn`` ones: not those
+    about dynamics only, and not a missing mesh the viewer names again (its warning says how
+    the mesh is drawn instead: one warning per mesh)."""
+    out = []
+    for message in loaded:
+        if any(part in message for part in _DYNAMICS_ONLY):
+            continue
+        mesh = _MISSING_MESH.search(message)
+        if mesh and any(f"visual mesh {mesh.group(1)} not found" in d for d in drawn):
+            continue
+        out.append(message)
+    return out
 
 
 def _report(args: argparse.Namespace, viewer: Any, exported: Path | None) -> None:
