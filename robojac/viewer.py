@@ -790,8 +790,11 @@ def _configurations(trace: Any) -> list[Any]:
     items = getattr(trace, "trace", trace)
     if callable(items):  # numpy arrays have a trace() method: they are the configurations
         items = trace
-    if items is None:
-        raise InvalidArgument("animate(): the result has no trace (solve with trace=True)")
+    if items is not trace and (items is None or (hasattr(items, "__len__") and not len(items))):
+        # an IK result solved without trace=True has trace () (or None)
+        raise InvalidArgument(
+            "animate(): the result has no trace: solve with trace=True to record the iterates"
+        )
     if isinstance(items, np.ndarray) and items.ndim == 1:
         raise InvalidArgument("animate() wants a sequence of configurations, got one vector")
     out = [getattr(item, "q", item) for item in items]
@@ -1121,13 +1124,21 @@ class Viewer:
         if self._extents.pop(name, None) is not None:
             self._refit()
 
-    def show(self, names: Iterable[str]) -> None:
-        """Show several overlays by name (``--show`` on the command line); not ``trace``.
-        The camera is refitted once, to the robot and every overlay shown."""
+    def show(self, names: str | Iterable[str]) -> None:
+        """Show overlays by name (``--show`` on the command line): one name (``"screws"``) or
+        several. Not ``trace``: :meth:`animate` draws it from the configurations. The camera
+        is refitted once, to the robot and every overlay shown."""
+        names = [names] if isinstance(names, str) else list(names)
+        valid = ", ".join(o for o in OVERLAYS if o != "trace")
         for name in names:
-            if name not in OVERLAYS or name == "trace":
-                valid = ", ".join(o for o in OVERLAYS if o != "trace")
+            if name == "trace":
+                raise InvalidArgument(
+                    "show('trace'): the trace is drawn by animate(configurations) (an IK result "
+                    f"solved with trace=True, or a list of joint vectors); show takes {valid}"
+                )
+            if name not in _DRAW_METHODS:
                 raise InvalidArgument(f"unknown overlay {name!r}; use one of: {valid}")
+        for name in names:
             getattr(self, _DRAW_METHODS[name])()
         self._refit()
 

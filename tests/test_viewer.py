@@ -494,6 +494,21 @@ def test_overlay_names_are_checked(viewer):
     assert scene_node(viewer, "screws") is None
 
 
+def test_show_takes_one_name_and_sends_the_trace_to_animate(viewer, planar):
+    from robojac.ik import solve_ik
+
+    viewer.show("screws")  # one name, not the letters of one
+    assert scene_node(viewer, "screws") is not None
+    with pytest.raises(InvalidArgument, match=r"animate\(configurations\)"):
+        viewer.show(["trace"])
+    with pytest.raises(InvalidArgument, match="unknown overlay 'screw'"):
+        viewer.show("screw")
+    untraced = solve_ik(planar, planar.transform_frame_to_world([0.3, 0.6, -0.4]), q0=[0.1] * 3)
+    assert untraced.trace == ()
+    with pytest.raises(InvalidArgument, match="solve with trace=True"):
+        viewer.animate(untraced)
+
+
 class _Iterate:
     def __init__(self, q):
         self.q = q
