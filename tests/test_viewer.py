@@ -614,6 +614,18 @@ def test_serve_warns_once_per_missing_mesh_and_not_about_dynamics():
     assert code == 0 and stderr == "robojac serve: stopped\n"
 
 
+def test_serve_export_needs_a_file_name_in_an_existing_folder(tmp_path, capsys):
+    args = ["serve", "planar_3r", "--port", "0", "--no-wait", "--export"]
+    assert main([*args, str(tmp_path)]) == 1
+    assert f"{tmp_path} is a folder" in capsys.readouterr().err
+    missing = tmp_path / "no_such_folder" / "deeper"
+    assert main([*args, str(missing / "scene.html")]) == 1
+    assert f"folder {missing} does not exist" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []  # no folder made on the way
+    assert main([*args, str(tmp_path / "scene.html")]) == 0
+    assert [p.name for p in tmp_path.iterdir()] == ["scene.html"]
+
+
 def test_serve_trace_file_formats(tmp_path, capsys):
     qs = [[0, 0, 0], [0.2, 0.4, 0.1], [0.4, 0.8, 0.2]]
     for data in (qs, {"trace": qs}, {"trace": [{"q": q, "error": 1.0} for q in qs]}):

@@ -104,6 +104,20 @@ def _show_list(text: str) -> list[str]:
     return list(dict.fromkeys(names))
 
 
+def check_export_path(path: Path) -> None:
+    """Raise :class:`InvalidArgument` unless ``--export`` can write a file at ``path``: not a
+    folder, in a folder that exists (it is not created: a typo would go unnoticed)."""
+    if path.is_dir():
+        raise InvalidArgument(
+            f"--export {path}: {path} is a folder; give a file name, e.g. {path / 'scene.html'}"
+        )
+    parent = path.parent
+    if not parent.exists():
+        raise InvalidArgument(f"--export {path}: folder {parent} does not exist; create it first")
+    if not parent.is_dir():
+        raise InvalidArgument(f"--export {path}: {parent} is not a folder")
+
+
 def read_trace(path: Path) -> list[Any]:
     """Configurations from a JSON file: ``[[...], ...]``, ``{"trace": [[...], ...]}`` or
     ``{"trace": [{"q": [...]}, ...]}`` (entries may also be ``{name: value}`` dicts)."""
@@ -127,6 +141,8 @@ def run(args: argparse.Namespace) -> int:
 
     if "trace" in args.show and args.trace is None:
         raise InvalidArgument("--show trace needs --trace FILE (the configurations to play)")
+    if args.export is not None:
+        check_export_path(args.export)
     robot = load_robot(args)
     q = joint_positions(robot, args.q)
     trace = read_trace(args.trace) if args.trace is not None else None
