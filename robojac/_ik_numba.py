@@ -322,7 +322,7 @@ def _task(theta, target, rows, has_rot, chain_f, frame_f, f, J, s):
 def workspace_shape(n, dof, m, window):
     """Shape of the float64 workspace :func:`_carve` slices for a chain of n joints, dof user
     joints, m task rows and a plateau window: (rows, columns)."""
-    return 32 + 2 * n + 4 * m, max(dof, 6, window + 1)
+    return 32 + 2 * n + 4 * m, max(dof, 6, 2 * window + 1)
 
 
 @njit(inline="always", **_JIT)
@@ -346,7 +346,7 @@ def _carve(ws, n, dof, m, window):
     f_new = ws[27, :m]
     r = ws[28, :m]
     y = ws[29, :m]
-    history = ws[30, : window + 1]
+    history = ws[30, : 2 * window + 1]
     frozen = ws[31, :dof]  # 1.0 for a joint frozen at its limit
     o = 32
     pj = ws[o : o + n, :3]
@@ -424,14 +424,29 @@ def _damped_solve(J, frozen, use_frozen, damping, f, A, L, y):
     return True
 
 
+@njit(inline="always", **_JIT)
+def _heading_to_zero(history, it, window):
+    """``robojac.ik._heading_to_zero`` on the ring buffer ``history`` (2 window + 1 entries,
+    |f|^2 after iteration j at j % (2 window + 1))."""
+    if it < 2 * window:
+        return False
+    size = 2 * window + 1
+    E = history[it % size]
+    mid = history[(it - window) % size]
+    d1 = history[(it - 2 * window) % size] - mid
+    d2 = mid - E
+    return d2 > 1e-9 * E and (d2 >= d1 or d2 * d2 >= 0.25 * E * (d1 - d2))
+
+
 @njit(**_JIT)
-def _descend(theta_io, target, cfg, mf, ws, budget, plateau):
+def _descend(theta_io, target, cfg, mf, ws, budget, cap, plateau):
     """One start of lm or dls, as ``robojac.ik._descend`` without trace or clock.
 
     ``theta_io`` (dof,): the start (within the limits), overwritten with the end point.
     ``target`` (12,): position, transposed rotation (row-major). ``cfg``: tol, accept, lm (1.0)
     or dls (0.0), has rotation rows (1.0), m, then the m task rows. ``mf``: the packed model of
-    :func:`pack_model`. ``ws``: a float64 workspace of :func:`workspace_shape`.
+    :func:`pack_model`. ``ws``: a float64 workspace of :func:`workspace_shape`. ``cap``:
+    iterations after which the start ends (reason budget) unless it still heads for zero.
 
     Returns:
         (|f| at the end point, iterations, reason code).
@@ -444,7 +459,7 @@ def _descend(theta_io, target, cfg, mf, ws, budget, plateau):
     rows = cfg[5 : 5 + m]
     s, theta, new, h, best_theta, f, f_new, r, y, J, J_new, A, L, history, frozen = _carve(
         ws, n, dof, m, window
-    )  # history: a ring buffer of E after each iteration
+    )  # history: a ring buffer of E after each iteration (2 window + 1 entries)
     lower, upper, clip_lo, clip_hi = limits[0], limits[1], limits[2], limits[3]
     theta[:] = theta_io
     best_theta[:] = theta_io
@@ -462,11 +477,9 @@ def _descend(theta_io, target, cfg, mf, ws, budget, plateau):
     history[0] = E
     it = 0
     reason = BUDGET
-    ended = False
     while it < budget:
         if tol2 >= E:
             reason = CONVERGED
-            ended = True
             break
         if lam < 0.0:
             diag = 1e-12
@@ -546,17 +559,20 @@ def _descend(theta_io, target, cfg, mf, ws, budget, plateau):
             E = E_new
             if floor:  # below the acceptance floor and no longer quadratic
                 reason = CONVERGED
-                ended = True
                 break
-        history[it % (window + 1)] = E
-        if plateau and it >= window and factor * history[(it - window) % (window + 1)] < E:
+        size = 2 * window + 1
+        history[it % size] = E
+        if (
+            plateau
+            and it >= window
+            and factor * history[(it - window) % size] < E
+            and not _heading_to_zero(history, it, window)
+        ):
             reason = STALLED  # a plateau: a local minimum, often against a joint limit
-            ended = True
             break
         if lm:
             if lam > lambda_max * lam_scale or slow >= 3 or rejected >= 6:
                 reason = STALLED
-                ended = True
                 break
         elif best_E * (1 - 1e-9) > E:
             best_E = E
@@ -566,9 +582,10 @@ def _descend(theta_io, target, cfg, mf, ws, budget, plateau):
             since_best += 1
             if since_best >= 10:
                 reason = STALLED
-                ended = True
                 break
-    if not ended and tol2 >= E:
+        if it >= cap and not _heading_to_zero(history, it, window):
+            break  # reason BUDGET: this start has had its share
+    if reason == BUDGET and tol2 >= E:
         reason = CONVERGED
     if not lm and best_E < E:
         theta[:] = best_theta
@@ -580,10 +597,10 @@ def _descend(theta_io, target, cfg, mf, ws, budget, plateau):
 
 
 @njit(**_JIT)
-def descend(theta_io, kvec, mf, ws, budget, plateau):
+def descend(theta_io, kvec, mf, ws, budget, cap, plateau):
     """One start for one target: ``kvec`` is the target (12,) followed by the cfg of
     :func:`_descend`. -> (|f|, iterations, reason code); theta_io holds the end point."""
-    return _descend(theta_io, kvec[:12], kvec[12:], mf, ws, budget, plateau)
+    return _descend(theta_io, kvec[:12], kvec[12:], mf, ws, budget, cap, plateau)
 
 
 def descend_many(thetas, targets, budgets, cfg, mf, plateau):
@@ -608,7 +625,8 @@ def _descend_many(thetas, targets, budgets, cfg, mf, plateau):
     for c in prange((N + chunk - 1) // chunk):
         ws = np.empty(shape)
         for k in range(c * chunk, min(N, (c + 1) * chunk)):
-            e, i, r = _descend(thetas[k], targets[k], cfg, mf, ws, budgets[k], plateau)
+            b = budgets[k]
+            e, i, r = _descend(thetas[k], targets[k], cfg, mf, ws, b, b, plateau)
             err[k] = e
             its[k] = i
             reasons[k] = r
@@ -639,9 +657,7 @@ def _solve_many(
             th[:] = starts[k]
             used = 0
             while True:
-                e, i, r = _descend(
-                    th, targets[k], cfg, mf, ws, min(cap, budget - its[k]), True
-                )  # fmt: skip
+                e, i, r = _descend(th, targets[k], cfg, mf, ws, budget - its[k], cap, True)
                 its[k] += i
                 if e < best_err[k]:
                     best_err[k] = e

@@ -35,12 +35,14 @@ limit is frozen for that step and the step re-solved without it); continuous joi
 and a revolute joint whose range spans a full turn is not stopped at its limits: its angle is
 brought back into them by a multiple of 2 pi (the same pose) in the answer and in the trace. A
 start that stalls (the damping blows up, ``|f|^2`` does not halve in 5 iterations, or 200
-iterations pass) is restarted from a seeded random configuration within the limits of the
-joints that move the frame (its chain, a mimic follower standing for its leader; the others,
-another leg or the fingers, keep their start); when every start has stalled, the best one is
-polished into its (non-zero) minimum and returned as the best effort. A start that is below
-1e-2 x the tolerances and no longer converging quadratically (a singular root) counts as
-converged.
+iterations pass, unless the error still heads for zero: a steady, slow fall, as near a singular
+root, runs on to the budget) is restarted from a seeded random configuration within the limits
+of the joints that move the frame (its chain, a mimic follower standing for its leader; the
+others, another leg or the fingers, keep their start); when every start has stalled, the best
+one is polished into its (non-zero) minimum and returned as the best effort, with status
+``"unreachable"`` only when it is a local minimum of the error (see :class:`IKResult`). A start
+that is below 1e-2 x the tolerances and no longer converging quadratically (a singular root)
+counts as converged.
 
 ``solve_ik_batch`` runs the same lm/dls for many targets at once (see its docstring).
 
@@ -87,16 +89,17 @@ STATUSES: tuple[str, ...] = (
     "max_time",  # the time budget ran out first
     "singular",  # newton: J(theta) is singular, J h = f has no unique solution
     "diverged",  # newton: the iterates left every finite value
-    "unreachable",  # every start stalled at a non-zero error (lm, dls)
+    "unreachable",  # lm, dls: every start stalled; the best is a local minimum of the error
+    "stalled",  # lm, dls: every start stalled, without evidence of a local minimum
     "check_failed",  # the solver converged but the independent check refused the answer
 )
 
 _ITERATIONS_PER_START = 50  # lm/dls: default budget, per start allowed
-_ATTEMPT_CAP = 200  # lm/dls: a start still converging (slowly, near a singular root) may run on
+_ATTEMPT_CAP = 200  # lm/dls: iterations a start may run unless it is still heading for zero
 _NEWTON_ITERATIONS = 100
 _SINGULAR_COND = 1e12  # newton: cond(J) above this is singular
-_PLATEAU_WINDOW = 5  # a start whose |f|^2 does not halve in this many iterations has stalled
-_PLATEAU_FACTOR = 0.5
+_PLATEAU_WINDOW = 5  # a start whose |f|^2 does not halve in this many iterations has stalled,
+_PLATEAU_FACTOR = 0.5  # unless it is heading for zero (see _heading_to_zero)
 _LAM0 = 1e-2  # initial lm damping, relative to max diag(J J^T)
 _LAMBDA_MAX = 1e10  # lm: damping (relative to the initial scale) that means "stalled"
 _SUPPORTED_JOINTS = ("revolute", "continuous", "prismatic")
@@ -142,7 +145,21 @@ class IKResult:
     Attributes:
         success: the independent forward-kinematics check passed (pose reached within the
             tolerances on the task axes, ``q`` within the joint limits).
-        status: one of :data:`STATUSES`.
+        status: one of :data:`STATUSES`, the first that applies:
+
+            * ``"converged"``: the independent check passed (``success``);
+            * ``"check_failed"``: the solver stopped at ``|f| <= tol`` (or at the numerical
+              floor of a singular root) but the check refused the answer: ``tol`` looser than
+              the success tolerances, or ``q`` outside the limits;
+            * ``"max_iterations"``, ``"max_time"``: the budget ran out first;
+            * ``"singular"``, ``"diverged"`` (newton): J singular, or the iterates blew up;
+            * ``"unreachable"`` (lm, dls): every start stalled and the best effort is, to first
+              order, a local minimum of the error: ``|J^T f|`` (joints held by a limit left
+              out) at most 1e-3 ``|J| |f|``, at an error at least 100 x the tolerance. The
+              target is out of reach, or at least every start fell into the same trap;
+            * ``"stalled"`` (lm, dls): every start stalled without that evidence (a slow
+              approach to a singular root, a near miss): more iterations or restarts may
+              succeed.
         q: (dof,) user joint positions [rad or m]: the solution, or the best effort.
         iterations: iterations over all starts.
         restarts: random restarts used.
@@ -667,6 +684,22 @@ class _Problem:
                 q = np.array(ql)
         return q
 
+    def local_minimum(self, theta: np.ndarray) -> bool:
+        """Whether theta (dof,) is a local minimum of |f| at a non-zero error, to first order:
+        the gradient ``J^T f`` (of joints that a limit does not hold) is at most
+        ``_MINIMUM_GRADIENT`` x ``|J| |f|`` (f is nearly orthogonal to every direction the
+        frame can move in)."""
+        f, J = self.evaluate(theta)
+        nf = math.sqrt(f.dot(f))
+        if nf == 0.0:
+            return False
+        g = J.T.dot(f)  # theta - g is downhill
+        if self.has_clipped:
+            held = ((theta <= self.clip_lower) & (g > 0)) | ((theta >= self.clip_upper) & (g < 0))
+            g = np.where(held, 0.0, g)
+        size = float(np.linalg.norm(J, 2))
+        return bool(np.linalg.norm(g) <= _MINIMUM_GRADIENT * size * nf)
+
     def random_starts(self, rng: _LazyRng, n: int, base: np.ndarray) -> np.ndarray:
         return _random_starts(self, rng, n, base)
 
@@ -826,12 +859,16 @@ def _descend(
     trace: list[TraceStep] | None,
     first_iteration: int,
     plateau: bool = True,
+    cap: int | None = None,
 ) -> _Attempt:
     """Run lm or dls from ``theta`` (already within limits) until converged or stalled.
 
     ``accept``: an error norm below which a stall counts as converged (the numerical floor of a
     singular root lies between ``tol`` and the user's tolerances). ``plateau=False`` keeps going
-    while the error still falls at all (to polish a best effort at a non-zero minimum).
+    while the error still falls at all (to polish a best effort at a non-zero minimum). After
+    ``cap`` iterations (None: ``budget``) the start ends (reason ``"budget"``) unless it is still
+    heading for zero (:func:`_heading_to_zero`), as near a singular root, where the error falls
+    steadily but slowly; then it may run on to ``budget``.
 
     Without a trace, the compiled kernel ``prob.kernel`` (when set) runs the same loop; it
     cannot read the clock, so ``deadline`` is then checked before the start only.
@@ -842,7 +879,7 @@ def _descend(
         out = np.array(theta, dtype=float)  # the start in, the end point out
         err, its, code = k.mod.descend(
             out, k.kvec(prob, method == "lm", float(tol), float(accept)), k.mf, k.ws,
-            0 if late else int(budget), plateau,
+            0 if late else int(budget), int(budget if cap is None else cap), plateau,
         )  # fmt: skip
         reason = _KERNEL_REASONS[code]
         return _Attempt(out, err, its, "time" if late and reason != "converged" else reason)
@@ -866,6 +903,7 @@ def _descend(
     history = [E]  # E before each iteration, to notice a plateau
     it = 0
     reason = "budget"
+    cap_ = budget if cap is None else cap
     while it < budget:
         if tol2 >= E:
             reason = "converged"
@@ -948,6 +986,7 @@ def _descend(
             plateau
             and it >= _PLATEAU_WINDOW
             and _PLATEAU_FACTOR * history[it - _PLATEAU_WINDOW] < E
+            and not _heading_to_zero(history, it)
         ):
             reason = "stalled"  # a plateau: a local minimum, often against a joint limit
             break
@@ -962,9 +1001,10 @@ def _descend(
             if since_best >= 10:
                 reason = "stalled"
                 break
-    else:
-        if tol2 >= E:
-            reason = "converged"
+        if it >= cap_ and not _heading_to_zero(history, it):
+            break  # reason "budget": this start has had its share
+    if reason == "budget" and tol2 >= E:
+        reason = "converged"
     if not lm and best_E < E:
         theta, E = best_theta, best_E
         f, J = evaluate(theta)
@@ -973,6 +1013,24 @@ def _descend(
     if trace is not None:
         trace.append(TraceStep(first_iteration + it, prob.tidy(theta), f.copy(), None, J.copy()))
     return _Attempt(theta, math.sqrt(E), it, reason)
+
+
+def _heading_to_zero(history: list[float], it: int) -> bool:
+    """Whether ``|f|^2`` (``history[j]`` after iteration j) still heads for zero: over the last
+    two plateau windows it fell (by more than rounding, 1e-9 of it), and the geometric
+    extrapolation of that fall (decrements d1, then d2 < d1: what remains to fall is
+    d2^2 / (d1 - d2)) takes off at least a quarter of the current value. Near a singular root
+    the error falls like a power of the iteration count (slowly, but towards zero: the
+    extrapolation takes off a large part); towards a non-zero minimum it falls geometrically
+    onto that minimum and the rule lets go once within a third of it. The same rule runs in
+    :mod:`robojac._ik_numba` and :func:`_batch_descend`."""
+    w = _PLATEAU_WINDOW
+    if it < 2 * w:
+        return False
+    E = history[it]
+    d1 = history[it - 2 * w] - history[it - w]
+    d2 = history[it - w] - E
+    return d2 > 1e-9 * E and (d2 >= d1 or d2 * d2 >= 0.25 * E * (d1 - d2))
 
 
 # --------------------------------------------------------------------------------------------
@@ -1198,11 +1256,12 @@ def _with_restarts(
             theta,
             method=method,
             tol=tol,
-            budget=min(_ATTEMPT_CAP, budget - iterations),
+            budget=budget - iterations,
             deadline=deadline,
             accept=accept,
             trace=trace,
             first_iteration=iterations,
+            cap=_ATTEMPT_CAP,
         )
         iterations += att.iterations
         if best is None or att.error < best.error:
@@ -1247,9 +1306,33 @@ _REASON_STATUS = {
     "time": "max_time",
     "singular": "singular",
     "diverged": "diverged",
-    "unreachable": "unreachable",
-    "stalled": "unreachable",
 }
+# "unreachable" needs evidence of a local minimum of |f| (see _Problem.local_minimum): the
+# gradient J^T f, projected on the joint limits, below this fraction of |J| |f| ...
+_MINIMUM_GRADIENT = 1e-3
+# ... at an error this many times the success tolerance or more
+_MINIMUM_ERROR = 100.0
+
+
+def _failure_status(
+    prob: _Problem,
+    reason: str,
+    q: np.ndarray,
+    pe: float | None,
+    oe: float | None,
+    position_tolerance: float,
+    orientation_tolerance: float,
+) -> str:
+    """The status of an answer the independent check refused."""
+    if reason == "converged":
+        return "check_failed"
+    if reason != "unreachable":  # the solver's own reason: budget, time, singular, diverged
+        return _REASON_STATUS.get(reason, reason)
+    # every start ended without reaching the target: unreachable only with evidence
+    large = (pe is not None and pe >= _MINIMUM_ERROR * position_tolerance) or (
+        oe is not None and oe >= _MINIMUM_ERROR * orientation_tolerance
+    )
+    return "unreachable" if large and prob.local_minimum(q) else "stalled"
 
 
 def _finish(
@@ -1268,10 +1351,8 @@ def _finish(
     ok, pe, oe, inside = prob.verify(q, position_tolerance, orientation_tolerance)
     if ok:
         status = "converged"
-    elif reason == "converged":
-        status = "check_failed"
     else:
-        status = _REASON_STATUS.get(reason, reason)
+        status = _failure_status(prob, reason, q, pe, oe, position_tolerance, orientation_tolerance)
     return IKResult(
         success=ok,
         status=status,
@@ -1804,7 +1885,9 @@ def _batch_descend(
     attempt_its = np.zeros(N, dtype=int)
     its = np.zeros(N, dtype=int)
     n_restarts = np.zeros(N, dtype=int)
-    history = np.zeros((N, _PLATEAU_WINDOW))
+    W = _PLATEAU_WINDOW
+    ring = 2 * W + 1  # |f|^2 after iteration t of the start at t % ring (_heading_to_zero)
+    history = np.zeros((N, ring))
     best_theta, best_E = theta.copy(), np.full(N, np.inf)
     attempt_best_theta, attempt_best_E = theta.copy(), np.full(N, np.inf)
     reason = np.full(N, -1)  # -1 running; else an index into _BATCH_REASONS
@@ -1856,6 +1939,7 @@ def _batch_descend(
             nu[a_new] = 2.0
             attempt_its[a_new] = rejected[a_new] = since_best[a_new] = 0
             history[a_new] = 0.0
+            history[a_new, 0] = E[a_new]
             attempt_best_E[a_new] = E[a_new]
             attempt_best_theta[a_new] = theta[a_new]
             pending[a_new] = False
@@ -1889,10 +1973,17 @@ def _batch_descend(
         theta[ka], f[ka], J[ka], E[ka] = new[acc], f_new[acc], J_new[acc], E_new[acc]
         Ea = E[a]
         done = floor | (Ea <= tol2)
-        # plateau: |f|^2 did not halve over the last window of iterations
-        slot = attempt_its[a] % _PLATEAU_WINDOW
-        stalled = (attempt_its[a] > _PLATEAU_WINDOW) & (Ea > _PLATEAU_FACTOR * history[a, slot])
-        history[a, slot] = Ea
+        # plateau: |f|^2 did not halve over the last window of iterations, and is not
+        # heading for zero (_heading_to_zero)
+        t = attempt_its[a]
+        history[a, t % ring] = Ea
+        mid = history[a, (t - W) % ring]
+        d1 = history[a, (t - 2 * W) % ring] - mid
+        d2 = mid - Ea
+        heading = (
+            (t >= 2 * W) & (d2 > 1e-9 * Ea) & ((d2 >= d1) | (d2 * d2 >= 0.25 * Ea * (d1 - d2)))
+        )
+        stalled = (t >= W) & (Ea > _PLATEAU_FACTOR * mid) & ~heading
         if lm:
             stalled |= (lam[a] > _LAMBDA_MAX * scale[a]) | (rejected[a] >= 6)
         else:
@@ -1901,7 +1992,7 @@ def _batch_descend(
             attempt_best_E[kb], attempt_best_theta[kb] = E[kb], theta[kb]
             since_best[a] = np.where(better, 0, since_best[a] + 1)
             stalled |= since_best[a] >= 10
-        stalled |= attempt_its[a] >= _ATTEMPT_CAP
+        stalled |= (t >= _ATTEMPT_CAP) & ~heading
         out_of_budget = ~done & (its[a] >= budget)
         ended = (stalled | out_of_budget) & ~done
         reason[a[done]] = 0
@@ -1956,7 +2047,7 @@ def _batch_descend(
     return theta, its, n_restarts, reason
 
 
-_BATCH_REASONS = ("converged", "unreachable", "budget", "time")
+_BATCH_REASONS = ("converged", "unreachable", "budget", "time")  # _with_restarts' reasons
 
 
 def _kernel_batch(
@@ -2084,15 +2175,19 @@ def _batch_finish(
         ok &= pe <= position_tolerance
     if rot_rows:
         ok &= oe <= orientation_tolerance
-    names = ("converged", "unreachable", "max_iterations", "max_time")
-    status = tuple(
-        "converged" if ok[k] else ("check_failed" if reasons[k] == 0 else names[reasons[k]])
-        for k in range(N)
-    )
+    status = ["converged"] * N
+    for k in np.flatnonzero(~ok):
+        prob = _Problem.for_target(st, axes, P[k], Rt[k])
+        status[k] = _failure_status(
+            prob, _BATCH_REASONS[reasons[k]], Q[k],
+            None if math.isnan(pe[k]) else float(pe[k]),
+            None if math.isnan(oe[k]) else float(oe[k]),
+            position_tolerance, orientation_tolerance,
+        )  # fmt: skip
     return IKBatchResult(
         q=Q,
         success=ok,
-        status=status,
+        status=tuple(status),
         iterations=iterations,
         restarts=n_restarts,
         position_error=pe,

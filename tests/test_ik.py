@@ -339,6 +339,77 @@ def test_unreachable_target_gives_best_effort_without_exception(method, kinemati
         np.testing.assert_allclose(wrap(result.q), 0.0, atol=1e-4)
 
 
+SINGULAR_ROOT = target_pose([4.0, 0.0, 0.0], rpy=[0.0, 0.0, 0.0])  # planar_3r stretched: q = 0
+
+
+@pytest.mark.parametrize("kinematics", KINEMATICS)
+def test_dls_keeps_going_while_it_heads_for_a_singular_root(kinematics):
+    """x = 4, y = 0, Phi = 0 only at q = 0 (2 cos a + cos b + cos c = 4), where J has rank 2:
+    dls's error falls like 1 / iterations there, never halving in 5 iterations. It used to
+    stall, restart 50 times and say "unreachable" 7.6e-6 m short."""
+    robot = cached_robot("planar_3r")
+    result = solve_ik(
+        robot, SINGULAR_ROOT, axes="x,y,rz", method="dls", q0=[0.1, 0.2, 0.1],
+        kinematics=kinematics,
+    )  # fmt: skip
+    assert result.success, (result.status, result.position_error)
+    assert result.restarts == 0
+    np.testing.assert_allclose(book_fk(result.q), [4.0, 0.0, 0.0], atol=1e-6)
+    np.testing.assert_allclose(result.q, 0.0, atol=5e-3)  # a singular root: |q|^2 ~ |f|
+
+
+@pytest.mark.parametrize("kinematics", ["numpy", NUMBA])
+def test_batch_dls_keeps_going_while_it_heads_for_a_singular_root(kinematics):
+    robot = cached_robot("planar_3r")
+    result = solve_ik_batch(
+        robot, [SINGULAR_ROOT] * 20, axes="x,y,rz", method="dls", q0=[0.1, 0.2, 0.1],
+        kinematics=kinematics,
+    )  # fmt: skip
+    assert result.success.all(), set(result.status)
+    assert result.restarts.max() == 0
+
+
+def test_heading_to_zero_tells_a_slow_fall_to_zero_from_a_minimum():
+    from robojac.ik import _PLATEAU_WINDOW, _heading_to_zero
+
+    k = np.arange(1, 200, dtype=float)
+    # |f| ~ 1 / k and 1 / sqrt(k) some way into a slow approach to a singular root
+    powers = [list(1.0 / (k + 30) ** p) for p in (1, 2, 4)]
+    minimum = list(0.3 + 0.7 * 0.8**k)  # geometric onto a non-zero minimum E* = 0.3
+    flat = [0.3] * len(k)
+    for it in range(2 * _PLATEAU_WINDOW, len(k)):
+        assert all(_heading_to_zero(power, it) for power in powers)
+        assert not _heading_to_zero(flat, it)
+        # what is left to fall, 0.7 * 0.8^k, against a quarter of E
+        assert _heading_to_zero(minimum, it) == (minimum[it] - 0.3 >= 0.25 * minimum[it])
+    assert not _heading_to_zero(powers[0], 2 * _PLATEAU_WINDOW - 1)  # two windows needed
+
+
+@pytest.mark.parametrize("kinematics", KINEMATICS)
+@pytest.mark.parametrize("method", ["lm", "dls"])
+def test_unreachable_only_with_evidence_of_a_minimum(method, kinematics):
+    """The stretched arm (q = 0) is the closest point to any (x, 0) with x > 4, a local
+    minimum with J^T f = 0 exactly: 0.5 m beyond reach is "unreachable"; 1e-5 m beyond reach
+    is the same minimum but an error too small to be evidence: lm stalls there, dls is still
+    creeping towards it (a singular point) when the budget runs out."""
+    robot = cached_robot("planar_3r")
+    kw = {"axes": "x,y", "method": method, "kinematics": kinematics, "restarts": 3}
+    far = solve_ik(robot, [4.5, 0.0, 0.0], q0=[0.3, 0.2, 0.1], **kw)
+    assert far.status == "unreachable" and far.position_error == pytest.approx(0.5, abs=1e-6)
+    near = solve_ik(robot, [4.0 + 1e-5, 0.0, 0.0], q0=[0.3, 0.2, 0.1], **kw)
+    assert not near.success
+    assert near.status == ("stalled" if method == "lm" else "max_iterations"), near.status
+    assert near.position_error == pytest.approx(1e-5, rel=0.5)
+
+
+@pytest.mark.parametrize("kinematics", ["numpy", NUMBA])
+def test_batch_unreachable_only_with_evidence_of_a_minimum(kinematics):
+    robot = cached_robot("planar_3r")
+    targets = [[4.5, 0.0, 0.0], [4.0 + 1e-5, 0.0, 0.0], [2.0, 1.0, 0.0]] * 10
+    result = solve_ik_batch(robot, targets, axes="x,y", restarts=3, kinematics=kinematics)
+    assert result.status == ("unreachable", "stalled", "converged") * 10
+
+
 def test_success_is_decided_by_the_independent_check():
     robot = cached_robot("ur5")
     target = robot.transform_frame_to_world([0.3, -1.0, 1.2, -0.5, 1.0, 0.2])
