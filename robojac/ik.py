@@ -355,9 +355,39 @@ def parse_axes(axes: str | Sequence[str] | None, *, has_rotation: bool = True) -
     return tuple(a for a in AXES if a in names)
 
 
+def _is_rotation(R: np.ndarray) -> bool:
+    """Whether R (3, 3) is finite, orthonormal and of determinant +1, within 1e-6 (in Python
+    floats: numpy spends microseconds on 3x3 products)."""
+    a, b, c = R.tolist()
+    if not all(math.isfinite(x) for x in (*a, *b, *c)):
+        return False
+    for u, v, want in ((a, a, 1), (b, b, 1), (c, c, 1), (a, b, 0), (a, c, 0), (b, c, 0)):
+        if abs(u[0] * v[0] + u[1] * v[1] + u[2] * v[2] - want) > 1e-6:
+            return False
+    det = (
+        a[0] * (b[1] * c[2] - b[2] * c[1])
+        - a[1] * (b[0] * c[2] - b[2] * c[0])
+        + a[2] * (b[0] * c[1] - b[1] * c[0])
+    )
+    return abs(det - 1.0) <= 1e-6
+
+
+def _rotations_ok(R: np.ndarray) -> np.ndarray:
+    """(N,) whether each of R (N, 3, 3) is orthonormal with determinant +1 within 1e-6."""
+    err = np.abs(R @ np.transpose(R, (0, 2, 1)) - np.eye(3)).max(axis=(1, 2))
+    return (err <= 1e-6) & (np.abs(np.linalg.det(R) - 1.0) <= 1e-6)
+
+
 def _as_target(target: Any) -> tuple[pin.SE3, bool]:
     """-> (pose, whether a rotation was given)."""
     if isinstance(target, pin.SE3):
+        if not _is_rotation(target.rotation) or not all(
+            math.isfinite(x) for x in target.translation.tolist()
+        ):
+            raise InvalidArgument(
+                "target pinocchio.SE3 does not hold a finite position and a rotation matrix "
+                "(R R^T = I and det R = +1 within 1e-6)"
+            )
         return pin.SE3(target), True
     arr = np.asarray(target, dtype=float) if not isinstance(target, str) else None
     if arr is not None and arr.shape == (4, 4):
@@ -1697,7 +1727,15 @@ def _as_targets(targets: Any) -> tuple[np.ndarray, np.ndarray, bool]:
         and all(isinstance(T, pin.SE3) for T in targets)
     ):
         H = np.array([T.homogeneous for T in targets])  # one conversion per pose
-        return np.ascontiguousarray(H[:, :3, 3]), np.ascontiguousarray(H[:, :3, :3]), True
+        R = np.ascontiguousarray(H[:, :3, :3])
+        ok = np.all(np.isfinite(H), axis=(1, 2))
+        ok[ok] = _rotations_ok(R[ok])
+        if not ok.all():
+            raise InvalidArgument(
+                f"targets: pose {int(np.flatnonzero(~ok)[0])} (a pinocchio.SE3) does not hold a "
+                "finite position and a rotation matrix"
+            )
+        return np.ascontiguousarray(H[:, :3, 3]), R, True
     if arr is None:
         try:
             arr = np.array(targets, dtype=float)
@@ -1715,8 +1753,7 @@ def _as_targets(targets: Any) -> tuple[np.ndarray, np.ndarray, bool]:
         if not np.all(np.isfinite(arr)):
             raise InvalidArgument("targets: poses must be finite")
         R = arr[:, :3, :3]
-        bad = np.abs(R @ np.transpose(R, (0, 2, 1)) - np.eye(3)).max(axis=(1, 2)) > 1e-6
-        bad |= np.linalg.det(R) < 0
+        bad = ~_rotations_ok(R)
         if bad.any():
             raise InvalidArgument(
                 f"targets: pose {int(np.flatnonzero(bad)[0])} does not hold a rotation matrix"

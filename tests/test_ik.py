@@ -851,6 +851,28 @@ def test_batch_rejects_newton_and_bad_targets():
         solve_ik_batch(robot, [])
 
 
+def test_se3_targets_must_hold_a_rotation():
+    """pin.SE3 stores any 3x3 matrix; 2 I, a reflection or NaN are not poses (the (4, 4) path
+    already refused them)."""
+    robot = cached_robot("ur5")
+    p = np.array([0.4, 0.2, 0.3])
+    bad = [
+        pin.SE3(2.0 * np.eye(3), p),
+        pin.SE3(np.diag([1.0, 1.0, -1.0]), p),
+        pin.SE3(pin.rpy.rpyToMatrix(0.1, 0.2, 0.3) + 1e-4, p),
+        pin.SE3(np.eye(3), np.array([np.nan, 0.0, 0.0])),
+    ]
+    good = pin.SE3(pin.rpy.rpyToMatrix(0.1, 0.2, 0.3), p)
+    for T in bad:
+        with pytest.raises(InvalidArgument, match="rotation"):
+            solve_ik(robot, T)
+        with pytest.raises(InvalidArgument, match="pose 1"):
+            solve_ik_batch(robot, [good, T])
+        with pytest.raises(InvalidArgument, match="rotation|finite"):
+            solve_ik(robot, T.homogeneous)
+    solve_ik(robot, good)  # a rotation within rounding is accepted
+
+
 @pytest.mark.parametrize("name", ["panda", CONTINUOUS, MIMIC, "ur5"])
 def test_fast_joint_map_equals_robot_to_pinocchio(name):
     from robojac.ik import _Problem, _static
