@@ -1189,7 +1189,9 @@ def solve_ik(
             f"freedom but the task has {prob.m} axes ({', '.join(task_axes)}); choose "
             f"{prob.dof} axes (e.g. --axes x,y,rz for a planar 3R arm) or use method 'lm'"
         )
-    _check_budgets(tol, max_iterations, max_time, restarts, position_tolerance)
+    _check_budgets(
+        tol, max_iterations, max_time, restarts, position_tolerance, orientation_tolerance
+    )
     prob.kernel = _single_kernel(prob.st, kinematics, method, trace)
     if (
         type(q0) is np.ndarray
@@ -1817,7 +1819,9 @@ def solve_ik_batch(
         raise InvalidArgument(
             "solve_ik_batch runs 'lm' or 'dls'; the chapter's newton is solve_ik(method='newton')"
         )
-    _check_budgets(tol, max_iterations, max_time, restarts, position_tolerance)
+    _check_budgets(
+        tol, max_iterations, max_time, restarts, position_tolerance, orientation_tolerance
+    )
     P, Rt, has_rotation = _as_targets(targets)
     task_axes = parse_axes(axes, has_rotation=has_rotation)
     st = _static(robot, frame)
@@ -2250,6 +2254,7 @@ def _check_budgets(
     max_time: float | None,
     restarts: int,
     position_tolerance: float,
+    orientation_tolerance: float,
 ) -> None:
     if not (tol > 0 and math.isfinite(tol)):
         raise InvalidArgument(f"tol must be a positive number, got {tol!r}")
@@ -2260,7 +2265,13 @@ def _check_budgets(
     if restarts < 0:
         raise InvalidArgument(f"restarts must be >= 0, got {restarts!r}")
     if not position_tolerance > 0:
-        raise InvalidArgument(f"position_tolerance must be positive, got {position_tolerance!r}")
+        raise InvalidArgument(
+            f"position_tolerance must be positive [m], got {position_tolerance!r}"
+        )
+    if not orientation_tolerance > 0:
+        raise InvalidArgument(
+            f"orientation_tolerance must be positive [rad], got {orientation_tolerance!r}"
+        )
 
 
 __all__ = [

@@ -255,9 +255,15 @@ def test_bad_arguments_are_robojac_errors():
         {"max_iterations": 0},
         {"restarts": -1},
         {"tol": 0.0},
+        {"position_tolerance": -1e-6},
+        {"orientation_tolerance": -1e-6},
+        {"orientation_tolerance": 0.0},
+        {"orientation_tolerance": float("nan")},
     ):
         with pytest.raises(RobojacError):
             solve_ik(robot, [1.0, 1.0, 0.0], axes="x,y", **kwargs)
+        with pytest.raises(RobojacError):
+            solve_ik_batch(robot, [[1.0, 1.0, 0.0]], axes="x,y", **kwargs)
     with pytest.raises(InvalidConfiguration):
         solve_ik(robot, [1.0, 1.0, 0.0], axes="x,y", q0=[0.0, 0.0])
     with pytest.raises(InvalidArgument):
