@@ -1150,7 +1150,8 @@ def solve_ik(
         tol: the solver stops when the task residual norm |f| <= ``tol`` [mixed m, rad].
         max_iterations: iteration budget over all starts; default 100 for newton, else
             50 per start.
-        max_time: wall-clock budget [s]; None for none.
+        max_time: wall-clock budget of the solver [s]; None for none. The independent check
+            of the answer afterwards (one forward kinematics) is not counted.
         restarts: lm/dls: random restarts allowed when a start stalls (with
             ``all_solutions``: the number of extra starts, all of which are run).
         seed: seed of the random restarts (None: fresh entropy).
@@ -1805,7 +1806,9 @@ def solve_ik_batch(
             as :func:`solve_ik` (``method`` is ``"lm"`` or ``"dls"``).
         q0: (dof,) start shared by all targets or (N, dof) one per target; default zeros.
         max_iterations: iteration budget per target over all its starts; default 50 per start.
-        max_time: wall-clock budget for the whole batch [s].
+        max_time: wall-clock budget of the solver for the whole batch [s]. The independent
+            check of every answer afterwards (one Pinocchio forward kinematics per target,
+            a few microseconds each) is not counted.
         kinematics: ``"numba"`` (every target's lm/dls compiled, targets spread over threads;
             ``max_time`` is checked between rounds of starts), ``"numpy"``, ``"pinocchio"``, or
             ``"auto"`` (numba when installed, the chain is modelled and the process has asked
