@@ -60,6 +60,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=ROOT / "docs" / "screenshots")
     args = parser.parse_args(argv)
+    args.out = args.out.resolve()
     if not CHROMIUM or not CHROMEDRIVER:
         print("make_screenshots: chromium and chromedriver are needed", file=sys.stderr)
         return 1
@@ -76,7 +77,8 @@ def main(argv: list[str] | None = None) -> int:
                 png = io.BytesIO()
                 Image.fromarray(pixels).save(png, format="PNG", optimize=True)
                 atomic_write_bytes(target, png.getvalue())
-                print(f"wrote {target.relative_to(ROOT)}: {caption}")
+                shown = target.relative_to(ROOT) if target.is_relative_to(ROOT) else target
+                print(f"wrote {shown}: {caption}")
         finally:
             driver.quit()
     return 0

@@ -16,6 +16,8 @@ commands and two consecutive screenshots are identical:
 * the static export, opened from a file:// URL after the server is closed, makes no network
   request and renders the same image as the served page (less than 1 % different);
 * ``robojac serve`` run as a command serves the same image, then stops on SIGTERM.
+* ``scripts/make_screenshots.py`` writes the README's three screenshots (to a temporary folder
+  here) and prints nothing on stderr.
 
 Skipped, with the reason, only when Chromium or chromedriver is not installed (``scripts/test``
 installs Debian's ``chromium`` and ``chromium-driver``).
@@ -290,3 +292,25 @@ def test_serve_command_serves_the_same_scene_until_sigterm(browser, scene):
             proc.wait()
         proc.stdout.close()
         proc.stderr.close()
+
+
+def test_make_screenshots_writes_every_scene_quietly(browser, tmp_path):
+    out = tmp_path / "shots"
+    proc = subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "make_screenshots.py"), "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=180,
+        cwd=ROOT,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr == ""  # no meshcat "opened:", no tornado 404 lines
+    names = ["planar_3r_lost.png", "puma560_ellipsoid.png", "ur5_screws.png"]
+    assert sorted(p.name for p in out.iterdir()) == names
+    assert [line.split(":")[0] for line in proc.stdout.splitlines()] == [
+        f"wrote {out / name}"
+        for name in ["ur5_screws.png", "puma560_ellipsoid.png", "planar_3r_lost.png"]
+    ]
+    for name in names:
+        image = np.asarray(Image.open(out / name).convert("RGB"))
+        assert image.shape == (HEIGHT, WIDTH, 3) and image.std() > 5
