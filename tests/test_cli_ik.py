@@ -143,3 +143,24 @@ def test_module_entry_point_exit_code():
     )
     assert proc.returncode == 0, proc.stderr
     assert "0.6989" in proc.stdout and "1.4319" in proc.stdout and "-0.0364" in proc.stdout
+
+
+def test_success_tolerances_follow_a_loose_tol(capsys):
+    """--tol is the solver's stopping rule; success is judged by the position and orientation
+    tolerances, so a tol looser than 1e-6 needs looser success tolerances to succeed."""
+    argv = ["ik", "ur5", "--position", "0.4,0.2,0.3", "--rpy", "pi,0,0", "--tol", "1e-4"]
+    code, out, _ = run(capsys, *argv, "--json")
+    assert code == 1 and json.loads(out)["status"] == "check_failed"
+    loose = ["--position-tolerance", "1e-3", "--orientation-tolerance", "1e-3"]
+    code, out, _ = run(capsys, *argv, *loose, "--json")
+    data = json.loads(out)
+    assert code == 0 and data["success"]
+    import pinocchio as pin
+
+    import robojac
+
+    T = robojac.load("ur5").transform_frame_to_world(data["q"])  # independent forward kinematics
+    assert np.linalg.norm(T.translation - [0.4, 0.2, 0.3]) <= 1e-3
+    assert np.linalg.norm(pin.log3(T.rotation @ np.diag([1.0, -1.0, -1.0]))) <= 1e-3
+    code, _, err = run(capsys, *argv, "--orientation-tolerance", "-1e-3")
+    assert code == 1 and "orientation_tolerance must be positive" in err

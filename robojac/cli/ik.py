@@ -53,7 +53,27 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--restarts", type=int, default=50, help="random restarts allowed (50)")
     p.add_argument("--max-iterations", type=int, default=None, help="iteration budget")
     p.add_argument("--max-time", type=float, default=None, metavar="S", help="time budget [s]")
-    p.add_argument("--tol", type=float, default=1e-10, help="residual norm to stop at (1e-10)")
+    p.add_argument(
+        "--tol",
+        type=float,
+        default=1e-10,
+        help="the solver's convergence tolerance: it stops when the residual norm |f| <= TOL "
+        "(1e-10); success is judged by --position-tolerance and --orientation-tolerance",
+    )
+    p.add_argument(
+        "--position-tolerance",
+        type=float,
+        default=1e-6,
+        metavar="M",
+        help="success: position error at most M [m] (1e-6)",
+    )
+    p.add_argument(
+        "--orientation-tolerance",
+        type=float,
+        default=1e-6,
+        metavar="RAD",
+        help="success: orientation error at most RAD [rad] (1e-6)",
+    )
     add_json_arg(p)
     p.set_defaults(handler=cmd_ik)
 
@@ -81,6 +101,8 @@ def cmd_ik(args: argparse.Namespace) -> int:
         seed=args.seed,
         trace=args.trace,
         all_solutions=args.all_solutions,
+        position_tolerance=args.position_tolerance,
+        orientation_tolerance=args.orientation_tolerance,
     )
     if args.json:
         print_json(result)
