@@ -199,6 +199,10 @@ class IKResult:
             "restarts": int(self.restarts),
             "position_error": self.position_error,
             "orientation_error": self.orientation_error,
+            "within_limits": bool(self.within_limits),
+            "method": self.method,
+            "frame": self.frame,
+            "axes": list(self.axes),
             "trace": [s.to_dict() for s in self.trace],
             "solutions": [s.tolist() for s in self.solutions],
         }

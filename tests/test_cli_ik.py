@@ -74,10 +74,16 @@ def test_book_example_json(capsys):
         "restarts",
         "position_error",
         "orientation_error",
+        "within_limits",
+        "method",
+        "frame",
+        "axes",
         "trace",
         "solutions",
     }
     assert data["success"] is True and data["status"] == "converged" and data["restarts"] == 0
+    assert data["within_limits"] is True and data["method"] == "newton"
+    assert data["frame"] == "tool" and data["axes"] == ["x", "y", "rz"]
     np.testing.assert_allclose(data["q"], closed_form_elbow_up(), atol=1e-10)
     first = data["trace"][0]
     assert set(first) == {"iteration", "q", "residual", "step"}
@@ -164,3 +170,15 @@ def test_success_tolerances_follow_a_loose_tol(capsys):
     assert np.linalg.norm(pin.log3(T.rotation @ np.diag([1.0, -1.0, -1.0]))) <= 1e-3
     code, _, err = run(capsys, *argv, "--orientation-tolerance", "-1e-3")
     assert code == 1 and "orientation_tolerance must be positive" in err
+
+
+def test_json_explains_a_check_failed(capsys):
+    """A loose --tol stops the solver where the check refuses it: the JSON says which frame,
+    method and axes were judged, and whether the joints were within their limits."""
+    argv = ["ik", "ur5", "--position", "0.4,0.2,0.3", "--axes", "x,y,z", "--tol", "1e-2"]
+    code, out, _ = run(capsys, *argv, "--json")
+    data = json.loads(out)
+    assert code == 1 and data["status"] == "check_failed"
+    assert data["within_limits"] is True and data["method"] == "lm"
+    assert data["frame"] == "tool0" and data["axes"] == ["x", "y", "z"]
+    assert data["position_error"] > 1e-6 and data["orientation_error"] is None

@@ -757,6 +757,10 @@ def test_to_dict_matches_the_cli_json_schema():
         "restarts",
         "position_error",
         "orientation_error",
+        "within_limits",
+        "method",
+        "frame",
+        "axes",
         "trace",
         "solutions",
     }
