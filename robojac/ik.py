@@ -33,16 +33,16 @@ Methods:
 For ``lm`` and ``dls`` every iterate is projected onto the joint limits (a joint pushed against a
 limit is frozen for that step and the step re-solved without it); continuous joints are unbounded,
 and a revolute joint whose range spans a full turn is not stopped at its limits: its angle is
-brought back into them by a multiple of 2 pi (the same pose) in the answer and in the trace. A
-start that stalls (the damping blows up, ``|f|^2`` does not halve in 5 iterations, or 200
-iterations pass, unless the error still heads for zero: a steady, slow fall, as near a singular
-root, runs on to the budget) is restarted from a seeded random configuration within the limits
-of the joints that move the frame (its chain, a mimic follower standing for its leader; the
-others, another leg or the fingers, keep their start); when every start has stalled, the best
-one is polished into its (non-zero) minimum and returned as the best effort, with status
-``"unreachable"`` only when it is a local minimum of the error (see :class:`IKResult`). A start
-that is below 1e-2 x the tolerances and no longer converging quadratically (a singular root)
-counts as converged.
+brought back into them by a multiple of 2 pi (the same pose) in the answer (the trace shows the
+iterates as the solver had them). A start that stalls (the damping blows up, ``|f|^2`` does not
+halve in 5 iterations, or 200 iterations pass, unless the error still heads for zero: a steady,
+slow fall, as near a singular root, runs on to the budget) is restarted from a seeded random
+configuration within the limits of the joints that move the frame (its chain, a mimic follower
+standing for its leader; the others, another leg or the fingers, keep their start); when every
+start has stalled, the best one is polished into its (non-zero) minimum and returned as the best
+effort, with status ``"unreachable"`` only when it is a local minimum of the error (see
+:class:`IKResult`). A start that is below 1e-2 x the tolerances and no longer converging
+quadratically (a singular root) counts as converged.
 
 ``solve_ik_batch`` runs the same lm/dls for many targets at once (see its docstring).
 
@@ -114,13 +114,22 @@ _PLAIN_JOINTS = ("revolute", "prismatic")
 class TraceStep:
     """One iterate of a solve (the rows of the chapter's table).
 
+    Within a start the rows follow ``theta(i+1) = theta(i) - h(i)`` exactly: ``q`` is the
+    iterate as the solver had it (only the final answer, ``IKResult.q``, has its angles brought
+    into the limits by multiples of 2 pi). A start's last row has ``step`` None; the next row,
+    if any, begins another start. A dls start returns the best of its rows.
+
     Attributes:
-        iteration: iteration index, counted over all starts (0 = the first start).
+        iteration: iterations done before this row, counted over all starts (so the last row of
+            a start and the first of the next share it).
         q: (dof,) user joint positions theta(i) [rad or m].
         residual: (m,) task residual f(theta(i)) on the task axes [m, rad].
         step: (dof,) h(i) with theta(i+1) = theta(i) - h(i) (the chapter's sign), zero for a
-            rejected lm trial; None on the last row and where a restart follows.
+            rejected lm trial; None on the last row of a start.
         jacobian: (m, dof) df/dtheta at theta(i) [m/rad, rad/rad].
+        start: the start the row belongs to: 0 from ``q0``, k from the k-th random start.
+        polish: the row belongs to the final polish of the best start (``start`` is that
+            start's number), run when every start stalled.
     """
 
     iteration: int
@@ -128,10 +137,14 @@ class TraceStep:
     residual: np.ndarray
     step: np.ndarray | None
     jacobian: np.ndarray | None = None
+    start: int = 0
+    polish: bool = False
 
     def to_dict(self) -> dict:
         return {
             "iteration": self.iteration,
+            "start": self.start,
+            "polish": self.polish,
             "q": self.q.tolist(),
             "residual": self.residual.tolist(),
             "step": None if self.step is None else self.step.tolist(),
@@ -894,6 +907,7 @@ def _descend(
     first_iteration: int,
     plateau: bool = True,
     cap: int | None = None,
+    start: int = 0,
 ) -> _Attempt:
     """Run lm or dls from ``theta`` (already within limits) until converged or stalled.
 
@@ -1003,10 +1017,12 @@ def _descend(
             trace.append(
                 TraceStep(
                     first_iteration + it - 1,
-                    prob.tidy(theta),
+                    theta.copy(),
                     f.copy(),
                     h if accepted else np.zeros(prob.dof),
                     J.copy(),
+                    start,
+                    not plateau,
                 )
             )
         if accepted:
@@ -1039,13 +1055,15 @@ def _descend(
             break  # reason "budget": this start has had its share
     if reason == "budget" and tol2 >= E:
         reason = "converged"
+    if trace is not None:  # the last iterate (dls may then return an earlier, better one)
+        row = TraceStep(
+            first_iteration + it, theta.copy(), f.copy(), None, J.copy(), start, not plateau
+        )
+        trace.append(row)
     if not lm and best_E < E:
         theta, E = best_theta, best_E
-        f, J = evaluate(theta)
     if reason == "stalled" and accept * accept >= E:
         reason = "converged"
-    if trace is not None:
-        trace.append(TraceStep(first_iteration + it, prob.tidy(theta), f.copy(), None, J.copy()))
     return _Attempt(theta, math.sqrt(E), it, reason)
 
 
@@ -1079,6 +1097,8 @@ def _newton(
     budget: int,
     deadline: float | None,
     trace: list[TraceStep] | None,
+    first_iteration: int = 0,
+    start: int = 0,
 ) -> tuple[np.ndarray, int, str]:
     """-> (theta, iterations, reason) with reason converged | singular | diverged | budget |
     time."""
@@ -1103,7 +1123,8 @@ def _newton(
             reason = "singular"
             break
         if trace is not None:
-            trace.append(TraceStep(it, theta.copy(), f.copy(), h.copy(), J.copy()))
+            row = TraceStep(first_iteration + it, theta.copy(), f.copy(), h.copy(), J.copy(), start)
+            trace.append(row)
         new = theta - h
         it += 1
         if not np.all(np.isfinite(new)) or np.abs(new).max() > 1e12:
@@ -1111,7 +1132,7 @@ def _newton(
             break
         theta = new
     if trace is not None:
-        trace.append(TraceStep(it, theta.copy(), f.copy(), None, J.copy()))
+        trace.append(TraceStep(first_iteration + it, theta.copy(), f.copy(), None, J.copy(), start))
     return theta, it, reason
 
 
@@ -1299,10 +1320,11 @@ def _with_restarts(
             trace=trace,
             first_iteration=iterations,
             cap=_ATTEMPT_CAP,
+            start=n_restarts,
         )
         iterations += att.iterations
         if best is None or att.error < best.error:
-            best = att
+            best, best_start = att, n_restarts
         if att.reason in ("converged", "time"):
             reason = att.reason
             break
@@ -1329,6 +1351,7 @@ def _with_restarts(
             trace=trace,
             first_iteration=iterations,
             plateau=False,
+            start=best_start,
         )
         iterations += att.iterations
         if att.error <= best.error:
@@ -1432,7 +1455,7 @@ def _all_solutions(
     best_theta, best_error = None, math.inf
     iterations = 0
     reason = "unreachable"
-    for theta0 in starts:
+    for k, theta0 in enumerate(starts):
         budget = min(per_start, budget_total - iterations)
         if budget <= 0:
             reason = "budget"
@@ -1442,14 +1465,16 @@ def _all_solutions(
             break
         if method == "newton":
             theta, its, why = _newton(
-                prob, theta0, tol=tol, budget=budget, deadline=deadline, trace=rows
-            )
+                prob, theta0, tol=tol, budget=budget, deadline=deadline, trace=rows,
+                first_iteration=iterations, start=k,
+            )  # fmt: skip
             f, _ = prob.evaluate(theta)
             err = float(np.linalg.norm(f)) if np.all(np.isfinite(theta)) else math.inf
         else:
             att = _descend(
                 prob, theta0, method=method, tol=tol, budget=budget,
                 deadline=deadline, accept=accept, trace=rows, first_iteration=iterations,
+                start=k,
             )  # fmt: skip
             theta, its, why, err = att.theta, att.iterations, att.reason, att.error
         iterations += its

@@ -3,6 +3,7 @@ schema, exit codes, posture counts, and errors."""
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import subprocess
@@ -86,7 +87,7 @@ def test_book_example_json(capsys):
     assert data["frame"] == "tool" and data["axes"] == ["x", "y", "rz"]
     np.testing.assert_allclose(data["q"], closed_form_elbow_up(), atol=1e-10)
     first = data["trace"][0]
-    assert set(first) == {"iteration", "q", "residual", "step"}
+    assert set(first) == {"iteration", "start", "polish", "q", "residual", "step"}
     np.testing.assert_allclose(first["residual"], [0.0, 0.5981, 0.0], atol=5e-5)
     np.testing.assert_allclose(first["step"], [0.5981, -1.6340, 1.0359], atol=5e-5)
     assert data["trace"][-1]["step"] is None
@@ -182,3 +183,30 @@ def test_json_explains_a_check_failed(capsys):
     assert data["within_limits"] is True and data["method"] == "lm"
     assert data["frame"] == "tool0" and data["axes"] == ["x", "y", "z"]
     assert data["position_error"] > 1e-6 and data["orientation_error"] is None
+
+
+def test_trace_table_labels_restarts_and_shows_raw_iterates(capsys):
+    """With restarts a start column appears; within a start each printed row is the previous
+    one minus its h (to the printed decimals), also where a joint has passed -pi."""
+    argv = ["ik", "planar_3r", "--position", "5,0,0", "--axes", "x,y", "--restarts", "2"]
+    code, out, _ = run(capsys, *argv, "--q0", "0.3,0.2,0.1", "--trace")
+    assert code == 1
+    lines = out.splitlines()
+    header = next(i for i, line in enumerate(lines) if line.startswith("start "))
+    rows = []
+    for line in lines[header + 2 :]:
+        if not line.strip() or line.startswith("theta"):
+            break
+        cells = line.split()
+        polish = cells[1] == "polish"
+        cells = [cells[0] + " polish", *cells[2:]] if polish else cells
+        rows.append((cells[0], int(cells[1]), [float(x) for x in cells[2:] if x != "-"]))
+    assert {r[0] for r in rows} >= {"0", "1", "2"}
+    assert any(abs(v) > math.pi for r in rows for v in r[2][:3])  # not shifted by 2 pi
+    for (start_a, _, a), (start_b, _, b) in itertools.pairwise(rows):
+        if len(a) == 5:  # h(i) is "-": the start ends here
+            assert start_b != start_a
+            continue
+        assert start_b == start_a
+        np.testing.assert_allclose(b[:3], np.array(a[:3]) - a[5:8], atol=3e-4)
+    assert "within a start" in out

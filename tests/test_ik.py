@@ -288,6 +288,32 @@ def test_lm_and_dls_reach_a_random_ur5_pose(method, kinematics):
         assert np.linalg.norm(pin.log3(T.rotation @ target.rotation.T)) <= 1e-6
 
 
+@pytest.mark.parametrize("method", ["lm", "dls"])
+def test_trace_rows_follow_the_step_rule_across_wraps_and_restarts(method):
+    """theta(i+1) = theta(i) - h(i) within each start, with the iterates as the solver had
+    them (a joint that ran past -pi is not shifted by 2 pi in the trace; only the answer is
+    tidied), restarts and the polish labelled, and every residual the chapter's f of its row."""
+    robot = cached_robot("planar_3r")
+    result = solve_ik(
+        robot, [5.0, 0.0, 0.0], axes="x,y", method=method, q0=[0.3, 0.2, 0.1], restarts=2,
+        trace=True,
+    )  # fmt: skip
+    rows = result.trace
+    assert {r.start for r in rows} == {0, 1, 2} and result.restarts == 2
+    assert len({(r.start, r.polish, r.iteration) for r in rows}) == len(rows)  # labels unique
+    for a, b in itertools.pairwise(rows):
+        if a.step is None:  # a start ends: the next row begins another start (or the polish)
+            assert (b.start, b.polish) != (a.start, a.polish)
+            continue
+        assert (b.start, b.polish) == (a.start, a.polish) and b.iteration == a.iteration + 1
+        np.testing.assert_allclose(b.q, a.q - a.step, atol=1e-12)
+    for r in rows:
+        np.testing.assert_allclose(r.residual, (book_fk(r.q) - [5.0, 0.0, 0.0])[:2], atol=1e-12)
+    assert max(np.abs(r.q).max() for r in rows) > math.pi  # an iterate ran past a full turn
+    assert np.all(np.abs(result.q) <= math.pi)  # the answer is tidied
+    np.testing.assert_allclose(wrap(result.q), 0.0, atol=1e-4)  # stretched along x
+
+
 def test_lm_error_falls_monotonically_within_a_start():
     robot = cached_robot("puma560")
     rng = np.random.default_rng(11)
@@ -534,8 +560,12 @@ def test_limits_are_never_violated(seed, reachable, name):  # fmt: skip
     result = solve_ik(robot, target, q0=q0, restarts=2, trace=True)
     assert np.all(result.q >= lo) and np.all(result.q <= hi)
     assert result.within_limits
+    # the trace shows the iterates as the solver had them: a joint whose range spans a full
+    # turn is not stopped at its limits (only the answer is brought back into them)
+    stopped = hi - lo < 2 * math.pi - 1e-9
     for row in result.trace:
-        assert np.all(row.q >= lo - 1e-12) and np.all(row.q <= hi + 1e-12)
+        q = row.q[stopped]
+        assert np.all(q >= lo[stopped] - 1e-12) and np.all(q <= hi[stopped] + 1e-12)
     if result.success:
         T = robot.transform_frame_to_world(result.q)
         assert np.linalg.norm(T.translation - target.translation) <= 1e-6
@@ -764,7 +794,7 @@ def test_to_dict_matches_the_cli_json_schema():
         "trace",
         "solutions",
     }
-    assert set(d["trace"][0]) == {"iteration", "q", "residual", "step"}
+    assert set(d["trace"][0]) == {"iteration", "start", "polish", "q", "residual", "step"}
     assert d["trace"][-1]["step"] is None
     assert d["success"] is True and isinstance(d["q"], list)
 

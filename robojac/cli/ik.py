@@ -135,8 +135,12 @@ def _print_result(robot, result, args, position, rpy, quat) -> None:
     print(f"target position ({', '.join(format_number(v) for v in position)}) m{rot}")
     if result.trace:
         print()
+        # iterates as the solver had them (no 2 pi shifts), a start column once there are
+        # restarts: theta(i+1) = theta(i) - h(i) holds within a start
+        starts = any(step.start or step.polish for step in result.trace)
         rows = [
             (
+                *((f"{step.start} polish" if step.polish else str(step.start),) if starts else ()),
                 str(step.iteration),
                 _vec(step.q),
                 _vec(step.residual),
@@ -144,8 +148,15 @@ def _print_result(robot, result, args, position, rpy, quat) -> None:
             )
             for step in result.trace
         ]
-        print(format_table(rows, ["i", "theta(i)", "f(theta(i))", "h(i)"]))
-        print("theta(i+1) = theta(i) - h(i)")
+        head = ["i", "theta(i)", "f(theta(i))", "h(i)"]
+        print(format_table(rows, ["start", *head] if starts else head))
+        if starts:
+            print(
+                "theta(i+1) = theta(i) - h(i) within a start; start 0 is q0, start k the k-th "
+                "random restart, 'polish' the last descent of the best start"
+            )
+        else:
+            print("theta(i+1) = theta(i) - h(i)")
     print()
     verdict = "solved" if result.success else "NOT solved"
     print(
