@@ -1210,10 +1210,19 @@ def solve_ik(
     task_axes = parse_axes(axes, has_rotation=has_rotation)
     prob = _Problem(robot, frame, task_axes, pose)
     if method == "newton" and prob.m != prob.dof:
+        square = (
+            f"newton needs a square task, as many task axes as degrees of freedom: robot "
+            f"{robot.name!r} has {prob.dof} but the task has {prob.m} axes "
+            f"({', '.join(task_axes)}); "
+        )
+        if prob.dof > len(AXES):
+            raise InvalidArgument(
+                square + f"a task has at most {len(AXES)} axes, so use method 'lm' or 'dls' "
+                "for a redundant robot"
+            )
         raise InvalidArgument(
-            f"newton solves square systems: robot {robot.name!r} has {prob.dof} degrees of "
-            f"freedom but the task has {prob.m} axes ({', '.join(task_axes)}); choose "
-            f"{prob.dof} axes (e.g. --axes x,y,rz for a planar 3R arm) or use method 'lm'"
+            square + f"choose {prob.dof} of x,y,z,rx,ry,rz (e.g. axes x,y,rz for a planar 3R "
+            "arm) or use method 'lm' or 'dls'"
         )
     _check_budgets(
         tol, max_iterations, max_time, restarts, position_tolerance, orientation_tolerance

@@ -132,6 +132,10 @@ def test_all_solutions_counts_the_four_postures_of_the_short_torus(capsys):
 def test_usage_errors_exit_1_with_one_line(capsys):
     code, _, err = run(capsys, "ik", "ur5", "--position", "0.4,0.2,0.3", "--method", "newton")
     assert code == 1 and "square" in err and len(err.strip().splitlines()) == 1
+    assert "error:" in err
+    argv = ["ik", "panda", "--position", "0.4,0,0.5", "--rpy", "pi,0,0", "--method", "newton"]
+    code, _, err = run(capsys, *argv)
+    assert code == 1 and "square" in err and "'lm' or 'dls'" in err and "choose" not in err
     code, _, err = run(capsys, "ik", "ur5", "--position", "0.4,0.2", "--json")
     assert code == 1 and "--position" in err
     code, _, err = run(capsys, "ik", "planar_3r", "--position", "1,1,0", "--axes", "x,q")

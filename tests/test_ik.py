@@ -180,8 +180,17 @@ def test_newton_converges_quadratically():
 
 def test_newton_refuses_a_non_square_task():
     robot = cached_robot("planar_3r")
-    with pytest.raises(InvalidArgument, match="square"):
+    with pytest.raises(InvalidArgument, match="square") as info:
         solve_ik(robot, [0.5, 3.0, 0.0], axes="x,y", method="newton")
+    assert "choose 3 of x,y,z,rx,ry,rz" in str(info.value)
+    # more joints than a task can have axes: no choice of axes helps, lm or dls does
+    panda = cached_robot("panda")
+    assert panda.dof > 6
+    with pytest.raises(InvalidArgument, match="square") as info:
+        solve_ik(panda, target_pose([0.4, 0.0, 0.5]), method="newton")
+    message = str(info.value)
+    assert "at most 6 axes" in message and "'lm' or 'dls'" in message
+    assert "choose" not in message
 
 
 def test_newton_stops_on_a_singular_jacobian():
