@@ -372,21 +372,25 @@ def parse_axes(axes: str | Sequence[str] | None, *, has_rotation: bool = True) -
     return tuple(a for a in AXES if a in names)
 
 
-def _is_rotation(R: np.ndarray) -> bool:
-    """Whether R (3, 3) is finite, orthonormal and of determinant +1, within 1e-6 (in Python
-    floats: numpy spends microseconds on 3x3 products)."""
-    a, b, c = R.tolist()
-    if not all(math.isfinite(x) for x in (*a, *b, *c)):
+def _is_rotation(R: Sequence[Sequence[float]]) -> bool:
+    """Whether R (3 rows of 3 floats) is finite, orthonormal and of determinant +1, within 1e-6
+    (in Python floats: numpy spends microseconds on 3x3 products)."""
+    (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = R
+    if not math.isfinite(a0 + a1 + a2 + b0 + b1 + b2 + c0 + c1 + c2):  # NaN, inf
         return False
-    for u, v, want in ((a, a, 1), (b, b, 1), (c, c, 1), (a, b, 0), (a, c, 0), (b, c, 0)):
-        if abs(u[0] * v[0] + u[1] * v[1] + u[2] * v[2] - want) > 1e-6:
-            return False
-    det = (
-        a[0] * (b[1] * c[2] - b[2] * c[1])
-        - a[1] * (b[0] * c[2] - b[2] * c[0])
-        + a[2] * (b[0] * c[1] - b[1] * c[0])
+    det = a0 * (b1 * c2 - b2 * c1) - a1 * (b0 * c2 - b2 * c0) + a2 * (b0 * c1 - b1 * c0)
+    return (
+        max(
+            abs(a0 * a0 + a1 * a1 + a2 * a2 - 1.0),
+            abs(b0 * b0 + b1 * b1 + b2 * b2 - 1.0),
+            abs(c0 * c0 + c1 * c1 + c2 * c2 - 1.0),
+            abs(a0 * b0 + a1 * b1 + a2 * b2),
+            abs(a0 * c0 + a1 * c1 + a2 * c2),
+            abs(b0 * c0 + b1 * c1 + b2 * c2),
+            abs(det - 1.0),
+        )
+        <= 1e-6
     )
-    return abs(det - 1.0) <= 1e-6
 
 
 def _rotations_ok(R: np.ndarray) -> np.ndarray:
@@ -398,14 +402,14 @@ def _rotations_ok(R: np.ndarray) -> np.ndarray:
 def _as_target(target: Any) -> tuple[pin.SE3, bool]:
     """-> (pose, whether a rotation was given)."""
     if isinstance(target, pin.SE3):
-        if not _is_rotation(target.rotation) or not all(
-            math.isfinite(x) for x in target.translation.tolist()
-        ):
+        r0, r1, r2, _ = target.homogeneous.tolist()
+        if not (_is_rotation((r0[:3], r1[:3], r2[:3])) and math.isfinite(r0[3]) and
+                math.isfinite(r1[3]) and math.isfinite(r2[3])):  # fmt: skip
             raise InvalidArgument(
                 "target pinocchio.SE3 does not hold a finite position and a rotation matrix "
                 "(R R^T = I and det R = +1 within 1e-6)"
             )
-        return pin.SE3(target), True
+        return target, True  # read only: the problem copies its position and rotation
     arr = np.asarray(target, dtype=float) if not isinstance(target, str) else None
     if arr is not None and arr.shape == (4, 4):
         _finite(arr, (4, 4), "target pose")
