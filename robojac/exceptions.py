@@ -10,6 +10,12 @@ import difflib
 from collections.abc import Iterable, Sequence
 
 
+def _close_matches(name: str, valid: list[str]) -> tuple[tuple[str, ...], str]:
+    """Up to five names close to ``name`` and the " Did you mean: ...?" hint (or "")."""
+    close = tuple(difflib.get_close_matches(name, valid, n=5, cutoff=0.5))
+    return close, (f" Did you mean: {', '.join(close)}?" if close else "")
+
+
 class RobojacError(Exception):
     """Root of all robojac errors."""
 
@@ -38,14 +44,12 @@ class FrameNotFound(RobojacError):
 
     def __init__(self, name: str, robot: str, valid: Iterable[str]):
         valid = list(valid)
-        close = difflib.get_close_matches(name, valid, n=5, cutoff=0.5)
-        hint = f" Did you mean: {', '.join(close)}?" if close else ""
+        self.name = name
+        self.close_matches, hint = _close_matches(name, valid)
         super().__init__(
             f"robot {robot!r} has no frame {name!r}.{hint} "
             f"({len(valid)} frames; `robojac inspect` lists them)"
         )
-        self.name = name
-        self.close_matches = tuple(close)
 
 
 class JointNotFound(RobojacError):
@@ -53,14 +57,12 @@ class JointNotFound(RobojacError):
 
     def __init__(self, name: str, robot: str, valid: Iterable[str]):
         valid = list(valid)
-        close = difflib.get_close_matches(name, valid, n=5, cutoff=0.5)
-        hint = f" Did you mean: {', '.join(close)}?" if close else ""
+        self.name = name
+        self.close_matches, hint = _close_matches(name, valid)
         super().__init__(
             f"robot {robot!r} has no joint {name!r} with a degree of freedom.{hint} "
             f"Valid: {', '.join(valid)}"
         )
-        self.name = name
-        self.close_matches = tuple(close)
 
 
 class InvalidConfiguration(RobojacError):
