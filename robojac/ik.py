@@ -2204,6 +2204,23 @@ def _kernel_batch(
     return best_theta, its, n_restarts, reason
 
 
+def _q_pin_many(st: _Static, Q: np.ndarray) -> np.ndarray:
+    """:meth:`_Problem.q_pin` (equal to Robot.to_pinocchio, tests/test_ik.py) of every row of
+    Q (N, dof) at once -> (N, nq)."""
+    if st.plain:
+        return Q
+    Qp = np.empty((len(Q), st.model.nq))
+    if st._lin is not None:
+        iq, col, mul, off = st._lin
+        Qp[:, iq] = mul * Q[:, col] + off
+    if st._cs is not None:
+        iq, col, mul, off = st._cs
+        a = mul * Q[:, col] + off
+        Qp[:, iq] = np.cos(a)
+        Qp[:, iq + 1] = np.sin(a)
+    return Qp
+
+
 def _batch_finish(
     st: _Static,
     robot: Robot,
@@ -2238,23 +2255,17 @@ def _batch_finish(
     pe = np.full(N, np.nan)
     oe = np.full(N, np.nan)
     inside = np.all((st.lower <= Q) & (st.upper >= Q), axis=1)
-    qmap = _Problem.q_pin  # equals Robot.to_pinocchio (tests/test_ik.py), without its loop
-    Qp = Q if st.plain else np.array([qmap(st, Q[k]) for k in range(N)])
-    P_world = np.empty((N, 3))
-    R_world = np.empty((N, 3, 3))
+    Qp = Q if st.plain else _q_pin_many(st, Q)
+    H = np.empty((N, 4, 4))
     fk, place = pin.forwardKinematics, pin.updateFramePlacement
     for k in range(N):  # Pinocchio's forward kinematics, target by target
         fk(model, data, Qp[k])
-        oMf = place(model, data, fid)
-        P_world[k] = oMf.translation
-        R_world[k] = oMf.rotation
+        H[k] = place(model, data, fid).homogeneous  # one conversion per pose
     if pos_rows:
-        dp = (P_world - P)[:, pos_rows]
+        dp = (H[:, :3, 3] - P)[:, pos_rows]
         pe = np.sqrt(np.einsum("ni,ni->n", dp, dp))
     if rot_rows:
-        R_rel = R_world @ np.transpose(Rt, (0, 2, 1))
-        log3 = pin.log3
-        dr = np.array([log3(R_rel[k]) for k in range(N)])[:, rot_rows]
+        dr = _log3_batch(H[:, :3, :3] @ np.transpose(Rt, (0, 2, 1)))[:, rot_rows]
         oe = np.sqrt(np.einsum("ni,ni->n", dr, dr))
     ok = inside.copy()
     if pos_rows:

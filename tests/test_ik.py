@@ -924,12 +924,15 @@ def test_se3_targets_must_hold_a_rotation():
 
 @pytest.mark.parametrize("name", ["panda", CONTINUOUS, MIMIC, "ur5"])
 def test_fast_joint_map_equals_robot_to_pinocchio(name):
-    from robojac.ik import _Problem, _static
+    from robojac.ik import _Problem, _q_pin_many, _static
 
     robot = cached_robot(name)
     st = _static(robot, None)
-    for q in robot.random_configurations(10, 1) * 3.0:  # beyond the limits too
+    Q = robot.random_configurations(10, 1) * 3.0  # beyond the limits too
+    for q in Q:
         np.testing.assert_allclose(_Problem.q_pin(st, q), robot.to_pinocchio(q), atol=1e-15)
+    expected = [robot.to_pinocchio(q) for q in Q]
+    np.testing.assert_allclose(_q_pin_many(st, Q), expected, atol=1e-15)  # the batch check's
 
 
 @pytest.mark.parametrize("name", ["panda", CONTINUOUS, MIMIC, "rp_planar"])
