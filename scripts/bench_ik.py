@@ -159,6 +159,9 @@ def ikpy_solver(robot: robojac.Robot, urdf: str):
 def bench_robot(name: str, n: int, seed: int, ikpy_n: int) -> list[Runs]:
     robot = robojac.load(name)
     rng = np.random.default_rng(seed)
+    # the solvers' restarts get a stream of their own: with the targets' seed their first
+    # random start could be a target's own joint positions
+    solver_seed = seed + 1_000_003
     goals = robot.random_configurations(n, rng)
     starts = robot.random_configurations(n, rng)
     targets = [robot.transform_frame_to_world(q) for q in goals]
@@ -180,16 +183,16 @@ def bench_robot(name: str, n: int, seed: int, ikpy_n: int) -> list[Runs]:
     for runs, kin in singles:  # warm-up (caches, imports, the kernel's machine code)
         if not runs.note:
             t0 = time.perf_counter()
-            solve_ik(robot, targets[0], q0=starts[0], kinematics=kin)
+            solve_ik(robot, targets[0], q0=starts[0], kinematics=kin, seed=solver_seed)
             first_calls[f"single ({kin})"] = time.perf_counter() - t0
     if not numba_note:
         t0 = time.perf_counter()
-        solve_ik_batch(robot, targets[:4], q0=starts[:4], kinematics="numba")
+        solve_ik_batch(robot, targets[:4], q0=starts[:4], kinematics="numba", seed=solver_seed)
         first_calls["batched (numba)"] = time.perf_counter() - t0
 
     def solve_one(runs: Runs, kin: str, k: int) -> None:
         t0 = time.perf_counter()
-        res = solve_ik(robot, targets[k], q0=starts[k], kinematics=kin)
+        res = solve_ik(robot, targets[k], q0=starts[k], kinematics=kin, seed=solver_seed)
         runs.times.append(time.perf_counter() - t0)
         runs.iterations.append(res.iterations)
         runs.claimed.append(res.success)
@@ -225,7 +228,7 @@ def bench_robot(name: str, n: int, seed: int, ikpy_n: int) -> list[Runs]:
             out.append(batched)
             continue
         t0 = time.perf_counter()
-        res = solve_ik_batch(robot, targets, q0=starts, kinematics=kin)
+        res = solve_ik_batch(robot, targets, q0=starts, kinematics=kin, seed=solver_seed)
         batched.total = time.perf_counter() - t0
         batched.iterations = [int(i) for i in res.iterations]
         batched.claimed = [bool(s) for s in res.success]
