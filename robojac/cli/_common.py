@@ -45,12 +45,7 @@ def load_robot(args: argparse.Namespace, **kwargs: Any):
     """Load the robot named by ``args.robot`` with the common options."""
     from robojac.model import load
 
-    xargs = {}
-    for item in getattr(args, "xacro_arg", []) or []:
-        name, sep, value = item.partition("=")
-        if not sep or not name:
-            raise InvalidArgument(f"--xacro-arg expects NAME=VALUE, got {item!r}")
-        xargs[name] = value
+    xargs = name_value_pairs(getattr(args, "xacro_arg", []) or [], "--xacro-arg")
     return load(
         args.robot,
         floating_base=getattr(args, "floating_base", False),
@@ -118,3 +113,15 @@ def add_q_arg(p: argparse.ArgumentParser) -> None:
         metavar="Q",
         help="joint positions in `inspect` order, e.g. 0,pi/2,0 or j2=pi/2 (default: all zero)",
     )
+
+
+def name_value_pairs(items: list[str], option: str) -> dict[str, str]:
+    """``["a=1", "b="]`` -> ``{"a": "1", "b": ""}`` (an empty xacro argument is legal; an
+    empty robot source fails when loaded); a missing ``=`` or name is an InvalidArgument."""
+    out: dict[str, str] = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or not name:
+            raise InvalidArgument(f"{option} expects NAME=VALUE, got {item!r}")
+        out[name] = value
+    return out

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from robojac._io import parse_number
-from robojac.cli._common import add_json_arg, print_json
+from robojac.cli._common import add_json_arg, name_value_pairs, print_json
 from robojac.exceptions import InvalidArgument
 
 
@@ -109,16 +109,6 @@ def _tolerances(args: argparse.Namespace):
     )
 
 
-def _pairs(items: list[str], option: str) -> dict[str, str]:
-    out: dict[str, str] = {}
-    for item in items:
-        name, sep, value = item.partition("=")
-        if not sep or not name or not value:
-            raise InvalidArgument(f"{option} expects NAME=VALUE, got {item!r}")
-        out[name] = value
-    return out
-
-
 def cmd_snapshot(args: argparse.Namespace) -> int:
     from robojac.regress import snapshot, write_snapshot
 
@@ -130,7 +120,7 @@ def cmd_snapshot(args: argparse.Namespace) -> int:
         seed=args.seed,
         tolerances=_tolerances(args),
         floating_base=args.floating_base,
-        xacro_args=_pairs(args.xacro_arg, "--xacro-arg") or None,
+        xacro_args=name_value_pairs(args.xacro_arg, "--xacro-arg") or None,
     )
     status = write_snapshot(args.output, snap, update=args.update)
     size = Path(args.output).stat().st_size
@@ -149,7 +139,7 @@ def cmd_snapshot(args: argparse.Namespace) -> int:
 def cmd_regress(args: argparse.Namespace) -> int:
     from robojac.regress import regress
 
-    result = regress(args.file, _pairs(args.robot, "--robot") or None)
+    result = regress(args.file, name_value_pairs(args.robot, "--robot") or None)
     if args.json:
         print_json(result.to_dict())
     else:
