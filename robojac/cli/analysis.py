@@ -16,6 +16,7 @@ from robojac.cli._common import (
     add_robot_args,
     joint_positions,
     load_robot,
+    number,
     print_json,
 )
 
@@ -42,7 +43,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--rtol",
-        type=float,
+        type=number,
         default=1e-9,
         help="relative rank tolerance: sigma < rtol * sigma_max counts as 0 (default: 1e-9)",
     )

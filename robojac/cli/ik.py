@@ -11,6 +11,7 @@ from robojac.cli._common import (
     add_robot_args,
     joint_positions,
     load_robot,
+    number,
     print_json,
     vector,
 )
@@ -52,24 +53,24 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the random restarts (0)")
     p.add_argument("--restarts", type=int, default=50, help="random restarts allowed (50)")
     p.add_argument("--max-iterations", type=int, default=None, help="iteration budget")
-    p.add_argument("--max-time", type=float, default=None, metavar="S", help="time budget [s]")
+    p.add_argument("--max-time", type=number, default=None, metavar="S", help="time budget [s]")
     p.add_argument(
         "--tol",
-        type=float,
+        type=number,
         default=1e-10,
         help="the solver's convergence tolerance: it stops when the residual norm |f| <= TOL "
         "(1e-10); success is judged by --position-tolerance and --orientation-tolerance",
     )
     p.add_argument(
         "--position-tolerance",
-        type=float,
+        type=number,
         default=1e-6,
         metavar="M",
         help="success: position error at most M [m] (1e-6)",
     )
     p.add_argument(
         "--orientation-tolerance",
-        type=float,
+        type=number,
         default=1e-6,
         metavar="RAD",
         help="success: orientation error at most RAD [rad] (1e-6)",

@@ -14,6 +14,7 @@ from robojac.cli._common import (
     add_robot_args,
     joint_positions,
     load_robot,
+    number,
     print_json,
 )
 from robojac.exceptions import InvalidArgument
@@ -50,14 +51,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (0)")
     p.add_argument(
         "--screw-tol",
-        type=float,
+        type=number,
         default=1e-9,
         metavar="TOL",
         help="tolerance of screw construction vs Pinocchio (1e-9)",
     )
     p.add_argument(
         "--fd-tol",
-        type=float,
+        type=number,
         default=1e-6,
         metavar="TOL",
         help="tolerance of finite differences vs Pinocchio (1e-6)",

@@ -59,7 +59,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--threshold",
-        type=float,
+        type=number,
         default=DEFAULT_NEAR_SINGULAR,
         metavar="T",
         help=f"near singular when sigma_min / sigma_max < T (default: {DEFAULT_NEAR_SINGULAR:g})",
