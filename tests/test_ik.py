@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -1032,6 +1033,46 @@ def test_kernel_residual_and_jacobian_equal_the_python_loop(name, axes):
         f_py, J_py = prob.evaluate(q)  # Pinocchio's computeFrameJacobian, log3 and Jlog3
         np.testing.assert_allclose(f, f_py, atol=1e-12)
         np.testing.assert_allclose(J, J_py, atol=1e-10)
+
+
+@needs_numba
+@pytest.mark.parametrize("dof", [6, 7, 9])
+def test_kernel_unrolled_solve_equals_the_loop_and_numpy(dof):
+    """_damped_solve6 (generated, scripts/gen_ik_solve6.py) is the loop version written out:
+    the same bits, and it solves (Jf Jf^T + damping I) y = f (numpy's answer where that is
+    well conditioned)."""
+    from robojac import _ik_numba
+
+    rng = np.random.default_rng(dof)
+    for trial in range(40):
+        J = rng.normal(size=(6, dof))
+        if trial % 4 == 0:
+            J[:, 0] = J[:, 1]  # rank-deficient: only the damping keeps it definite
+        f = rng.normal(size=6)
+        frozen = (rng.random(dof) < 0.3).astype(float)
+        damping = 10.0 ** rng.uniform(-9, 1)
+        for use_frozen in (False, True):
+            y6 = _ik_numba.damped_solve(J, frozen, use_frozen, damping, f, True)
+            y = _ik_numba.damped_solve(J, frozen, use_frozen, damping, f, False)
+            np.testing.assert_array_equal(y6, y)
+            Jf = J * (1.0 - frozen) if use_frozen else J
+            A = Jf @ Jf.T + damping * np.eye(6)
+            # Cholesky is backward stable: the residual is eps-small relative to |A| |y| even
+            # where (rank-deficient J, damping 1e-9) y itself is ill-conditioned
+            residual = np.linalg.norm(A @ y6 - f)
+            assert residual <= 1e-12 * np.linalg.norm(A) * np.linalg.norm(y6) + 1e-14
+            if damping > 1e-3:
+                np.testing.assert_allclose(y6, np.linalg.solve(A, f), rtol=1e-9, atol=1e-12)
+    J = np.zeros((6, dof))  # not positive definite without damping: NaN, no exception
+    assert np.isnan(_ik_numba.damped_solve(J, np.zeros(dof), False, 0.0, np.ones(6), True)).all()
+
+
+def test_generated_solve_is_up_to_date():
+    import subprocess
+
+    script = Path(__file__).resolve().parent.parent / "scripts" / "gen_ik_solve6.py"
+    run = subprocess.run([sys.executable, str(script), "--check"], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
 
 
 @needs_numba
