@@ -39,7 +39,8 @@ _JIT = {"cache": True, "error_model": "numpy"}
 
 
 _HEAD = 8  # model header: n, dof, has_clipped, lam0, lambda_max, window, factor, unused
-_CHAIN_COLS = 19  # axis (3), placement rotation (9), translation (3), mul, off, kind, column
+_CHAIN_COLS = 20  # axis (3), placement rotation (9), translation (3), mul, off, kind, column,
+# placement rotation is the identity (1.0)
 
 
 def pack_model(
@@ -55,10 +56,10 @@ def pack_model(
 
     Layout: header (8: n joints, dof, has_clipped, lam0, lambda_max, plateau window, plateau
     factor, 0), the frame's placement in its joint (rotation (9, row-major), translation (3)),
-    limits (4, dof: lower, upper, clip lower, clip upper), then one row of 19 per joint: axis
+    limits (4, dof: lower, upper, clip lower, clip upper), then one row of 20 per joint: axis
     (3), joint placement rotation (9, row-major) and translation (3), mimic multiplier and
-    offset, kind (0 revolute about any axis, 1 prismatic, 2, 3, 4 revolute about x, y, z),
-    user column.
+    offset, kind (0 revolute about any axis, 1 prismatic, 2, 3, 4 revolute about x, y, z (the
+    unit axis)), user column, 1.0 when the placement rotation is exactly the identity.
     """
     n, dof = len(steps), limits.shape[1]
     lam0, lambda_max, window, factor = constants
@@ -69,7 +70,7 @@ def pack_model(
         chain[k, 3:12] = np.asarray(Rp).reshape(9)
         chain[k, 12:15] = tp
         code = 1.0 if kind == "P" else {"X": 2.0, "Y": 3.0, "Z": 4.0}.get(letter, 0.0)
-        chain[k, 15:19] = (mul, off, code, col)
+        chain[k, 15:20] = (mul, off, code, col, float(np.array_equal(Rp, np.eye(3))))
     return np.concatenate(
         [
             np.array(head, dtype=float),
@@ -83,7 +84,7 @@ def pack_model(
 
 @njit(inline="always", **_JIT)
 def _unpack(mf):
-    """-> (n, dof, chain (n, 19), frame_f (12,), limits (4, dof)) views into a packed model."""
+    """-> (n, dof, chain (n, 20), frame_f (12,), limits (4, dof)) views into a packed model."""
     n = int(mf[0])
     dof = int(mf[1])
     o = _HEAD
@@ -113,26 +114,39 @@ def _kinematics(theta, chain_f, frame_f, p_f, R_f, J6, pj, wj, R, T, p):
         px += r00 * tx + r01 * ty + r02 * tz
         py += r10 * tx + r11 * ty + r12 * tz
         pz += r20 * tx + r21 * ty + r22 * tz
-        b00, b01, b02 = chain_f[k, 3], chain_f[k, 4], chain_f[k, 5]
-        b10, b11, b12 = chain_f[k, 6], chain_f[k, 7], chain_f[k, 8]
-        b20, b21, b22 = chain_f[k, 9], chain_f[k, 10], chain_f[k, 11]
-        t00 = r00 * b00 + r01 * b10 + r02 * b20
-        t01 = r00 * b01 + r01 * b11 + r02 * b21
-        t02 = r00 * b02 + r01 * b12 + r02 * b22
-        t10 = r10 * b00 + r11 * b10 + r12 * b20
-        t11 = r10 * b01 + r11 * b11 + r12 * b21
-        t12 = r10 * b02 + r11 * b12 + r12 * b22
-        t20 = r20 * b00 + r21 * b10 + r22 * b20
-        t21 = r20 * b01 + r21 * b11 + r22 * b21
-        t22 = r20 * b02 + r21 * b12 + r22 * b22
+        if chain_f[k, 19] != 0.0:  # the placement does not rotate (T = R)
+            t00, t01, t02 = r00, r01, r02
+            t10, t11, t12 = r10, r11, r12
+            t20, t21, t22 = r20, r21, r22
+        else:
+            b00, b01, b02 = chain_f[k, 3], chain_f[k, 4], chain_f[k, 5]
+            b10, b11, b12 = chain_f[k, 6], chain_f[k, 7], chain_f[k, 8]
+            b20, b21, b22 = chain_f[k, 9], chain_f[k, 10], chain_f[k, 11]
+            t00 = r00 * b00 + r01 * b10 + r02 * b20
+            t01 = r00 * b01 + r01 * b11 + r02 * b21
+            t02 = r00 * b02 + r01 * b12 + r02 * b22
+            t10 = r10 * b00 + r11 * b10 + r12 * b20
+            t11 = r10 * b01 + r11 * b11 + r12 * b21
+            t12 = r10 * b02 + r11 * b12 + r12 * b22
+            t20 = r20 * b00 + r21 * b10 + r22 * b20
+            t21 = r20 * b01 + r21 * b11 + r22 * b21
+            t22 = r20 * b02 + r21 * b12 + r22 * b22
         ax, ay, az = chain_f[k, 0], chain_f[k, 1], chain_f[k, 2]
         q = chain_f[k, 15] * theta[int(chain_f[k, 18])] + chain_f[k, 16]
-        # w = T axis (the same before and after the joint's own rotation)
-        wx = t00 * ax + t01 * ay + t02 * az
-        wy = t10 * ax + t11 * ay + t12 * az
-        wz = t20 * ax + t21 * ay + t22 * az
-        wj[k, 0], wj[k, 1], wj[k, 2] = wx, wy, wz
         kind = chain_f[k, 17]
+        # w = T axis (the same before and after the joint's own rotation): a column of T for
+        # an axis x, y or z
+        if kind == 4.0:
+            wx, wy, wz = t02, t12, t22
+        elif kind == 2.0:
+            wx, wy, wz = t00, t10, t20
+        elif kind == 3.0:
+            wx, wy, wz = t01, t11, t21
+        else:
+            wx = t00 * ax + t01 * ay + t02 * az
+            wy = t10 * ax + t11 * ay + t12 * az
+            wz = t20 * ax + t21 * ay + t22 * az
+        wj[k, 0], wj[k, 1], wj[k, 2] = wx, wy, wz
         if kind == 4.0:  # about z: columns 0 and 1 of T turn
             c = math.cos(q)
             s = math.sin(q)
