@@ -394,9 +394,19 @@ def _is_rotation(R: Sequence[Sequence[float]]) -> bool:
 
 
 def _rotations_ok(R: np.ndarray) -> np.ndarray:
-    """(N,) whether each of R (N, 3, 3) is orthonormal with determinant +1 within 1e-6."""
-    err = np.abs(R @ np.transpose(R, (0, 2, 1)) - np.eye(3)).max(axis=(1, 2))
-    return (err <= 1e-6) & (np.abs(np.linalg.det(R) - 1.0) <= 1e-6)
+    """(N,) whether each of R (N, 3, 3) is orthonormal with determinant +1 within 1e-6 (the
+    test of :func:`_is_rotation`, row by row over all N at once: stacked 3x3 products and
+    ``numpy.linalg.det`` cost ten times more)."""
+    a, b, c = R[:, 0], R[:, 1], R[:, 2]  # the rows, (N, 3) each
+
+    def dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        return u[:, 0] * v[:, 0] + u[:, 1] * v[:, 1] + u[:, 2] * v[:, 2]
+
+    det = dot(a, _cross(b, c))
+    err = np.abs(dot(a, a) - 1.0)
+    for e in (dot(b, b) - 1.0, dot(c, c) - 1.0, dot(a, b), dot(a, c), dot(b, c), det - 1.0):
+        err = np.maximum(err, np.abs(e))
+    return err <= 1e-6  # NaN compares False
 
 
 def _as_target(target: Any) -> tuple[pin.SE3, bool]:
