@@ -12,7 +12,9 @@ Solvers:
 * robojac single — ``robojac.solve_ik(method="lm")`` target by target, with the compiled loop
   (``kinematics="numba"``, when numba is installed) and with the Python loop over Pinocchio;
 * robojac batched — one ``robojac.solve_ik_batch`` call for all N targets: compiled (numba,
-  targets spread over threads), vectorised numpy kinematics, and the Pinocchio loop;
+  targets spread over threads; timed ``--repeats`` times, spread over the single-solve pass,
+  median reported, since one call of tens of milliseconds is at the mercy of a momentary
+  change of load on a shared machine), vectorised numpy kinematics, and the Pinocchio loop;
 * Robotics Toolbox ``ik_LM`` (C++) on the same URDF, with its defaults (``tol=1e-6`` on
   ``E = 0.5 e^T e``: it claims success at errors near 1e-3) and with ``tol=1e-14`` (the same
   accuracy as the 1e-6 criterion), started from the same q0;
@@ -63,7 +65,8 @@ class Runs:
     iterations: list[int] = field(default_factory=list)
     success: list[bool] = field(default_factory=list)  # independent check
     claimed: list[bool] = field(default_factory=list)  # the solver's own verdict
-    total: float | None = None  # [s] for a batched call
+    total: float | None = None  # [s] for a batched call (the median of its repeats)
+    totals: list[float] = field(default_factory=list)  # [s] every repeat of a batched call
     note: str = ""
 
 
@@ -156,7 +159,7 @@ def ikpy_solver(robot: robojac.Robot, urdf: str):
     return (chain, np.array(mask)), ""
 
 
-def bench_robot(name: str, n: int, seed: int, ikpy_n: int) -> list[Runs]:
+def bench_robot(name: str, n: int, seed: int, ikpy_n: int, repeats: int) -> list[Runs]:
     robot = robojac.load(name)
     rng = np.random.default_rng(seed)
     # the solvers' restarts get a stream of their own: with the targets' seed their first
@@ -198,9 +201,23 @@ def bench_robot(name: str, n: int, seed: int, ikpy_n: int) -> list[Runs]:
         runs.claimed.append(res.success)
         runs.success.append(check(robot, res.q, targets[k]))
 
+    def batch(kin: str, runs: Runs) -> None:
+        t0 = time.perf_counter()
+        res = solve_ik_batch(robot, targets, q0=starts, kinematics=kin, seed=solver_seed)
+        runs.totals.append(time.perf_counter() - t0)
+        runs.total = float(np.median(runs.totals))
+        runs.iterations = [int(i) for i in res.iterations]
+        runs.claimed = [bool(s) for s in res.success]
+        runs.success = [check(robot, res.q[k], targets[k]) for k in range(n)]
+
     # the fastest robojac single and RTB interleaved target by target; the other single row in
-    # a pass of its own (a third solver in between would thrash the caches of both)
+    # a pass of its own (a third solver in between would thrash the caches of both). The
+    # compiled batch (all N targets in one call, a few tens of ms) runs after each of
+    # ``repeats`` slices of that pass, so that a change of machine load hits it as it hits the
+    # single solves; its row gives the median of the repeats.
     (first, first_kin), (second, second_kin) = singles if not numba_note else singles[::-1]
+    fast_batch = Runs("robojac batched (numba kinematics)", note=numba_note)
+    slices = {min(n, (r + 1) * n // repeats) for r in range(repeats)}
     for k in range(n):
         T, q0 = targets[k], starts[k]
         solve_one(first, first_kin, k)
@@ -216,23 +233,17 @@ def bench_robot(name: str, n: int, seed: int, ikpy_n: int) -> list[Runs]:
             runs.iterations.append(int(sol.iterations))
             runs.claimed.append(bool(sol.success))
             runs.success.append(check(robot, q, T))
+        if k + 1 in slices and not numba_note:
+            batch("numba", fast_batch)
 
     if not second.note:
         for k in range(n):
             solve_one(second, second_kin, k)
     out = [runs for runs, _ in singles]
-    for kin in ("numba", "numpy", "pinocchio"):
+    out.append(fast_batch)
+    for kin in ("numpy", "pinocchio"):  # one call each: they take seconds
         batched = Runs(f"robojac batched ({kin} kinematics)")
-        if kin == "numba" and numba_note:
-            batched.note = numba_note
-            out.append(batched)
-            continue
-        t0 = time.perf_counter()
-        res = solve_ik_batch(robot, targets, q0=starts, kinematics=kin, seed=solver_seed)
-        batched.total = time.perf_counter() - t0
-        batched.iterations = [int(i) for i in res.iterations]
-        batched.claimed = [bool(s) for s in res.success]
-        batched.success = [check(robot, res.q[k], targets[k]) for k in range(n)]
+        batch(kin, batched)
         out.append(batched)
     out += [rtb_default, rtb_tight]
 
@@ -303,11 +314,16 @@ def summarise(name: str, runs: list[Runs], first_calls: dict[str, float]) -> Non
     if singles and batches:
         single, batched = singles[0], batches[0]  # the fastest kinds: numba when installed
         per_target = batched.total / len(batched.success)
+        spread = np.array(batched.totals) / len(batched.success)
         print(
             f"\n{batched.name[8:]} per target vs {single.name[8:]}: "
             f"{np.median(single.times) / per_target:.1f}x below the single median, "
             f"{np.mean(single.times) / per_target:.1f}x below the single mean"
             + (f", {ref_median / per_target:.2f}x below the RTB median" if ref_median else "")
+            + f"\n(batched: median of {len(spread)} calls spread over the single-solve pass, "
+            f"{1e6 * spread.min():.1f}-{1e6 * spread.max():.1f} us per target; the ratio "
+            f"over those calls {np.median(single.times) / spread.max():.1f}x-"
+            f"{np.median(single.times) / spread.min():.1f}x)"
         )
     if first_calls:
         print(
@@ -318,9 +334,9 @@ def summarise(name: str, runs: list[Runs], first_calls: dict[str, float]) -> Non
     print(
         "\nsuccess: independent Pinocchio FK, position <= 1e-6 m, orientation <= 1e-6 rad, "
         "within limits; claimed: the solver's own verdict;\nmedian/p95: wall time per solve "
-        "(batched: mean = total / N); per it.: median time per iteration (batched: total / "
-        "iterations);\nvs RTB: median (batched: mean) time / RTB ik_LM (tol=1e-14) median, "
-        "same run."
+        "(batched: mean = total / N, the median total of the repeated calls);\nper it.: "
+        "median time per iteration (batched: total / iterations);\n"
+        "vs RTB: median (batched: mean) time / RTB ik_LM (tol=1e-14) median, same run."
     )
 
 
@@ -330,9 +346,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--robots", default="ur5,panda", help="comma-separated (ur5,panda)")
     parser.add_argument("--seed", type=int, default=0, help="seed of targets and starts (0)")
     parser.add_argument("--ikpy-n", type=int, default=200, help="targets given to ikpy (200)")
+    parser.add_argument(
+        "--repeats", type=int, default=5, help="timed calls of the compiled batch (5)"
+    )
     args = parser.parse_args(argv)
     if args.n < 1:
         parser.error("--n must be at least 1")
+    if args.repeats < 1:
+        parser.error("--repeats must be at least 1")
     t0 = time.perf_counter()
     kernel = robojac.ik._numba_module()
     numba_version = (
@@ -346,7 +367,7 @@ def main(argv: list[str] | None = None) -> int:
         f"numpy {np.__version__}, numba {numba_version}, {os.cpu_count()} CPUs"
     )
     for name in [s.strip() for s in args.robots.split(",") if s.strip()]:
-        summarise(name, *bench_robot(name, args.n, args.seed, args.ikpy_n))
+        summarise(name, *bench_robot(name, args.n, args.seed, args.ikpy_n, args.repeats))
     return 0
 
 
