@@ -2,7 +2,8 @@
 
 Imported only when numba is installed (``robojac.ik`` falls back to its Pinocchio loop
 otherwise). Every function works in user joint positions theta (dof,) and reproduces, operation
-for operation, ``robojac.ik._descend`` with the residual and Jacobian of ``_Problem.evaluate``:
+for operation (products and sums may fuse into multiply-adds), ``robojac.ik._descend`` with the
+residual and Jacobian of ``_Problem.evaluate``:
 
 * the forward kinematics and the ``local_world_aligned`` Jacobian of one frame are built from
   Pinocchio's own joint placements and axes (:func:`pack_chain`), revolute (and continuous)
@@ -30,8 +31,10 @@ from numba import njit, prange
 
 CONVERGED, STALLED, BUDGET = 0, 1, 2
 
-# no nogil: a single solve reuses its kernel's workspace, so two threads must not run it at once
-_JIT = {"cache": True, "error_model": "numpy"}
+# no nogil: a single solve reuses its kernel's workspace, so two threads must not run it at once.
+# fastmath "contract" only: a * b + c may become one fused multiply-add (one rounding instead of
+# two: ~7 % faster, as accurate or more); no reassociation, NaN and inf keep their meaning.
+_JIT = {"cache": True, "error_model": "numpy", "fastmath": {"contract"}}
 
 
 # --------------------------------------------------------------------------------------------
