@@ -104,10 +104,10 @@ def _unpack(mf):
 
 
 @njit(inline="always", **_JIT)
-def _kinematics(theta, chain_f, frame_f, p_f, R_f, J6, pj, wj, R, T, p):
+def _kinematics(theta, chain_f, frame_f, p_f, R_f, J6, pj, wj):
     """Frame position p_f (3,), rotation R_f (3, 3) and Jacobian J6 (6, dof) rows (v; omega),
-    ``local_world_aligned``, at user joint positions theta. pj, wj (n, 3): scratch; R, T, p are
-    unused (the running pose lives in scalars, which stay in registers)."""
+    ``local_world_aligned``, at user joint positions theta. pj, wj (n, 3): scratch (joint
+    origins and axes); the running pose lives in scalars, which stay in registers."""
     n = chain_f.shape[0]
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
     px, py, pz = 0.0, 0.0, 0.0
@@ -134,71 +134,60 @@ def _kinematics(theta, chain_f, frame_f, p_f, R_f, J6, pj, wj, R, T, p):
             t20 = r20 * b00 + r21 * b10 + r22 * b20
             t21 = r20 * b01 + r21 * b11 + r22 * b21
             t22 = r20 * b02 + r21 * b12 + r22 * b22
-        ax, ay, az = chain_f[k, 0], chain_f[k, 1], chain_f[k, 2]
         q = chain_f[k, 15] * theta[int(chain_f[k, 18])] + chain_f[k, 16]
         kind = chain_f[k, 17]
-        # w = T axis (the same before and after the joint's own rotation): a column of T for
-        # an axis x, y or z
-        if kind == 4.0:
-            wx, wy, wz = t02, t12, t22
-        elif kind == 2.0:
-            wx, wy, wz = t00, t10, t20
-        elif kind == 3.0:
-            wx, wy, wz = t01, t11, t21
-        else:
-            wx = t00 * ax + t01 * ay + t02 * az
-            wy = t10 * ax + t11 * ay + t12 * az
-            wz = t20 * ax + t21 * ay + t22 * az
-        wj[k, 0], wj[k, 1], wj[k, 2] = wx, wy, wz
+        # w = T axis, the same before and after the joint's own rotation (for an axis x, y or z
+        # a column of T); then R <- T Rot(axis, q), or for a prismatic joint p <- p + w q
         if kind == 4.0:  # about z: columns 0 and 1 of T turn
+            wx, wy, wz = t02, t12, t22
             c = math.cos(q)
             s = math.sin(q)
             r00, r01, r02 = c * t00 + s * t01, c * t01 - s * t00, t02
             r10, r11, r12 = c * t10 + s * t11, c * t11 - s * t10, t12
             r20, r21, r22 = c * t20 + s * t21, c * t21 - s * t20, t22
         elif kind == 2.0:  # about x: columns 1 and 2
+            wx, wy, wz = t00, t10, t20
             c = math.cos(q)
             s = math.sin(q)
             r00, r01, r02 = t00, c * t01 + s * t02, c * t02 - s * t01
             r10, r11, r12 = t10, c * t11 + s * t12, c * t12 - s * t11
             r20, r21, r22 = t20, c * t21 + s * t22, c * t22 - s * t21
         elif kind == 3.0:  # about y: columns 2 and 0
+            wx, wy, wz = t01, t11, t21
             c = math.cos(q)
             s = math.sin(q)
             r00, r01, r02 = c * t00 - s * t02, t01, c * t02 + s * t00
             r10, r11, r12 = c * t10 - s * t12, t11, c * t12 + s * t10
             r20, r21, r22 = c * t20 - s * t22, t21, c * t22 + s * t20
-        elif kind == 0.0:  # about any axis: Rot = c I + s [a] + (1 - c) a a^T ; R <- T Rot
-            c = math.cos(q)
-            s = math.sin(q)
-            t = 1.0 - c
-            m00, m01, m02 = c + t * ax * ax, t * ax * ay - s * az, t * ax * az + s * ay
-            m10, m11, m12 = t * ay * ax + s * az, c + t * ay * ay, t * ay * az - s * ax
-            m20, m21, m22 = t * az * ax - s * ay, t * az * ay + s * ax, c + t * az * az
-            r00 = t00 * m00 + t01 * m10 + t02 * m20
-            r01 = t00 * m01 + t01 * m11 + t02 * m21
-            r02 = t00 * m02 + t01 * m12 + t02 * m22
-            r10 = t10 * m00 + t11 * m10 + t12 * m20
-            r11 = t10 * m01 + t11 * m11 + t12 * m21
-            r12 = t10 * m02 + t11 * m12 + t12 * m22
-            r20 = t20 * m00 + t21 * m10 + t22 * m20
-            r21 = t20 * m01 + t21 * m11 + t22 * m21
-            r22 = t20 * m02 + t21 * m12 + t22 * m22
-        else:  # prismatic
-            r00, r01, r02, r10, r11, r12, r20, r21, r22 = (
-                t00,
-                t01,
-                t02,
-                t10,
-                t11,
-                t12,
-                t20,
-                t21,
-                t22,
-            )
-            px += wx * q
-            py += wy * q
-            pz += wz * q
+        else:
+            ax, ay, az = chain_f[k, 0], chain_f[k, 1], chain_f[k, 2]
+            wx = t00 * ax + t01 * ay + t02 * az
+            wy = t10 * ax + t11 * ay + t12 * az
+            wz = t20 * ax + t21 * ay + t22 * az
+            if kind == 0.0:  # about any axis: Rot = c I + s [a] + (1 - c) a a^T
+                c = math.cos(q)
+                s = math.sin(q)
+                t = 1.0 - c
+                m00, m01, m02 = c + t * ax * ax, t * ax * ay - s * az, t * ax * az + s * ay
+                m10, m11, m12 = t * ay * ax + s * az, c + t * ay * ay, t * ay * az - s * ax
+                m20, m21, m22 = t * az * ax - s * ay, t * az * ay + s * ax, c + t * az * az
+                r00 = t00 * m00 + t01 * m10 + t02 * m20
+                r01 = t00 * m01 + t01 * m11 + t02 * m21
+                r02 = t00 * m02 + t01 * m12 + t02 * m22
+                r10 = t10 * m00 + t11 * m10 + t12 * m20
+                r11 = t10 * m01 + t11 * m11 + t12 * m21
+                r12 = t10 * m02 + t11 * m12 + t12 * m22
+                r20 = t20 * m00 + t21 * m10 + t22 * m20
+                r21 = t20 * m01 + t21 * m11 + t22 * m21
+                r22 = t20 * m02 + t21 * m12 + t22 * m22
+            else:  # prismatic
+                r00, r01, r02 = t00, t01, t02
+                r10, r11, r12 = t10, t11, t12
+                r20, r21, r22 = t20, t21, t22
+                px += wx * q
+                py += wy * q
+                pz += wz * q
+        wj[k, 0], wj[k, 1], wj[k, 2] = wx, wy, wz
         pj[k, 0], pj[k, 1], pj[k, 2] = px, py, pz
     fx, fy, fz = frame_f[9], frame_f[10], frame_f[11]
     p_f[0] = px + r00 * fx + r01 * fy + r02 * fz
@@ -237,8 +226,7 @@ def chain_kinematics(theta, mf):
     p = np.empty(3)
     R = np.empty((3, 3))
     J6 = np.empty((6, dof))
-    _kinematics(theta, chain_f, frame_f, p, R, J6, np.empty((n, 3)), np.empty((n, 3)),
-                np.empty((3, 3)), np.empty((3, 3)), np.empty(3))  # fmt: skip
+    _kinematics(theta, chain_f, frame_f, p, R, J6, np.empty((n, 3)), np.empty((n, 3)))
     return p, R, J6
 
 
@@ -309,11 +297,11 @@ def _task(theta, target, rows, has_rot, chain_f, frame_f, f, J, s, full=False):
     transposed rotation (9, row-major); ``rows`` (m,): task rows (as floats) of
     ``(x y z rx ry rz)``; ``s``: the scratch tuple of :func:`_scratch`. ``full``: the rows are
     all six in order, so the kinematics write straight into f and J (no copy)."""
-    p_f, R_f, J6, pj, wj, e6, Re, phi, R, T, p = s
+    p_f, R_f, J6, pj, wj, e6, Re, phi = s
     if full:
         J6 = J
         e6 = f
-    _kinematics(theta, chain_f, frame_f, p_f, R_f, J6, pj, wj, R, T, p)
+    _kinematics(theta, chain_f, frame_f, p_f, R_f, J6, pj, wj)
     for i in range(3):
         e6[i] = p_f[i] - target[i]
     if has_rot:
@@ -355,7 +343,7 @@ def _is_full(rows, has_rot):
 def workspace_shape(n, dof, m, window):
     """Shape of the float64 workspace :func:`_carve` slices for a chain of n joints, dof user
     joints, m task rows and a plateau window: (rows, columns)."""
-    return 32 + 2 * n + 4 * m, max(dof, 6, 2 * window + 1)
+    return 25 + 2 * n + 4 * m, max(dof, 6, 2 * window + 1)
 
 
 @njit(inline="always", **_JIT)
@@ -368,20 +356,17 @@ def _carve(ws, n, dof, m, window):
     e6 = ws[10, :6]
     Re = ws[11:14, :3]
     phi = ws[14, :3]
-    R = ws[15:18, :3]
-    T = ws[18:21, :3]
-    p = ws[21, :3]
-    theta = ws[22, :dof]
-    new = ws[23, :dof]
-    h = ws[24, :dof]
-    best_theta = ws[25, :dof]
-    f = ws[26, :m]
-    f_new = ws[27, :m]
-    r = ws[28, :m]
-    y = ws[29, :m]
-    history = ws[30, : 2 * window + 1]
-    frozen = ws[31, :dof]  # 1.0 for a joint frozen at its limit
-    o = 32
+    theta = ws[15, :dof]
+    new = ws[16, :dof]
+    h = ws[17, :dof]
+    best_theta = ws[18, :dof]
+    f = ws[19, :m]
+    f_new = ws[20, :m]
+    r = ws[21, :m]
+    y = ws[22, :m]
+    history = ws[23, : 2 * window + 1]
+    frozen = ws[24, :dof]  # 1.0 for a joint frozen at its limit
+    o = 25
     pj = ws[o : o + n, :3]
     wj = ws[o + n : o + 2 * n, :3]
     o += 2 * n
@@ -389,7 +374,7 @@ def _carve(ws, n, dof, m, window):
     J_new = ws[o + m : o + 2 * m, :dof]
     A = ws[o + 2 * m : o + 3 * m, :m]
     L = ws[o + 3 * m : o + 4 * m, :m]
-    s = (p_f, R_f, J6, pj, wj, e6, Re, phi, R, T, p)
+    s = (p_f, R_f, J6, pj, wj, e6, Re, phi)
     return s, theta, new, h, best_theta, f, f_new, r, y, J, J_new, A, L, history, frozen
 
 
@@ -528,11 +513,11 @@ def _damped_solve6(J, frozen, use_frozen, damping, f, y):
     if not d > 0.0:
         return False
     i0 = 1.0 / math.sqrt(d)
-    l10 = (a10) * i0
-    l20 = (a20) * i0
-    l30 = (a30) * i0
-    l40 = (a40) * i0
-    l50 = (a50) * i0
+    l10 = a10 * i0
+    l20 = a20 * i0
+    l30 = a30 * i0
+    l40 = a40 * i0
+    l50 = a50 * i0
     d = a11 - l10 * l10
     if not d > 0.0:
         return False
@@ -563,13 +548,13 @@ def _damped_solve6(J, frozen, use_frozen, damping, f, y):
     if not d > 0.0:
         return False
     i5 = 1.0 / math.sqrt(d)
-    z0 = (f[0]) * i0
+    z0 = f[0] * i0
     z1 = (f[1] - l10 * z0) * i1
     z2 = (f[2] - l20 * z0 - l21 * z1) * i2
     z3 = (f[3] - l30 * z0 - l31 * z1 - l32 * z2) * i3
     z4 = (f[4] - l40 * z0 - l41 * z1 - l42 * z2 - l43 * z3) * i4
     z5 = (f[5] - l50 * z0 - l51 * z1 - l52 * z2 - l53 * z3 - l54 * z4) * i5
-    w5 = (z5) * i5
+    w5 = z5 * i5
     w4 = (z4 - l54 * w5) * i4
     w3 = (z3 - l43 * w4 - l53 * w5) * i3
     w2 = (z2 - l32 * w3 - l42 * w4 - l52 * w5) * i2

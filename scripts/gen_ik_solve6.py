@@ -25,8 +25,10 @@ END = "# -- end generated --\n"
 M = 6
 
 
-def _minus(terms: list[str]) -> str:
-    return "".join(f" - {t}" for t in terms)
+def _minus(head: str, terms: list[str], group: bool = True) -> str:
+    """``head - t0 - t1 ...``, in parentheses (``group``) when there is anything to subtract."""
+    text = head + "".join(f" - {t}" for t in terms)
+    return f"({text})" if group and terms else text
 
 
 def generate() -> str:
@@ -52,18 +54,18 @@ def generate() -> str:
     for i in range(M):
         out.append(f"    a{i}{i} += damping")
     for j in range(M):  # L L^T = A, column by column
-        out.append(f"    d = a{j}{j}{_minus([f'l{j}{k} * l{j}{k}' for k in range(j)])}")
+        out.append(f"    d = {_minus(f'a{j}{j}', [f'l{j}{k} * l{j}{k}' for k in range(j)], False)}")
         out.append("    if not d > 0.0:")
         out.append("        return False")
         out.append(f"    i{j} = 1.0 / math.sqrt(d)")
         for i in range(j + 1, M):
             terms = [f"l{i}{k} * l{j}{k}" for k in range(j)]
-            out.append(f"    l{i}{j} = (a{i}{j}{_minus(terms)}) * i{j}")
+            out.append(f"    l{i}{j} = {_minus(f'a{i}{j}', terms)} * i{j}")
     for i in range(M):  # L z = f
-        out.append(f"    z{i} = (f[{i}]{_minus([f'l{i}{k} * z{k}' for k in range(i)])}) * i{i}")
+        out.append(f"    z{i} = {_minus(f'f[{i}]', [f'l{i}{k} * z{k}' for k in range(i)])} * i{i}")
     for i in range(M - 1, -1, -1):  # L^T y = z
         terms = [f"l{k}{i} * w{k}" for k in range(i + 1, M)]
-        out.append(f"    w{i} = (z{i}{_minus(terms)}) * i{i}")
+        out.append(f"    w{i} = {_minus(f'z{i}', terms)} * i{i}")
     for i in range(M):
         out.append(f"    y[{i}] = w{i}")
     out.append("    return True")
