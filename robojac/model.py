@@ -170,8 +170,10 @@ class Robot:
 
     def __post_init__(self) -> None:
         self._build_maps()
-        if self._limit_notes:
-            self.warnings = (*self.warnings, *self._limit_notes)
+        # with_tool passes on warnings that already hold these notes
+        new = tuple(n for n in self._limit_notes if n not in self.warnings)
+        if new:
+            self.warnings = (*self.warnings, *new)
 
     # -- sizes and names ------------------------------------------------------------------------
 

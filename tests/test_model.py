@@ -319,3 +319,19 @@ def test_mimic_follower_limits_bound_the_leader():
     qs = robot.random_configurations(100, rng=0)
     follower = 0.5 * qs[:, j1] + 0.1
     assert np.all(np.abs(follower) <= 0.2 + 1e-12)
+
+
+def test_with_tool_keeps_the_warnings_once():
+    # j2 = j1 can never reach [5, 6] with j1 in [-1, 1]: a load warning, which a copy with
+    # another tool must not repeat
+    urdf = """<robot name="m">
+    <link name="a"/><link name="b"/><link name="c"/>
+    <joint name="j1" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+    <joint name="j2" type="revolute"><parent link="b"/><child link="c"/><axis xyz="0 0 1"/>
+    <limit lower="5" upper="6" effort="1" velocity="1"/><mimic joint="j1"/></joint>
+    </robot>"""
+    robot = robojac.load(urdf)
+    notes = [w for w in robot.warnings if "j2" in w]
+    assert len(notes) == 1
+    assert robot.with_tool("b").with_tool("c").warnings == robot.warnings
