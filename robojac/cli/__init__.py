@@ -58,9 +58,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     argv = _glue_negative_values(sys.argv[1:] if argv is None else list(argv))
     args = parser.parse_args(argv)
-    seed = getattr(args, "seed", None)
-    if isinstance(seed, int) and seed < 0:
-        parser.error(f"--seed must be a non-negative integer, got {seed}")
     try:
         code = args.handler(args)
     except RobojacError as exc:

@@ -85,6 +85,17 @@ def number(text: str) -> float:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
+def seed(text: str) -> int:
+    """argparse type of ``--seed``: a non-negative integer (numpy's generators refuse others)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"--seed must be a non-negative integer, got {text}")
+    return value
+
+
 def _reference(text: str) -> str:
     from robojac.jacobian import check_reference
 

@@ -18,6 +18,7 @@ from robojac.cli._common import (
     load_robot,
     number,
     print_json,
+    seed,
 )
 
 
@@ -79,7 +80,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="N",
         help="samples through the true forward kinematics (0: none; default: 1000)",
     )
-    p.add_argument("--seed", type=int, default=0, help="Monte Carlo seed (default: 0)")
+    p.add_argument("--seed", type=seed, default=0, help="Monte Carlo seed (default: 0)")
     add_json_arg(p)
     p.set_defaults(handler=cmd_errors)
 

@@ -13,6 +13,7 @@ from robojac.cli._common import (
     load_robot,
     number,
     print_json,
+    seed,
     vector,
 )
 
@@ -50,7 +51,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--all-solutions", action="store_true", help="multi-start: list the distinct solutions"
     )
-    p.add_argument("--seed", type=int, default=0, help="seed of the random restarts (0)")
+    p.add_argument("--seed", type=seed, default=0, help="seed of the random restarts (0)")
     p.add_argument("--restarts", type=int, default=50, help="random restarts allowed (50)")
     p.add_argument("--max-iterations", type=int, default=None, help="iteration budget")
     p.add_argument("--max-time", type=number, default=None, metavar="S", help="time budget [s]")

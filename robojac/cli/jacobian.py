@@ -16,6 +16,7 @@ from robojac.cli._common import (
     load_robot,
     number,
     print_json,
+    seed,
 )
 from robojac.exceptions import InvalidArgument
 
@@ -48,7 +49,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--samples", type=int, default=20, metavar="N", help="random configurations (20)"
     )
-    p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (0)")
+    p.add_argument("--seed", type=seed, default=0, metavar="S", help="random seed (0)")
     p.add_argument(
         "--screw-tol",
         type=number,

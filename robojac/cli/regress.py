@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from robojac._io import parse_number
-from robojac.cli._common import add_json_arg, name_value_pairs, print_json
+from robojac.cli._common import add_json_arg, name_value_pairs, print_json, seed
 from robojac.exceptions import InvalidArgument
 
 
@@ -76,7 +76,7 @@ def _add_sampling_args(p: argparse.ArgumentParser) -> None:
         help=f"seeded random configurations besides zero (default {DEFAULT_SAMPLES})",
     )
     p.add_argument(
-        "--seed", type=int, default=DEFAULT_SEED, help=f"random seed (default {DEFAULT_SEED})"
+        "--seed", type=seed, default=DEFAULT_SEED, help=f"random seed (default {DEFAULT_SEED})"
     )
 
 

@@ -18,6 +18,7 @@ from robojac.cli._common import (
     load_robot,
     number,
     print_json,
+    seed,
 )
 from robojac.exceptions import InvalidArgument
 
@@ -49,7 +50,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="N",
         help=f"configurations (default: {DEFAULT_SAMPLES})",
     )
-    p.add_argument("--seed", type=int, default=0, help="sampling seed (default: 0)")
+    p.add_argument("--seed", type=seed, default=0, help="sampling seed (default: 0)")
     add_reference_arg(p)
     p.add_argument(
         "--axes",
@@ -122,7 +123,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="N",
         help=f"random configurations of the audit (default: {DEFAULT_AUDIT_SAMPLES})",
     )
-    p.add_argument("--seed", type=int, default=0, help="seed of everything random (default: 0)")
+    p.add_argument("--seed", type=seed, default=0, help="seed of everything random (default: 0)")
     add_json_arg(p)
     p.set_defaults(handler=cmd_report)
 
