@@ -34,6 +34,7 @@ from robojac.exceptions import (
     RobojacError,
     RobotNotFound,
     URDFError,
+    _close_matches,
 )
 
 ROBOTS_DIR = Path(__file__).resolve().parent.parent / "robots"
@@ -256,10 +257,10 @@ class Robot:
 
     def joint(self, name: str) -> Joint:
         """The joint called ``name``; :class:`JointNotFound` lists close matches."""
-        for j in self.joints:
-            if j.name == name:
-                return j
-        raise JointNotFound(name, self.name, [j.name for j in self.joints])
+        joint = self._by_name.get(name)
+        if joint is None:
+            raise JointNotFound(name, self.name, [j.name for j in self.joints])
+        return joint
 
     def frame_id(self, frame: str | None = None) -> int:
         """Pinocchio index of ``frame`` (default: the tool frame).
@@ -484,7 +485,8 @@ class Robot:
         qp = self.to_pinocchio(q)
         if jacobians:
             self.require_motion()
-        if self._q_cached is None or not np.array_equal(qp, self._q_cached):
+        stale = self._q_cached is None or not np.array_equal(qp, self._q_cached)
+        if stale or (jacobians and not self._jacobians_cached):
             if jacobians:
                 pin.computeJointJacobians(self.model, self.data, qp)
             else:
@@ -492,10 +494,6 @@ class Robot:
             pin.updateFramePlacements(self.model, self.data)
             self._q_cached = qp
             self._jacobians_cached = jacobians
-        elif jacobians and not self._jacobians_cached:
-            pin.computeJointJacobians(self.model, self.data, qp)
-            pin.updateFramePlacements(self.model, self.data)
-            self._jacobians_cached = True
         return qp
 
     def require_motion(self) -> None:
@@ -659,16 +657,15 @@ def available_robots() -> list[RobotSource]:
 
 
 def _find_named(name: str) -> RobotSource:
-    for p in bundled_robots():
+    bundled = bundled_robots()
+    for p in bundled:
         if p.name == name:
             return p
     erd = example_robot_data_robots()
     for p in erd:
         if p.name == name:
             return p
-    names = [p.name for p in bundled_robots()] + [p.name for p in erd]
-    close = difflib.get_close_matches(name, names, n=5, cutoff=0.5)
-    hint = f" Did you mean: {', '.join(close)}?" if close else ""
+    _, hint = _close_matches(name, [p.name for p in bundled + erd])
     raise RobotNotFound(
         f"{name!r} is not a file, a URDF string, a bundled robot or an example-robot-data "
         f"robot.{hint} (`robojac list` shows the names)"
@@ -771,7 +768,7 @@ def _read_source(
     )
     if p.is_file():
         p = p.resolve()
-        if p.suffix == ".xacro" or p.name.endswith(".urdf.xacro"):
+        if p.suffix == ".xacro":
             return _expand_xacro(p, xacro_args), p, str(p)
         try:
             return p.read_text(encoding="utf-8"), p, str(p)
@@ -905,13 +902,13 @@ def _joint_table(model: pin.Model, root: ET.Element, floating_base: bool) -> tup
         )
         if mimic is None:
             dof += jm.nv
-    names = {j.name for j in out}
+    by_name = {j.name: j for j in out}
     for j in out:
-        if j.mimic is not None and j.mimic.leader not in names:
+        if j.mimic is not None and j.mimic.leader not in by_name:
             raise URDFError(
                 f"mimic joint {j.name!r} follows {j.mimic.leader!r}, which is not moving"
             )
-        if j.mimic is not None and out[[k.name for k in out].index(j.mimic.leader)].mimic:
+        if j.mimic is not None and by_name[j.mimic.leader].mimic:
             raise URDFError(
                 f"mimic joint {j.name!r} follows {j.mimic.leader!r}, itself a mimic joint"
             )

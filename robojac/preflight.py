@@ -599,7 +599,6 @@ def _check_robot(
     links: dict[str, _Element] = {}
     joints: dict[str, _Joint] = {}  # the first joint of each name
     all_joints: list[_Joint] = []
-    joint_lines: dict[str, int] = {}
     no_inertial: list[tuple[str, int]] = []
     meshes: list[tuple[str, str, int]] = []
     for node in root.children:
@@ -620,14 +619,13 @@ def _check_robot(
                 if not has_inertial:
                     no_inertial.append((name, node.line))
         else:
-            if name in joint_lines:
+            if name in joints:
                 checker.error(
-                    label, f"is defined twice (first on line {joint_lines[name]})", node.line
+                    label, f"is defined twice (first on line {joints[name].line})", node.line
                 )
             joint = checker.joint(label, name, node)
             all_joints.append(joint)
-            if name and name not in joint_lines:
-                joint_lines[name] = node.line
+            if name and name not in joints:
                 joints[name] = joint
 
     _check_tree(checker, robot_label, root, links, all_joints)

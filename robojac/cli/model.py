@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 from robojac._io import format_number, format_table
-from robojac.cli._common import add_json_arg, add_robot_args, load_robot, print_json
+from robojac.cli._common import add_json_arg, add_robot_args, load_robot, print_json, warn
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -89,36 +88,25 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     kind = "frames" if args.all_frames else "link frames (--all-frames for all)"
     print(f"{kind}: " + ", ".join(f.name for f in frames))
     for w in robot.warnings:
-        print(f"warning: {w}", file=sys.stderr)
+        warn(w)
     return 0
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    from robojac.preflight import check_urdf
+    from robojac.preflight import CheckResult, Problem, check_urdf
+
+    def failed(f: str, message: str) -> CheckResult:
+        return CheckResult(file=f, errors=(Problem(message, None, None),), warnings=())
 
     results = []
     for f in args.files:
         path = Path(f)
         if path.exists() and not path.is_file():
-            from robojac.preflight import CheckResult, Problem
-
             what = "a folder" if path.is_dir() else "a device or pipe"
-            results.append(
-                CheckResult(
-                    file=f,
-                    errors=(Problem(f"{f}: {what}, not a URDF file", None, None),),
-                    warnings=(),
-                )
-            )
+            results.append(failed(f, f"{f}: {what}, not a URDF file"))
             continue
         if not path.is_file():
-            from robojac.preflight import CheckResult, Problem
-
-            results.append(
-                CheckResult(
-                    file=f, errors=(Problem(f"{f}: no such file", None, None),), warnings=()
-                )
-            )
+            results.append(failed(f, f"{f}: no such file"))
             continue
         text = None
         if path.suffix == ".xacro":
@@ -128,11 +116,7 @@ def cmd_check(args: argparse.Namespace) -> int:
             try:
                 text = _expand_xacro(path.resolve(), None)
             except URDFError as exc:
-                from robojac.preflight import CheckResult, Problem
-
-                results.append(
-                    CheckResult(file=f, errors=(Problem(str(exc), None, None),), warnings=())
-                )
+                results.append(failed(f, str(exc)))
                 continue
         results.append(check_urdf(path, text=text, package_dirs=args.package_dir))
     if args.json:
