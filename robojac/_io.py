@@ -212,6 +212,12 @@ def format_number(x: float, digits: int = 4) -> str:
     return s
 
 
+def format_vector(values: Iterable[float], digits: int = 4) -> str:
+    """Joint positions (or any vector) as ``(0.1000, 0, -1.571)``-style text: each entry by
+    :func:`format_number` (``-0`` as ``0``, huge/tiny in scientific), in parentheses."""
+    return "(" + ", ".join(format_number(v, digits) for v in values) + ")"
+
+
 def format_table(
     rows: Iterable[Sequence[Any]], header: Sequence[str] | None = None, *, digits: int = 4
 ) -> str:

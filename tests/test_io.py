@@ -12,7 +12,9 @@ import pytest
 from robojac._io import (
     atomic_write_text,
     dumps_json,
+    format_number,
     format_table,
+    format_vector,
     parse_joint_values,
     parse_number,
     parse_vector,
@@ -73,6 +75,14 @@ def test_format_table_aligns_columns():
     assert lines[0].startswith("joint")
     assert lines[2].endswith("1.0000") and lines[3].endswith("-0.2500")
     assert len({len(line) for line in lines[2:]}) == 1
+
+
+def test_format_vector_matches_format_number():
+    q = np.array([0.1, -0.0, -1e-9, 2e7, -math.pi / 2, 0.0])
+    assert format_vector(q) == "(0.1000, 0.0000, -1.000e-09, 2.000e+07, -1.5708, 0.0000)"
+    assert format_vector(q) == "(" + ", ".join(format_number(float(v), 4) for v in q) + ")"
+    assert format_vector([1.23456, -0.00001], 3) == "(1.235, -1.00e-05)"
+    assert format_vector([]) == "()"
 
 
 def test_atomic_write_leaves_old_file_on_failure(tmp_path, monkeypatch):

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import argparse
 
-from robojac._io import format_number, format_table, parse_joint_values
+from robojac._io import format_number, format_table, format_vector, parse_joint_values
 from robojac.cli._common import (
     add_json_arg,
     add_q_arg,
@@ -89,10 +89,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 # singularity
 
 
-def _q_text(q) -> str:
-    return "(" + ", ".join(format_number(v, 4) for v in q) + ")"
-
-
 def cmd_singularity(args: argparse.Namespace) -> int:
     from robojac.singularity import singularity
 
@@ -106,7 +102,7 @@ def cmd_singularity(args: argparse.Namespace) -> int:
         return 0
     k = report.singular_values.size
     print(
-        f"singularity of {report.robot} at q = {_q_text(report.q)}, frame {report.frame}, "
+        f"singularity of {report.robot} at q = {format_vector(report.q)}, frame {report.frame}, "
         f"reference {report.reference}, task rows {' '.join(report.labels)}"
     )
     state = "SINGULAR" if report.singular else "regular"
@@ -180,7 +176,7 @@ def cmd_errors(args: argparse.Namespace) -> int:
         print_json(report.to_dict())
         return 0
     what = "error bounds" if kind == "bound" else "standard deviations"
-    print(f"errors of {report.robot} at q = {_q_text(report.q)}, frame {report.frame}")
+    print(f"errors of {report.robot} at q = {format_vector(report.q)}, frame {report.frame}")
     print(
         f"joint {what} [rad or m]: "
         + ", ".join(
@@ -212,7 +208,7 @@ def cmd_errors(args: argparse.Namespace) -> int:
             ("orientation", report.ellipsoid_orientation, "rad"),
         ):
             for i in range(3):
-                axis = "(" + ", ".join(format_number(_clean(a), 3) for a in ell.axes[:, i]) + ")"
+                axis = format_vector((_clean(a) for a in ell.axes[:, i]), 3)
                 rows.append((name if i == 0 else "", float(ell.semi_axes[i]), unit, axis))
         print(format_table(rows, ["block", "semi-axis", "unit", "direction"], digits=6))
     print()

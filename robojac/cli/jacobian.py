@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from robojac._io import format_number, format_table
+from robojac._io import format_number, format_table, format_vector
 from robojac.cli._common import (
     add_json_arg,
     add_q_arg,
@@ -180,8 +180,7 @@ def cmd_audit(args: argparse.Namespace) -> int:
         col = f", column {w.joint}" if w.joint else ""
         print(f"worst {_PAIR_HEADERS[p]}: {_sci(w.error)} at {where}{col}")
         if w.diagnosis is not None:
-            qtext = ", ".join(format_number(v) for v in w.q)
-            print(f"  q = ({qtext})")
+            print(f"  q = {format_vector(w.q)}")
             for finding in w.diagnosis.findings:
                 print(f"  diagnosis: {finding}")
     print()

@@ -10,7 +10,7 @@ import argparse
 import shlex
 import sys
 
-from robojac._io import format_number, format_table, parse_joint_values
+from robojac._io import format_number, format_table, format_vector, parse_joint_values
 from robojac.cli._common import (
     add_json_arg,
     add_reference_arg,
@@ -142,10 +142,6 @@ def _positive(text: str) -> int:
 # sweep
 
 
-def _q_text(q) -> str:
-    return "(" + ", ".join(format_number(float(v), 4) for v in q) + ")"
-
-
 def format_summary(summary) -> str:
     """The text ``robojac sweep`` prints for a :class:`robojac.sweep.SweepSummary`."""
     lines = [
@@ -192,7 +188,7 @@ def format_summary(summary) -> str:
                         s.inverse_condition,
                         s.sigma_min,
                         s.manipulability,
-                        _q_text(s.q),
+                        format_vector(s.q),
                     )
                     for s in summary.most_singular
                 ],
