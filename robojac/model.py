@@ -752,8 +752,7 @@ def load(
 
 
 def _warning_text(file: str, problem: Any) -> str:
-    where = f"{file}:{problem.line}" if problem.line else file
-    return f"{where}: {problem.message}"
+    return f"{problem.where(file)}: {problem.message}"
 
 
 def _read_source(

@@ -65,6 +65,10 @@ class Problem:
         """The problem as plain JSON-ready data."""
         return {"message": self.message, "line": self.line, "element": self.element}
 
+    def where(self, file: str) -> str:
+        """``file:line``, or ``file`` when the line is unknown."""
+        return f"{file}:{self.line}" if self.line is not None else file
+
 
 @dataclass(frozen=True)
 class CheckResult:
@@ -104,9 +108,10 @@ class CheckResult:
         if not self.errors:
             return
         first = self.errors[0]
-        where = f"{self.file}:{first.line}" if first.line is not None else self.file
         more = f" (+{len(self.errors) - 1} more)" if len(self.errors) > 1 else ""
-        raise URDFError(f"{where}: {first.message}{more}", problems=self.errors, file=self.file)
+        raise URDFError(
+            f"{first.where(self.file)}: {first.message}{more}", problems=self.errors, file=self.file
+        )
 
 
 class _Element:

@@ -6,7 +6,7 @@ import argparse
 import sys
 from typing import Any
 
-from robojac._io import dumps_json, parse_joint_values, parse_vector
+from robojac._io import dumps_json, parse_joint_values
 from robojac.exceptions import InvalidArgument
 
 
@@ -45,11 +45,11 @@ def load_robot(args: argparse.Namespace, **kwargs: Any):
     """Load the robot named by ``args.robot`` with the common options."""
     from robojac.model import load
 
-    xargs = name_value_pairs(getattr(args, "xacro_arg", []) or [], "--xacro-arg")
+    xargs = name_value_pairs(args.xacro_arg, "--xacro-arg")  # options of add_robot_args
     return load(
         args.robot,
-        floating_base=getattr(args, "floating_base", False),
-        package_dirs=getattr(args, "package_dir", []) or [],
+        floating_base=args.floating_base,
+        package_dirs=args.package_dir,
         xacro_args=xargs or None,
         **kwargs,
     )
@@ -61,10 +61,6 @@ def joint_positions(robot, text: str | None):
     if text is None:
         return robot.neutral()
     return robot.as_array(parse_joint_values(text))
-
-
-def vector(text: str, length: int | None, what: str):
-    return parse_vector(text, length=length, what=what)
 
 
 def print_json(value: Any) -> None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from robojac._io import format_number, format_table
+from robojac._io import format_number, format_table, parse_vector
 from robojac.cli._common import (
     add_json_arg,
     add_robot_args,
@@ -14,7 +14,6 @@ from robojac.cli._common import (
     number,
     print_json,
     seed,
-    vector,
 )
 
 
@@ -84,9 +83,9 @@ def cmd_ik(args: argparse.Namespace) -> int:
     from robojac.ik import solve_ik, target_pose
 
     robot = load_robot(args)
-    position = vector(args.position, 3, "--position")
-    rpy = vector(args.rpy, 3, "--rpy") if args.rpy else None
-    quat = vector(args.quat, 4, "--quat") if args.quat else None
+    position = parse_vector(args.position, length=3, what="--position")
+    rpy = parse_vector(args.rpy, length=3, what="--rpy") if args.rpy else None
+    quat = parse_vector(args.quat, length=4, what="--quat") if args.quat else None
     pose = target_pose(position, rpy=rpy, quaternion=quat)
     q0 = joint_positions(robot, args.q0) if args.q0 else None
     result = solve_ik(

@@ -127,6 +127,5 @@ def cmd_check(args: argparse.Namespace) -> int:
             print(f"{r.file}: {status} ({len(r.errors)} errors, {len(r.warnings)} warnings)")
             for kind, problems in (("error", r.errors), ("warning", r.warnings)):
                 for pr in problems:
-                    line = f"{r.file}:{pr.line}" if pr.line else r.file
-                    print(f"  {line}: {kind}: {pr.message}")
+                    print(f"  {pr.where(r.file)}: {kind}: {pr.message}")
     return 0 if all(r.ok for r in results) else 1
