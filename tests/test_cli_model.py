@@ -67,7 +67,10 @@ def test_check_good_and_bad_files(capsys):
     results = json.loads(out)
     assert code == 1 and [r["ok"] for r in results] == [True, False]
     error = results[1]["errors"][0]
-    assert {"message", "line", "element"} <= set(error) and error["line"]
+    assert {"message", "line", "element"} <= set(error)
+    # the line of the <child> naming the missing link, read from the file itself
+    lines = bad.read_text().splitlines()
+    assert '<child link="link9"/>' in lines[error["line"] - 1]
     code, out, _ = run(capsys, "check", str(bad))
     assert code == 1 and f"{bad}:{error['line']}: error:" in out
 

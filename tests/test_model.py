@@ -251,6 +251,13 @@ def test_random_configurations_respect_limits():
     assert qs.shape == (200, robot.dof)
     assert np.all(qs >= robot.lower) and np.all(qs <= robot.upper)
     np.testing.assert_array_equal(qs, robot.random_configurations(200, rng=1))  # seeded
+    # robot.lower / upper are Pinocchio's own limits (no mimic follower narrows panda's arm)
+    leaders = {j.mimic.leader for j in robot.joints if j.mimic is not None}
+    for j in robot.joints:
+        if j.mimic is None and j.name not in leaders:
+            iq = robot.model.joints[j.pin_id].idx_q
+            assert robot.lower[j.dof_index] == robot.model.lowerPositionLimit[iq]
+            assert robot.upper[j.dof_index] == robot.model.upperPositionLimit[iq]
 
 
 # -- frames -----------------------------------------------------------------------------------
