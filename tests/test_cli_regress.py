@@ -3,14 +3,14 @@ codes, the refusal to overwrite, the printed diff and the JSON."""
 
 from __future__ import annotations
 
-import importlib
 import json
 
 import pytest
 from conftest import ROBOTS
 
 import robojac.cli.regress as cli_regress
-from robojac.cli import main
+from robojac.cli import build_parser, main
+from robojac.regress import Tolerances
 
 PLANAR = (ROBOTS / "planar_3r.urdf").read_text()
 
@@ -135,8 +135,7 @@ def test_snapshot_records_the_tolerances(tmp_path, capsys):
     assert json.loads(path.read_text())["tolerances"]["position"] == 1e-3
 
 
-def test_parser_defaults_equal_the_api_defaults():
-    """The CLI repeats the defaults so that `robojac --help` does not import Pinocchio."""
-    regress_module = importlib.import_module("robojac.regress")  # robojac.regress is the function
-    assert cli_regress.DEFAULT_SAMPLES == regress_module.DEFAULT_SAMPLES
-    assert cli_regress.DEFAULT_SEED == regress_module.DEFAULT_SEED
+def test_default_tolerance_options_are_the_api_defaults():
+    """The options' defaults are text (parsed like a value given); they read back exactly."""
+    args = build_parser().parse_args(["diff", "a", "b"])
+    assert cli_regress._tolerances(args) == Tolerances()

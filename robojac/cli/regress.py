@@ -8,6 +8,15 @@ from pathlib import Path
 from robojac._io import parse_number
 from robojac.cli._common import add_json_arg, name_value_pairs, print_json, seed
 from robojac.exceptions import InvalidArgument
+from robojac.regress import (
+    DEFAULT_SAMPLES,
+    DEFAULT_SEED,
+    Tolerances,
+    diff_robots,
+    regress,
+    snapshot,
+    write_snapshot,
+)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -61,12 +70,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=cmd_diff)
 
 
-# robojac.regress.DEFAULT_SAMPLES / DEFAULT_SEED, repeated so that building the parser does not
-# import Pinocchio (tests/test_cli_regress.py keeps them equal)
-DEFAULT_SAMPLES = 8
-DEFAULT_SEED = 0
-
-
 def _add_sampling_args(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--samples",
@@ -92,16 +95,20 @@ def _add_load_args(p: argparse.ArgumentParser) -> None:
 
 
 def _add_tolerance_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--position-tol", default="1e-6", metavar="M", help="[m] (default 1e-6)")
-    p.add_argument("--rotation-tol", default="1e-6", metavar="RAD", help="[rad] (default 1e-6)")
-    p.add_argument(
-        "--jacobian-tol", default="1e-6", metavar="X", help="Jacobian entries (default 1e-6)"
-    )
+    # the defaults are Tolerances()'s, as text: the values given are parsed by _tolerances
+    defaults = Tolerances()
+    for name, metavar, what in (
+        ("position", "M", "[m]"),
+        ("rotation", "RAD", "[rad]"),
+        ("jacobian", "X", "Jacobian entries"),
+    ):
+        default = repr(getattr(defaults, name))
+        p.add_argument(
+            f"--{name}-tol", default=default, metavar=metavar, help=f"{what} (default {default})"
+        )
 
 
-def _tolerances(args: argparse.Namespace):
-    from robojac.regress import Tolerances
-
+def _tolerances(args: argparse.Namespace) -> Tolerances:
     return Tolerances(
         position=parse_number(args.position_tol),
         rotation=parse_number(args.rotation_tol),
@@ -110,8 +117,6 @@ def _tolerances(args: argparse.Namespace):
 
 
 def cmd_snapshot(args: argparse.Namespace) -> int:
-    from robojac.regress import snapshot, write_snapshot
-
     if args.samples < 0:
         raise InvalidArgument(f"--samples must be >= 0, got {args.samples}")
     snap = snapshot(
@@ -137,8 +142,6 @@ def cmd_snapshot(args: argparse.Namespace) -> int:
 
 
 def cmd_regress(args: argparse.Namespace) -> int:
-    from robojac.regress import regress
-
     result = regress(args.file, name_value_pairs(args.robot, "--robot") or None)
     if args.json:
         print_json(result.to_dict())
@@ -148,8 +151,6 @@ def cmd_regress(args: argparse.Namespace) -> int:
 
 
 def cmd_diff(args: argparse.Namespace) -> int:
-    from robojac.regress import diff_robots
-
     result = diff_robots(
         args.old,
         args.new,
