@@ -139,3 +139,10 @@ def test_default_tolerance_options_are_the_api_defaults():
     """The options' defaults are text (parsed like a value given); they read back exactly."""
     args = build_parser().parse_args(["diff", "a", "b"])
     assert cli_regress._tolerances(args) == Tolerances()
+
+
+def test_negative_samples_exit_1(tmp_path, capsys):
+    path = tmp_path / "n.json"
+    code, _, err = run(capsys, "snapshot", "planar_3r", "-o", path, "--samples", "-1")
+    assert code == 1 and "samples must be an integer >= 0, got -1" in err
+    assert not path.exists()

@@ -7,7 +7,6 @@ from pathlib import Path
 
 from robojac._io import parse_number
 from robojac.cli._common import add_json_arg, name_value_pairs, print_json, seed
-from robojac.exceptions import InvalidArgument
 from robojac.regress import (
     DEFAULT_SAMPLES,
     DEFAULT_SEED,
@@ -117,8 +116,6 @@ def _tolerances(args: argparse.Namespace) -> Tolerances:
 
 
 def cmd_snapshot(args: argparse.Namespace) -> int:
-    if args.samples < 0:
-        raise InvalidArgument(f"--samples must be >= 0, got {args.samples}")
     snap = snapshot(
         args.robots,
         samples=args.samples,
