@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from robojac._io import atomic_write_text, dumps_json, format_number, to_jsonable
+from robojac._io import _is_number, atomic_write_text, dumps_json, format_number, to_jsonable
 from robojac.exceptions import InvalidArgument
 from robojac.model import JointPositions, Robot
 
@@ -258,21 +258,13 @@ def _e(x: Any) -> str:
     return html.escape(str(x), quote=True)
 
 
-def _n(x: Any, digits: int = 4) -> str:
-    if x is None:
-        return "-"
-    if isinstance(x, (bool, np.bool_)):
-        return "yes" if x else "no"
-    return format_number(float(x), digits)
-
-
 def _table(header: Sequence[str], rows: Sequence[Sequence[Any]], digits: int = 4) -> str:
     out = ["<table>", "<tr>" + "".join(f"<th>{_e(h)}</th>" for h in header) + "</tr>"]
     for row in rows:
         cells = []
         for v in row:
-            if isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool):
-                cells.append(f'<td class="num">{_n(v, digits)}</td>')
+            if _is_number(v):
+                cells.append(f'<td class="num">{format_number(v, digits)}</td>')
             elif isinstance(v, _Raw):
                 cells.append(f"<td>{v.html}</td>")
             else:
@@ -324,8 +316,12 @@ def _render(robot, content, audit_result, configs, sing, errs, summary, plots) -
     for j in robot.joints:
         limits = "-"
         if j.type in ("revolute", "prismatic"):
-            limits = f"[{_n(j.lower[0], 3)}, {_n(j.upper[0], 3)}]"
-        axis = " ".join(_n(a, 3) for a in j.axis) if j.type not in ("floating", "planar") else "-"
+            limits = f"[{format_number(j.lower[0], 3)}, {format_number(j.upper[0], 3)}]"
+        axis = (
+            " ".join(format_number(a, 3) for a in j.axis)
+            if j.type not in ("floating", "planar")
+            else "-"
+        )
         mimic = f"{j.mimic.multiplier:g} × {j.mimic.leader} {j.mimic.offset:+g}" if j.mimic else ""
         rows.append((j.name, j.type, f"{j.parent} → {j.child}", axis, limits, mimic))
     parts.append(_table(["joint", "type", "parent → child", "axis", "limits", "mimic"], rows))
@@ -427,7 +423,7 @@ def _config_section(robot: Robot, c: _Configuration, r, e) -> str:
         _table(
             ["quantity", "value"],
             [
-                ("singular values", " ".join(_n(v, 5) for v in r.singular_values)),
+                ("singular values", " ".join(format_number(v, 5) for v in r.singular_values)),
                 ("manipulability", r.manipulability),
                 ("manipulability (translation)", r.manipulability_translation),
                 ("manipulability (rotation)", r.manipulability_rotation),
@@ -473,9 +469,9 @@ def _config_section(robot: Robot, c: _Configuration, r, e) -> str:
         )
     parts.append(
         f"<p>error propagation (bound {e.joint_errors[0]:g} per joint): worst-case position "
-        f"error <b>{_e(_n(e.position_error * 1e3, 4))} mm</b>, orientation error "
-        f"<b>{_e(_n(math.degrees(e.orientation_error), 4))}°</b>; most influential joint "
-        f"for position <code>{_e(e.most_influential_position)}</code>, for orientation "
+        f"error <b>{_e(format_number(e.position_error * 1e3, 4))} mm</b>, orientation error "
+        f"<b>{_e(format_number(math.degrees(e.orientation_error), 4))}°</b>; most influential "
+        f"joint for position <code>{_e(e.most_influential_position)}</code>, for orientation "
         f"<code>{_e(e.most_influential_orientation)}</code>.</p>"
     )
     labels = ("dx [m]", "dy [m]", "dz [m]", "drx [rad]", "dry [rad]", "drz [rad]")
@@ -504,9 +500,9 @@ def _config_section(robot: Robot, c: _Configuration, r, e) -> str:
         parts.append(
             f"<p>Monte Carlo ({mc.samples} samples through the true forward kinematics): "
             f"largest deviation of the true error from first order "
-            f"{_e(_n(mc.max_position_deviation, 3))} m / "
-            f"{_e(_n(mc.max_orientation_deviation, 3))} rad, "
-            f"{_e(_n(100 * mc.relative_deviation, 3))}% of the error itself.</p>"
+            f"{_e(format_number(mc.max_position_deviation, 3))} m / "
+            f"{_e(format_number(mc.max_orientation_deviation, 3))} rad, "
+            f"{_e(format_number(100 * mc.relative_deviation, 3))}% of the error itself.</p>"
         )
     parts.append("</div>")
     return "\n".join(parts)
@@ -519,7 +515,7 @@ def _sweep_section(summary, robot: Robot) -> str:
         f"reference <code>{_e(summary.reference)}</code>, {summary.seconds:.2f} s. "
         f"Near singular (sigma_min / sigma_max &lt; {summary.near_singular_threshold:g}): "
         f"<b>{summary.near_singular_count}</b> "
-        f"({_e(_n(100 * summary.near_singular_fraction, 2))}%).</p>"
+        f"({_e(format_number(100 * summary.near_singular_fraction, 2))}%).</p>"
     ]
     dists = (
         ("manipulability", summary.manipulability),
@@ -539,7 +535,10 @@ def _sweep_section(summary, robot: Robot) -> str:
     lo, hi = summary.position_min, summary.position_max
     parts.append(
         "<p>workspace box: "
-        + ", ".join(f"{a} [{_n(lo[i], 3)}, {_n(hi[i], 3)}] m" for i, a in enumerate("xyz"))
+        + ", ".join(
+            f"{a} [{format_number(lo[i], 3)}, {format_number(hi[i], 3)}] m"
+            for i, a in enumerate("xyz")
+        )
         + "</p>"
     )
     parts.append("<p>the most singular configurations found:</p>")
