@@ -138,6 +138,7 @@ def write_report(
         for c in configs
     ]
     swept = sweep(robot, samples=sweep_samples, seed=seed, frame=frame_name, progress=False)
+    sweep_summary = swept.summary()
     plots = {
         "workspace": plot_workspace(swept),
         "histograms": plot_histograms(swept),
@@ -164,7 +165,7 @@ def write_report(
             "check through the true forward kinematics",
             "reports": [{"label": c.label, **r.to_dict()} for c, r in zip(configs, error_reports)],
         },
-        "sweep": swept.summary().to_dict(),
+        "sweep": sweep_summary.to_dict(),
         "plots": sorted(plots),
     }
     content = to_jsonable(content)
@@ -175,7 +176,7 @@ def write_report(
         configs,
         singularity_reports,
         error_reports,
-        swept.summary(),
+        sweep_summary,
         plots,
     )
 
