@@ -553,6 +553,24 @@ class _Static:
                 iq, col, mul, off = (np.array(v) for v in zip(*rows))
                 setattr(self, name, (iq.astype(int), col.astype(int), mul, off))
 
+    def q_pin(self, theta: np.ndarray) -> np.ndarray:
+        """User joint positions theta (..., dof) -> Pinocchio q (..., nq), row by row as
+        :meth:`Robot.to_pinocchio` maps them (tested equal); theta itself when the map is the
+        identity."""
+        if self.plain:
+            return theta
+        q = np.empty((*theta.shape[:-1], self.model.nq))
+        qT = q.T  # joints first, whatever the shape (indexing q[..., iq] costs twice as much)
+        if self._lin is not None:
+            iq, col, mul, off = self._lin
+            qT[iq] = (mul * theta.take(col, -1) + off).T
+        if self._cs is not None:
+            iq, col, mul, off = self._cs
+            a = (mul * theta.take(col, -1) + off).T
+            qT[iq] = np.cos(a)
+            qT[iq + 1] = np.sin(a)
+        return q
+
     def kernel(self) -> _Kernel | None:
         """The compiled lm/dls for this chain (None without numba or for a chain it does not
         model), built on first use."""
@@ -668,25 +686,10 @@ class _Problem:
     def robot(self) -> Robot:
         return self.st.robot
 
-    def q_pin(self, theta: np.ndarray) -> np.ndarray:
-        """User theta (dof,) -> Pinocchio q (nq,)."""
-        if self.plain:
-            return theta
-        q = np.empty(self.model.nq)
-        if self._lin is not None:
-            iq, col, mul, off = self._lin
-            q[iq] = mul * theta[col] + off
-        if self._cs is not None:
-            iq, col, mul, off = self._cs
-            a = mul * theta[col] + off
-            q[iq] = np.cos(a)
-            q[iq + 1] = np.sin(a)
-        return q
-
     def evaluate(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """-> (f (m,), df/dtheta (m, dof)) at theta, see the module docstring."""
         J = pin.computeFrameJacobian(
-            self.model, self.data, self.q_pin(theta), self.fid, pin.LOCAL_WORLD_ALIGNED
+            self.model, self.data, self.st.q_pin(theta), self.fid, pin.LOCAL_WORLD_ALIGNED
         )  # (6, nv); also places the frame in data.oMf
         if J.ndim == 1:  # Pinocchio returns (6,) when nv == 1
             J = J.reshape(6, 1)
@@ -775,7 +778,7 @@ class _Problem:
             (success, position error [m] or None, orientation error [rad] or None, within
             limits).
         """
-        pin.forwardKinematics(self.model, self.check_data, self.q_pin(q))
+        pin.forwardKinematics(self.model, self.check_data, self.st.q_pin(q))
         T = pin.updateFramePlacement(self.model, self.check_data, self.fid)
         pe = oe = None
         if self.has_pos:
@@ -1685,10 +1688,10 @@ class _LoopKinematics:
         P = np.empty((n, 3))
         R = np.empty((n, 3, 3))
         J = np.empty((n, 6, st.dof))
-        qmap = _Problem.q_pin
+        Q = st.q_pin(theta)
         for k in range(n):
             Jk = pin.computeFrameJacobian(
-                st.model, self.data, qmap(st, theta[k]), st.fid, pin.LOCAL_WORLD_ALIGNED
+                st.model, self.data, Q[k], st.fid, pin.LOCAL_WORLD_ALIGNED
             ).reshape(6, -1)  # (6,) when nv == 1
             J[k] = Jk if st.M is None else Jk @ st.M
             oMf = self.data.oMf[st.fid]
@@ -2214,23 +2217,6 @@ def _kernel_batch(
     return best_theta, its, n_restarts, reason
 
 
-def _q_pin_many(st: _Static, Q: np.ndarray) -> np.ndarray:
-    """:meth:`_Problem.q_pin` (equal to Robot.to_pinocchio, tests/test_ik.py) of every row of
-    Q (N, dof) at once -> (N, nq)."""
-    if st.plain:
-        return Q
-    Qp = np.empty((len(Q), st.model.nq))
-    if st._lin is not None:
-        iq, col, mul, off = st._lin
-        Qp[:, iq] = mul * Q[:, col] + off
-    if st._cs is not None:
-        iq, col, mul, off = st._cs
-        a = mul * Q[:, col] + off
-        Qp[:, iq] = np.cos(a)
-        Qp[:, iq + 1] = np.sin(a)
-    return Qp
-
-
 def _batch_finish(
     st: _Static,
     robot: Robot,
@@ -2265,7 +2251,7 @@ def _batch_finish(
     pe = np.full(N, np.nan)
     oe = np.full(N, np.nan)
     inside = np.all((st.lower <= Q) & (st.upper >= Q), axis=1)
-    Qp = Q if st.plain else _q_pin_many(st, Q)
+    Qp = st.q_pin(Q)
     H = np.empty((N, 4, 4))
     fk, place = pin.forwardKinematics, pin.updateFramePlacement
     for k in range(N):  # Pinocchio's forward kinematics, target by target

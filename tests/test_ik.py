@@ -925,15 +925,17 @@ def test_se3_targets_must_hold_a_rotation():
 
 @pytest.mark.parametrize("name", ["panda", CONTINUOUS, MIMIC, "ur5"])
 def test_fast_joint_map_equals_robot_to_pinocchio(name):
-    from robojac.ik import _Problem, _q_pin_many, _static
+    from robojac.ik import _static
 
     robot = cached_robot(name)
     st = _static(robot, None)
     Q = robot.random_configurations(10, 1) * 3.0  # beyond the limits too
     for q in Q:
-        np.testing.assert_allclose(_Problem.q_pin(st, q), robot.to_pinocchio(q), atol=1e-15)
+        np.testing.assert_allclose(st.q_pin(q), robot.to_pinocchio(q), atol=1e-15)
     expected = [robot.to_pinocchio(q) for q in Q]
-    np.testing.assert_allclose(_q_pin_many(st, Q), expected, atol=1e-15)  # the batch check's
+    np.testing.assert_allclose(st.q_pin(Q), expected, atol=1e-15)  # many rows at once
+    stacked = st.q_pin(Q.reshape(2, 5, robot.dof))  # any leading shape
+    np.testing.assert_allclose(stacked.reshape(10, -1), expected, atol=1e-15)
 
 
 @pytest.mark.parametrize("name", ["panda", CONTINUOUS, MIMIC, "rp_planar"])
