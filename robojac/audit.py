@@ -29,7 +29,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from robojac.exceptions import InvalidArgument
-from robojac.jacobian import REFERENCES, all_references, check_reference, numerical_jacobian
+from robojac.jacobian import (
+    REFERENCES,
+    all_references,
+    check_reference,
+    numerical_all_references,
+)
 from robojac.model import JointPositions, Robot
 
 __all__ = [
@@ -546,7 +551,8 @@ def audit(
     for each frame: Pinocchio's ``world``, ``local``, ``local_world_aligned`` and ``screw``
     matrices are converted to the screw form (with the numpy forward kinematics' frame pose)
     and compared with :func:`robojac.screw_jacobian`, and each is compared with
-    :func:`robojac.numerical_jacobian` in the same reference.
+    :func:`robojac.numerical_jacobian` in the same reference (all four from one set of
+    perturbed poses, :func:`robojac.jacobian.numerical_all_references`).
 
     Args:
         robot: a :class:`~robojac.model.Robot` or anything :func:`robojac.load` accepts.
@@ -599,12 +605,13 @@ def audit(
             S = _assemble(robot, state, chain)  # (6, dof) (omega; s)
             T = np.eye(4) if link is None else state.T_world_link[link]
             pin_J = all_references(robot, q, frame)
+            fd_J = numerical_all_references(robot, q, frame)
             for ref in REFERENCES:
                 P = pin_J[ref]
                 e = _max_abs(S - to_screw(P, ref, T))
                 expected = lambda S=S, ref=ref, T=T: from_screw(S, ref, T)  # noqa: E731
                 record("screw_vs_pinocchio", e, frame, ref, c, expected, P)
-                N = numerical_jacobian(robot, q, frame, ref)
+                N = fd_J[ref]
                 record("finite_difference_vs_pinocchio", _max_abs(N - P), frame, ref, c, N, P)
 
     worst: dict[str, Worst] = {}

@@ -108,6 +108,51 @@ def all_references(robot: Robot, q: JointPositions, frame: str | None = None) ->
     return out
 
 
+def _fd_poses(
+    robot: Robot, q: JointPositions, frame: str | None, eps: float
+) -> tuple[pin.SE3, list[pin.SE3], list[pin.SE3]]:
+    """The frame pose at ``q`` and at ``q`` moved by ``+eps`` / ``-eps`` along each user DoF's
+    tangent direction ``M[:, k]`` (``pin.integrate``), in a private ``pin.Data``."""
+    fid = robot.frame_id(frame)
+    model = robot.model
+    data = model.createData()  # never disturb the robot's cached kinematics
+    q0 = robot.to_pinocchio(q)
+    M = robot.velocity_map
+
+    def pose(qp: np.ndarray) -> pin.SE3:
+        pin.framesForwardKinematics(model, data, qp)
+        return pin.SE3(data.oMf[fid])
+
+    T0 = pose(q0)
+    plus = [pose(pin.integrate(model, q0, eps * M[:, k])) for k in range(robot.dof)]
+    minus = [pose(pin.integrate(model, q0, -eps * M[:, k])) for k in range(robot.dof)]
+    return T0, plus, minus
+
+
+def _fd_columns(
+    T0: pin.SE3, plus: list[pin.SE3], minus: list[pin.SE3], ref: str, eps: float
+) -> np.ndarray:
+    """(6, dof) rows ``(v; omega)`` in ``ref`` (``world``, ``local`` or
+    ``local_world_aligned``) from the poses of :func:`_fd_poses`."""
+    J = np.zeros((6, len(plus)))
+    if ref == "local":
+        for k, (Tp, Tm) in enumerate(zip(plus, minus)):
+            d = pin.log6(T0.actInv(Tp)).vector - pin.log6(T0.actInv(Tm)).vector
+            J[:, k] = d / (2 * eps)
+    elif ref == "world":
+        T0_inv = T0.inverse()
+        for k, (Tp, Tm) in enumerate(zip(plus, minus)):
+            d = pin.log6(Tp * T0_inv).vector - pin.log6(Tm * T0_inv).vector
+            J[:, k] = d / (2 * eps)
+    else:
+        R0_T = T0.rotation.T
+        for k, (Tp, Tm) in enumerate(zip(plus, minus)):
+            dp = Tp.translation - Tm.translation
+            dr = pin.log3(Tp.rotation @ R0_T) - pin.log3(Tm.rotation @ R0_T)
+            J[:, k] = np.concatenate([dp, dr]) / (2 * eps)
+    return J
+
+
 def numerical_jacobian(
     robot: Robot,
     q: JointPositions,
@@ -128,31 +173,22 @@ def numerical_jacobian(
         (6, dof) array in the same layout as :func:`jacobian`.
     """
     ref = check_reference(reference)
-    fid = robot.frame_id(frame)
-    model = robot.model
-    data = model.createData()  # never disturb the robot's cached kinematics
-    q0 = robot.to_pinocchio(q)
-    M = robot.velocity_map
+    T0, plus, minus = _fd_poses(robot, q, frame, eps)
+    if ref == "screw":
+        return twist_to_screw(_fd_columns(T0, plus, minus, "world", eps))
+    return _fd_columns(T0, plus, minus, ref, eps)
 
-    def pose(qp: np.ndarray) -> pin.SE3:
-        pin.framesForwardKinematics(model, data, qp)
-        return pin.SE3(data.oMf[fid])
 
-    T0 = pose(q0)
-    J = np.zeros((6, robot.dof))
-    for k in range(robot.dof):
-        Tp = pose(pin.integrate(model, q0, eps * M[:, k]))
-        Tm = pose(pin.integrate(model, q0, -eps * M[:, k]))
-        if ref == "local":
-            d = pin.log6(T0.actInv(Tp)).vector - pin.log6(T0.actInv(Tm)).vector
-        elif ref in ("world", "screw"):
-            d = pin.log6(Tp * T0.inverse()).vector - pin.log6(Tm * T0.inverse()).vector
-        else:
-            dp = Tp.translation - Tm.translation
-            dr = pin.log3(Tp.rotation @ T0.rotation.T) - pin.log3(Tm.rotation @ T0.rotation.T)
-            d = np.concatenate([dp, dr])
-        J[:, k] = d / (2 * eps)
-    return twist_to_screw(J) if ref == "screw" else J
+def numerical_all_references(
+    robot: Robot, q: JointPositions, frame: str | None = None, eps: float = 1e-6
+) -> dict:
+    """All four references of :func:`numerical_jacobian` from one set of perturbed poses
+    (the finite-difference counterpart of :func:`all_references`): ``{reference: (6, dof)}``,
+    each equal to ``numerical_jacobian(robot, q, frame, reference, eps=eps)``."""
+    T0, plus, minus = _fd_poses(robot, q, frame, eps)
+    out = {ref: _fd_columns(T0, plus, minus, ref, eps) for ref in _PIN_REFERENCE}
+    out["screw"] = twist_to_screw(out["world"])
+    return out
 
 
 def jacobian_time_variation(

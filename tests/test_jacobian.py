@@ -27,6 +27,7 @@ from robojac.jacobian import (
     check_reference,
     jacobian,
     jacobian_time_variation,
+    numerical_all_references,
     numerical_jacobian,
     twist_to_screw,
 )
@@ -212,6 +213,22 @@ def test_jacobian_equals_finite_differences_in_every_reference(name, floating):
             J = jacobian(robot, q, reference=ref)
             N = numerical_jacobian(robot, q, reference=ref)
             np.testing.assert_allclose(J, N, atol=1e-6, err_msg=f"{name} {ref}")
+
+
+@pytest.mark.parametrize(("name", "floating"), [("ur5", False), ("ur5", True), (MIMIC, True)])
+def test_numerical_all_references_is_numerical_jacobian_in_each_reference(name, floating):
+    # one set of perturbed poses for all four references: bitwise what numerical_jacobian gives
+    robot = cached_robot(name, floating)
+    frames = (None, robot.frame_names[len(robot.frame_names) // 2])
+    for q in robot.random_configurations(2, 5):
+        for frame in frames:
+            for eps in (1e-6, 1e-5):
+                N = numerical_all_references(robot, q, frame, eps)
+                assert set(N) == set(REFERENCES)
+                for ref in REFERENCES:
+                    expected = numerical_jacobian(robot, q, frame, ref, eps=eps)
+                    np.testing.assert_array_equal(N[ref], expected, err_msg=f"{name} {ref}")
+                np.testing.assert_array_equal(N["screw"], twist_to_screw(N["world"]))
 
 
 @pytest.mark.parametrize("name", ["puma560", "ur5", CONTINUOUS, MIMIC])
