@@ -113,13 +113,15 @@ def write_report(
     from robojac.audit import audit
     from robojac.propagation import propagate_errors
     from robojac.singularity import singularity
-    from robojac.sweep import plot_histograms, plot_workspace, sweep
+    from robojac.sweep import _positive_int, plot_histograms, plot_workspace, sweep
 
     if not (joint_error > 0 and math.isfinite(joint_error)):
         raise InvalidArgument(f"joint error must be a positive number, got {joint_error}")
-    for value, what in ((sweep_samples, "sweep samples"), (random_configurations, "random")):
-        if int(value) != value or value < (1 if what == "sweep samples" else 0):
-            raise InvalidArgument(f"{what}: expected a non-negative integer, got {value!r}")
+    sweep_samples = _positive_int(sweep_samples, "sweep samples")
+    if int(random_configurations) != random_configurations or random_configurations < 0:
+        raise InvalidArgument(
+            f"random configurations must be an integer >= 0, got {random_configurations!r}"
+        )
     frame_name = robot.model.frames[robot.frame_id(frame)].name
     configs = _configurations(robot, q, seed, random_configurations)
 

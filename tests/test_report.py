@@ -140,6 +140,12 @@ def test_report_rejects_bad_settings(tmp_path):
     robot = cached_robot("planar_3r")
     with pytest.raises(InvalidArgument, match="joint error"):
         write_report(robot, tmp_path, joint_error=0)
+    for n in (0, -1, 2.5):
+        with pytest.raises(InvalidArgument, match=f"sweep samples must be a positive .* {n}"):
+            write_report(robot, tmp_path, sweep_samples=n)
+    for n in (-1, 1.5):
+        with pytest.raises(InvalidArgument, match=f"random configurations .* >= 0, got {n}"):
+            write_report(robot, tmp_path, random_configurations=n)
     with pytest.raises(InvalidConfiguration):
         write_report(robot, tmp_path, [[0, 0]])
     assert not (tmp_path / "index.html").exists()  # nothing written on failure
