@@ -1748,14 +1748,14 @@ def _jlinv_apply(phi: np.ndarray, W: np.ndarray) -> np.ndarray:
 class _BatchTask:
     """f and df/dtheta for many targets (see the module docstring for the definition)."""
 
-    def __init__(self, st: _Static, kin: Any, axes: tuple[str, ...], P: np.ndarray, RT: np.ndarray):
+    def __init__(self, kin: Any, task: dict, P: np.ndarray, RT: np.ndarray):
         self.kin = kin
-        self.axes = axes
+        self.axes = task["axes"]
+        self.rows = task["rows"]
+        self.pos_only = task["pos_only"]
+        self.full = task["full"]
         self.P = P  # (N, 3) target positions
         self.RT = RT  # (N, 3, 3) transposed target rotations
-        self.rows = np.array([AXES.index(a) for a in axes], dtype=int)
-        self.pos_only = all(r < 3 for r in self.rows)
-        self.full = len(self.rows) == 6
 
     def __call__(self, idx: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         p, R, J = self.kin(theta)
@@ -1934,12 +1934,12 @@ def solve_ik_batch(
         )  # fmt: skip
     else:
         theta, iterations, n_restarts, reasons = _batch_descend(
-            st, _BatchTask(st, kin, task_axes, P, RT), theta,
+            st, _BatchTask(kin, st.task(task_axes), P, RT), theta,
             method=method, tol=tol, budget=budget, restarts=restarts, deadline=deadline,
             accept=accept, rng=rng,
         )  # fmt: skip
     return _batch_finish(
-        st, robot, task_axes, method, kin.name, P, Rt, theta, iterations, n_restarts, reasons,
+        st, task_axes, method, kin.name, P, Rt, theta, iterations, n_restarts, reasons,
         position_tolerance, orientation_tolerance,
     )  # fmt: skip
 
@@ -2219,7 +2219,6 @@ def _kernel_batch(
 
 def _batch_finish(
     st: _Static,
-    robot: Robot,
     axes: tuple[str, ...],
     method: str,
     kin_name: str,
@@ -2245,9 +2244,8 @@ def _batch_finish(
         inside = (Q[:, w] >= lo) & (Q[:, w] <= hi)
         Q[:, w] = np.where(inside, Q[:, w], np.clip(lo + np.mod(Q[:, w] - lo, 2 * math.pi), lo, hi))
     model, data, fid = st.model, st.model.createData(), st.fid
-    rows = [AXES.index(a) for a in axes]
-    pos_rows = [i for i in rows if i < 3]
-    rot_rows = [i - 3 for i in rows if i >= 3]
+    task = st.task(axes)
+    has_pos, has_rot = task["has_pos"], task["has_rot"]
     pe = np.full(N, np.nan)
     oe = np.full(N, np.nan)
     inside = np.all((st.lower <= Q) & (st.upper >= Q), axis=1)
@@ -2257,16 +2255,16 @@ def _batch_finish(
     for k in range(N):  # Pinocchio's forward kinematics, target by target
         fk(model, data, Qp[k])
         H[k] = place(model, data, fid).homogeneous  # one conversion per pose
-    if pos_rows:
-        dp = (H[:, :3, 3] - P)[:, pos_rows]
+    if has_pos:
+        dp = (H[:, :3, 3] - P)[:, task["pos_index"]]
         pe = np.sqrt(np.einsum("ni,ni->n", dp, dp))
-    if rot_rows:
-        dr = _log3_batch(H[:, :3, :3] @ np.transpose(Rt, (0, 2, 1)))[:, rot_rows]
+    if has_rot:
+        dr = _log3_batch(H[:, :3, :3] @ np.transpose(Rt, (0, 2, 1)))[:, task["rot_index"]]
         oe = np.sqrt(np.einsum("ni,ni->n", dr, dr))
     ok = inside.copy()
-    if pos_rows:
+    if has_pos:
         ok &= pe <= position_tolerance
-    if rot_rows:
+    if has_rot:
         ok &= oe <= orientation_tolerance
     status = ["converged"] * N
     for k in np.flatnonzero(~ok):
