@@ -127,7 +127,7 @@ def test_report_escapes_text(tmp_path):
     assert "<h1>robojac report: a&lt;b&gt;</h1>" in page and "a<b>" not in page
 
 
-def test_report_replaces_a_previous_report_atomically(tmp_path, planar_report):
+def test_report_replaces_a_previous_report_atomically(tmp_path):
     (tmp_path / "index.html").write_text("old")
     write_report(cached_robot("planar_3r"), tmp_path, sweep_samples=100, audit_samples=0)
     assert (tmp_path / "index.html").read_text().startswith("<!DOCTYPE html>")
