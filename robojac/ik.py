@@ -2120,7 +2120,6 @@ def _batch_descend(
     theta[worse] = best_theta[worse]
     E[worse] = best_E[worse]
     # the last few targets: a loop of single solves is cheaper than a nearly empty batch
-    codes = {"converged": 0, "unreachable": 1, "budget": 2, "time": 3}
     for k in np.flatnonzero(reason < 0):
         prob = _Problem.for_target(st, task.axes, task.P[k], task.RT[k].T)
         theta[k], its[k], n_restarts[k], why = _with_restarts(
@@ -2128,7 +2127,7 @@ def _batch_descend(
             deadline=deadline, accept=accept, rng=rng, trace=None,
             iterations=int(its[k]), n_restarts=int(n_restarts[k]),
         )  # fmt: skip
-        reason[k] = codes[why]
+        reason[k] = _BATCH_REASONS.index(why)
     for k in np.flatnonzero(reason == 1):  # every start stalled: polish the best effort
         if its[k] >= budget:
             continue
