@@ -758,7 +758,7 @@ def compare(
     tool_missing = old.tool_frame not in robot.frame_names
     if not tool_missing:
         robot = robot.with_tool(old.tool_frame)
-    new = _record(robot, configurations, samples=old.samples, seed=old.seed)
+    new = _record(robot, configurations, samples=old.samples, seed=old.seed, joints=new_joints)
 
     new_index = {f: i for i, f in enumerate(new.frames)}
     frames = []
@@ -871,7 +871,10 @@ def _record(
     samples: int,
     seed: int,
     xacro_args: Mapping[str, str] | None = None,
+    joints: tuple[JointRecord, ...] | None = None,
 ) -> RobotSnapshot:
+    """``joints``: ``_joint_records(robot)`` when the caller has it already (it parses the
+    URDF)."""
     # link frames by index: a link and a joint may share a name (z1's gripperStator)
     fids = [i for i, f in enumerate(robot.model.frames) if f.type == pin.FrameType.BODY]
     frames = tuple(robot.model.frames[i].name for i in fids)
@@ -911,7 +914,7 @@ def _record(
         samples=samples,
         seed=seed,
         dof_names=tuple(robot.dof_names),
-        joints=_joint_records(robot),
+        joints=_joint_records(robot) if joints is None else joints,
         frames=frames,
         configurations=np.array(configurations, dtype=float).reshape(n, robot.dof),
         poses=_round_np(poses),
