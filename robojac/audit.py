@@ -485,12 +485,20 @@ class AuditResult:
     dof_names: tuple[str, ...] = ()
 
     @property
+    def tolerances(self) -> dict[str, float]:
+        """``{pair: tolerance}``."""
+        return _tolerances(self.screw_tol, self.fd_tol)
+
+    @property
+    def passed(self) -> dict[str, bool]:
+        """``{pair: largest difference within its tolerance}``."""
+        tols = self.tolerances
+        return {p: bool(e <= tols[p]) for p, e in self.max_error.items()}
+
+    @property
     def ok(self) -> bool:
         """Both pairs within their tolerances."""
-        return bool(
-            self.screw_vs_pinocchio <= self.screw_tol
-            and self.finite_difference_vs_pinocchio <= self.fd_tol
-        )
+        return all(self.passed.values())
 
     @property
     def max_error(self) -> dict[str, float]:
@@ -508,16 +516,17 @@ class AuditResult:
             "seed": self.seed,
             "configurations": self.configurations,
             "ok": self.ok,
-            "tolerances": {
-                "screw_vs_pinocchio": self.screw_tol,
-                "finite_difference_vs_pinocchio": self.fd_tol,
-            },
+            "tolerances": self.tolerances,
             "max_error": self.max_error,
             "per_reference": {r: dict(v) for r, v in self.per_reference.items()},
             "per_frame": {f: dict(v) for f, v in self.per_frame.items()},
             "worst": {p: w.to_dict() for p, w in self.worst.items()},
             "dof_names": list(self.dof_names),
         }
+
+
+def _tolerances(screw_tol: float, fd_tol: float) -> dict[str, float]:
+    return {"screw_vs_pinocchio": screw_tol, "finite_difference_vs_pinocchio": fd_tol}
 
 
 def _frames(robot: Robot, frames: str | Sequence[str] | None) -> list[str]:
@@ -615,7 +624,7 @@ def audit(
                 record("finite_difference_vs_pinocchio", _max_abs(N - P), frame, ref, c, N, P)
 
     worst: dict[str, Worst] = {}
-    tols = {"screw_vs_pinocchio": screw_tol, "finite_difference_vs_pinocchio": fd_tol}
+    tols = _tolerances(screw_tol, fd_tol)
     dof_names = robot.dof_names
     for pair, (e, frame, ref, c, exp, act) in best.items():
         col = np.abs(act - exp).max(axis=0) if exp.size else np.zeros(0)

@@ -44,6 +44,7 @@ def test_audit_passes_on_every_frame(name):
     assert result.screw_vs_pinocchio <= 1e-9
     assert result.finite_difference_vs_pinocchio <= 1e-6
     assert result.finite_difference_vs_pinocchio > 0  # differences are measured, not skipped
+    assert result.passed == dict.fromkeys(PAIRS, True)
 
 
 @pytest.mark.parametrize("name", EVERY_ROBOT)
@@ -114,6 +115,9 @@ def test_audit_fails_and_diagnoses_world_passed_off_as_local_world_aligned(monke
     monkeypatch.setattr(audit_module, "all_references", broken)
     result = audit(cached_robot("puma560"), samples=3, seed=0)
     assert not result.ok
+    assert result.tolerances == {"screw_vs_pinocchio": 1e-9, "finite_difference_vs_pinocchio": 1e-6}
+    assert result.passed == {"screw_vs_pinocchio": False, "finite_difference_vs_pinocchio": False}
+    assert result.to_dict()["tolerances"] == result.tolerances
     assert result.per_reference["world"]["screw_vs_pinocchio"] <= 1e-9
     worst = result.worst["screw_vs_pinocchio"]
     assert worst.reference == "local_world_aligned"
@@ -122,6 +126,13 @@ def test_audit_fails_and_diagnoses_world_passed_off_as_local_world_aligned(monke
     # finite differences see the same mismatch, and say the same
     fd = result.worst["finite_difference_vs_pinocchio"]
     assert fd.reference == "local_world_aligned" and fd.diagnosis.convention == "world"
+
+
+def test_one_pair_over_its_tolerance_fails_the_audit():
+    result = audit(cached_robot("puma560"), samples=1, seed=0, fd_tol=0.0)
+    assert result.tolerances == {"screw_vs_pinocchio": 1e-9, "finite_difference_vs_pinocchio": 0.0}
+    assert result.passed == {"screw_vs_pinocchio": True, "finite_difference_vs_pinocchio": False}
+    assert not result.ok and result.to_dict()["ok"] is False
 
 
 def test_audit_fails_on_a_flipped_axis(monkeypatch):

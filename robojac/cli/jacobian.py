@@ -150,16 +150,11 @@ def cmd_audit(args: argparse.Namespace) -> int:
         f"(zero + {result.samples} random, seed {result.seed})"
     )
     print()
-    tols = {"screw_vs_pinocchio": result.screw_tol, "finite_difference_vs_pinocchio": result.fd_tol}
+    tols = result.tolerances
     rows = [[ref, *(_sci(v[p]) for p in PAIRS)] for ref, v in result.per_reference.items()]
     rows.append(["largest", *(_sci(result.max_error[p]) for p in PAIRS)])
     rows.append(["tolerance", *(f"{tols[p]:g}" for p in PAIRS)])
-    rows.append(
-        [
-            "verdict",
-            *("ok" if result.max_error[p] <= tols[p] else "FAIL" for p in PAIRS),
-        ]
-    )
+    rows.append(["verdict", *("ok" if result.passed[p] else "FAIL" for p in PAIRS)])
     print(format_table(rows, ["reference", *(_PAIR_HEADERS[p] for p in PAIRS)]))
     if len(result.frames) > 1:
         bad_frames = [f for f, v in result.per_frame.items() if any(v[p] > tols[p] for p in PAIRS)]
