@@ -79,6 +79,7 @@ import pinocchio as pin
 
 from robojac.exceptions import InvalidArgument
 from robojac.model import JointPositions, Robot
+from robojac.screws import skew
 
 Method = Literal["newton", "lm", "dls"]
 METHODS: tuple[str, ...] = ("newton", "lm", "dls")
@@ -1564,10 +1565,6 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out
 
 
-def _skew(a: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
-
-
 class _ChainKinematics:
     """Forward kinematics and the ``local_world_aligned`` Jacobian of one frame for many
     configurations at once, in numpy, from Pinocchio's own joint placements and axes.
@@ -1602,7 +1599,7 @@ class _ChainKinematics:
             else:
                 col = by_name[joint.mimic.leader].dof_index
                 mul, off = joint.mimic.multiplier, joint.mimic.offset
-            K = _skew(axis)
+            K = skew(axis)
             placement = model.jointPlacements[jid]
             steps.append(
                 (
