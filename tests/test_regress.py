@@ -5,6 +5,7 @@ bundled robots and the example-robot-data arms."""
 
 from __future__ import annotations
 
+import importlib
 import json
 import math
 import re
@@ -366,9 +367,10 @@ def test_recording_errors(tmp_path):
 
 
 def test_regress_is_callable_however_the_module_was_imported():
-    import robojac.regress as module
-
-    assert robojac.regress is module or robojac.regress is module.regress
+    # the submodule robojac.regress is imported (by robojac itself and again here); the
+    # package attribute stays the function, not the module
+    module = importlib.import_module("robojac.regress")
+    assert robojac.regress is module.regress and robojac.regress is not module
     assert callable(robojac.regress)
 
 
