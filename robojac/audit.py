@@ -34,8 +34,19 @@ from robojac.jacobian import (
     all_references,
     check_reference,
     numerical_all_references,
+    twist_to_screw,
 )
-from robojac.model import JointPositions, Robot
+from robojac.model import JointPositions, Robot, load
+from robojac.screws import (
+    _assemble,
+    _chain,
+    _frame_link,
+    _state,
+    adjoint_screw,
+    joint_screws,
+    skew,
+    transform_frame_to_world,
+)
 
 __all__ = [
     "PAIRS",
@@ -77,12 +88,6 @@ def _pose(T) -> np.ndarray:
     return T
 
 
-def _swap_rows(J: np.ndarray) -> np.ndarray:
-    from robojac.jacobian import twist_to_screw
-
-    return twist_to_screw(J)
-
-
 def to_screw(J: np.ndarray, reference: str, T_frame_to_world) -> np.ndarray:
     """Convert a Jacobian in ``reference`` to the book's screw form ``(omega; s)``.
 
@@ -95,14 +100,12 @@ def to_screw(J: np.ndarray, reference: str, T_frame_to_world) -> np.ndarray:
     Returns:
         (6, n) rows ``(omega; s)``: ``s`` is the velocity of the body point at the world origin.
     """
-    from robojac.screws import adjoint_screw, skew
-
     ref = check_reference(reference)
     J = np.asarray(J, dtype=float)
     T = _pose(T_frame_to_world)
     if ref == "screw":
         return J.copy()
-    S = _swap_rows(J)  # (omega; v) in the reference's axes and point
+    S = twist_to_screw(J)  # (omega; v) in the reference's axes and point
     if ref == "world":
         return S
     if ref == "local":  # body twist -> spatial twist (exercise 6.6's adjoint)
@@ -114,20 +117,18 @@ def to_screw(J: np.ndarray, reference: str, T_frame_to_world) -> np.ndarray:
 
 def from_screw(S: np.ndarray, reference: str, T_frame_to_world) -> np.ndarray:
     """Inverse of :func:`to_screw`: a screw-form ``(omega; s)`` Jacobian in ``reference``."""
-    from robojac.screws import adjoint_screw, skew
-
     ref = check_reference(reference)
     S = np.asarray(S, dtype=float)
     T = _pose(T_frame_to_world)
     if ref == "screw":
         return S.copy()
     if ref == "world":
-        return _swap_rows(S)
+        return twist_to_screw(S)
     if ref == "local":
-        return _swap_rows(np.linalg.solve(adjoint_screw(T), S))
+        return twist_to_screw(np.linalg.solve(adjoint_screw(T), S))
     out = S.copy()
     out[3:] = S[3:] - skew(T[:3, 3]) @ S[:3]  # v = s + omega x p
-    return _swap_rows(out)
+    return twist_to_screw(out)
 
 
 def convert_reference(J: np.ndarray, source: str, target: str, T_frame_to_world) -> np.ndarray:
@@ -223,8 +224,6 @@ def diagnose(
     Returns:
         A :class:`Diagnosis`; ``str()`` of it is a readable paragraph.
     """
-    from robojac.screws import _chain, _frame_link, joint_screws, skew, transform_frame_to_world
-
     ref = check_reference(reference)
     expected = np.asarray(expected, dtype=float)
     actual = np.asarray(actual, dtype=float)
@@ -298,7 +297,7 @@ def diagnose(
     rows_of = "(omega; s)" if ref == "screw" else "(v; omega)"
     other_rows = "(v; omega)" if ref == "screw" else "(omega; v)"
     for r in (ref, *[o for o in REFERENCES if o != ref]):
-        if close(actual, _swap_rows(cand[r])):
+        if close(actual, twist_to_screw(cand[r])):
             if r == ref or {r, ref} == {"world", "screw"}:
                 msg = (
                     f"(v; omega) vs (omega; s) ordering: the rows are {other_rows}, "
@@ -579,11 +578,7 @@ def audit(
         FrameNotFound: an unknown frame name.
         InvalidArgument: negative ``samples`` or tolerances.
     """
-    from robojac.screws import _assemble, _chain, _frame_link, _state
-
     if not isinstance(robot, Robot):
-        from robojac.model import load
-
         robot = load(robot)
     if int(samples) != samples or samples < 0:
         raise InvalidArgument(f"audit: samples must be a whole number >= 0, got {samples!r}")
