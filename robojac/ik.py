@@ -2016,10 +2016,8 @@ def _batch_descend(
                     JfT = np.transpose(Jf, (0, 2, 1))
                     Af = Jf @ JfT + damping[rows, None, None] * eye
                     new[rows] = th[rows] - (JfT @ np.linalg.solve(Af, fa[rows, :, None]))[:, :, 0]
-                clipped = np.minimum(np.maximum(new, clip_lo), clip_hi)
-                exact = ~(blocked.any(1))
-                exact[rows] = False
-                new = clipped
+                new = np.minimum(np.maximum(new, clip_lo), clip_hi)
+                exact = ~blocked.any(1)  # the frozen rows are among the blocked ones
             h = th - new
             points = np.concatenate([new, theta[a_new]]) if len(a_new) else new
         else:
