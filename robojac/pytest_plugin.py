@@ -165,10 +165,11 @@ class RobotSnapshotFixture:
             kept: tuple[RobotSnapshot, ...] = tuple(self._recorded)
         else:
             kept = (existing.robots if existing is not None else ()) + (record,)
-        tol = existing.tolerances if existing is not None and tolerances is None else None
+        # the tolerances given (new's), else the file's, else the defaults (new's)
+        tol = existing.tolerances if existing is not None and tolerances is None else new.tolerances
         merged = Snapshot(
             robots=kept,
-            tolerances=tol or new.tolerances,
+            tolerances=tol,
             robojac_version=new.robojac_version,
             pinocchio_version=new.pinocchio_version,
         )
