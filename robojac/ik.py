@@ -2027,8 +2027,8 @@ def _batch_descend(
 
         if len(a_new):  # fresh starts: take the evaluation as the first iterate
             f[a_new], J[a_new], E[a_new] = f_all[n_step:], J_all[n_step:], E_all[n_step:]
-            diag = np.einsum("nii->n", J_all[n_step:] @ np.transpose(J_all[n_step:], (0, 2, 1)))
-            scale[a_new] = np.maximum(diag / m, 1e-12)
+            trace = np.einsum("nij,nij->n", J_all[n_step:], J_all[n_step:])  # of J J^T
+            scale[a_new] = np.maximum(trace / m, 1e-12)
             lam[a_new] = _LAM0 * scale[a_new]
             nu[a_new] = 2.0
             attempt_its[a_new] = rejected[a_new] = since_best[a_new] = 0
