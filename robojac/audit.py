@@ -277,7 +277,6 @@ def diagnose(
     screw = to_screw(expected, ref, T)
     cand = {r: from_screw(screw, r, T) for r in REFERENCES}
     out: list[str] = []
-    convention = None
     label = LABELS[ref]
 
     def found(key: str, message: str) -> Diagnosis:
@@ -403,7 +402,7 @@ def diagnose(
             f"the column of joint {name} differs by up to {float(np.abs(a - e).max()):.3g} "
             "(no known convention explains it)."
         )
-    return Diagnosis(ref, err, worst, convention, bad, tuple(out))
+    return Diagnosis(ref, err, worst, None, bad, tuple(out))
 
 
 # --------------------------------------------------------------------------------------------

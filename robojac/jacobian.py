@@ -56,12 +56,9 @@ def twist_to_screw(J_vw: np.ndarray) -> np.ndarray:
     """Reorder Pinocchio's ``(v; omega)`` rows into the book's ``(omega; s)`` rows.
 
     The one place the two orderings meet. Works on (6, n) or (N, 6, n) arrays; it is its own
-    inverse (:func:`screw_to_twist` is the same permutation).
+    inverse (the same permutation turns ``(omega; s)`` back into ``(v; omega)``).
     """
     return np.concatenate([J_vw[..., 3:6, :], J_vw[..., 0:3, :]], axis=-2)
-
-
-screw_to_twist = twist_to_screw
 
 
 def _frame_jacobian(model: pin.Model, data: pin.Data, fid: int, ref) -> np.ndarray:

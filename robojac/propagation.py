@@ -367,11 +367,9 @@ class _PoseSampler:
     """The frame's pose at perturbed configurations, in a private ``pin.Data``."""
 
     def __init__(self, robot: Robot, theta: np.ndarray, fid: int):
-        self.robot = robot
         self.model = robot.model
         self.data = robot.model.createData()
         self.fid = fid
-        self.theta = theta
         self.q0 = robot.to_pinocchio(theta)
         self.M = robot.velocity_map
         T0 = self._pose(self.q0)

@@ -214,7 +214,6 @@ class _State:
     T_world_link: dict[str, np.ndarray]  # link -> (4, 4)
     columns: dict[str, np.ndarray]  # moving joint -> (6, n) screws (omega; s), own motion
     target: dict[str, tuple[int, float]]  # moving joint -> (first user dof, multiplier)
-    base: np.ndarray | None  # (4, 4) T_world_root for a free-flyer, else None
 
 
 def _joint_values(robot: Robot, q: JointPositions, tree: _Tree) -> tuple[dict, dict]:
@@ -282,7 +281,6 @@ def _state(robot: Robot, q: JointPositions) -> _State:
     values, target = _joint_values(robot, q, tree)
     T_world: dict[str, np.ndarray] = {}
     columns: dict[str, np.ndarray] = {}
-    base = None
     if robot.floating_base:
         base = _motion("floating", np.zeros(3), values[FREE_FLYER_NAME])
         T_world[tree.root] = base
@@ -308,7 +306,7 @@ def _state(robot: Robot, q: JointPositions) -> _State:
             columns[name] = col.reshape(6, 1)
         else:
             columns[name] = adjoint_screw(T_child) @ _local_basis(j.type)
-    return _State(T_world, columns, target, base)
+    return _State(T_world, columns, target)
 
 
 def link_transforms(robot: Robot, q: JointPositions) -> dict[str, np.ndarray]:
