@@ -450,6 +450,7 @@ def _check_configurations(robot: Robot, Q: Any) -> np.ndarray:
 class _Plan:
     """What every block of a sweep needs, built once (and rebuilt in each worker)."""
 
+    reference: str  # canonical (check_reference)
     fid: int
     pin_ref: Any
     rows: np.ndarray | None  # indices into Pinocchio's (v; omega) rows; None = all, in order
@@ -492,7 +493,7 @@ def _plan(robot: Robot, frame: str | None, reference: str, axes: Any) -> tuple[_
     follower_moves_frame = any(j.mimic is not None and j.pin_id in support for j in robot.joints)
     direct = columns is None or (not follower_moves_frame and len(chosen) <= dof)
     pin_ref = _PIN_REFERENCE["world" if ref == "screw" else ref]
-    plan = _Plan(fid, pin_ref, rows, columns, tuple(mimic), len(chosen), dof, nv, direct)
+    plan = _Plan(ref, fid, pin_ref, rows, columns, tuple(mimic), len(chosen), dof, nv, direct)
     return plan, tuple(chosen)
 
 
@@ -660,7 +661,7 @@ def sweep(
     return SweepResult(
         robot=robot.name,
         frame=robot.model.frames[plan.fid].name,
-        reference=check_reference(reference),
+        reference=plan.reference,
         rows=rows,
         dof_names=tuple(robot.dof_names),
         seed=seed,

@@ -98,6 +98,13 @@ def test_reference_world_and_screw_have_the_same_singular_values():
     assert_singular_values_close(screw.singular_values, s_ref)  # rows permuted, same values
 
 
+def test_reference_is_reported_canonical():
+    robot = cached_robot("planar_3r")
+    res = sweep(robot, configurations=[[0, 0.3, 0]], reference="Local-World-Aligned")
+    assert res.reference == "local_world_aligned"
+    assert sweep(robot, configurations=[[0, 0.3, 0]], reference="SCREW").reference == "screw"
+
+
 def test_task_axes_select_rows():
     robot = cached_robot("planar_3r")
     res = sweep(robot, configurations=[[0, 0, 0], [0, math.pi / 2, 0]], axes="x,y")

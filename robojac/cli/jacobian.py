@@ -73,9 +73,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_jacobian(args: argparse.Namespace) -> int:
-    from robojac.jacobian import ROW_LABELS, check_reference, jacobian
+    from robojac.jacobian import ROW_LABELS, jacobian
 
-    reference = check_reference(args.reference)
+    reference = args.reference  # canonical: add_reference_arg's type is check_reference
     robot = load_robot(args)
     q = joint_positions(robot, args.q)
     frame = robot.tool_frame if args.frame is None else args.frame
