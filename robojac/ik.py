@@ -2027,8 +2027,9 @@ def _batch_descend(
 
         if len(a_new):  # fresh starts: take the evaluation as the first iterate
             f[a_new], J[a_new], E[a_new] = f_all[n_step:], J_all[n_step:], E_all[n_step:]
-            trace = np.einsum("nij,nij->n", J_all[n_step:], J_all[n_step:])  # of J J^T
-            scale[a_new] = np.maximum(trace / m, 1e-12)
+            # max diag(J J^T), as in _descend and the kernel
+            diag = np.einsum("nij,nij->ni", J_all[n_step:], J_all[n_step:])
+            scale[a_new] = np.maximum(diag.max(1), 1e-12)
             lam[a_new] = _LAM0 * scale[a_new]
             nu[a_new] = 2.0
             attempt_its[a_new] = rejected[a_new] = since_best[a_new] = 0

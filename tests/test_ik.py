@@ -865,6 +865,29 @@ def test_batch_solves_many_targets(kinematics):
     assert d["count"] == n and len(d["results"]) == n
 
 
+@pytest.mark.parametrize("name", ["panda", "ur5"])
+def test_numpy_batch_follows_single_solves(name):
+    """The numpy batch runs solve_ik's lm: from the same first start (initial damping from the
+    max of diag(J J^T), as in _descend), the same iterations and answer."""
+    robot = cached_robot(name)
+    rng = np.random.default_rng(31)
+    n = 60
+    poses = [robot.transform_frame_to_world(q) for q in robot.random_configurations(n, rng)]
+    starts = robot.random_configurations(n, rng)
+    batch = solve_ik_batch(robot, poses, q0=starts, kinematics="numpy")
+    assert batch.success.all()
+    compared = same = 0
+    for k in range(n):
+        one = solve_ik(robot, poses[k], q0=starts[k], kinematics="pinocchio")
+        if one.restarts == 0 and batch.restarts[k] == 0:  # restarts draw differently
+            compared += 1
+            same += one.iterations == batch.iterations[k] and np.allclose(
+                one.q, batch.q[k], atol=1e-9
+            )
+    assert compared >= 20, compared
+    assert same >= compared - 3, (same, compared)  # a handed-off start resets its damping
+
+
 @pytest.mark.parametrize("kinematics", ["numpy", NUMBA])
 def test_batch_flags_the_unreachable_targets_only(kinematics):
     robot = cached_robot("planar_3r")
