@@ -59,7 +59,7 @@ import time
 import warnings
 import weakref
 import xml.etree.ElementTree as ET
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -282,35 +282,49 @@ def visual_urdf(robot: Robot, placeholder: float = PLACEHOLDER_SIZE) -> tuple[st
     root = ET.fromstring(robot.urdf)
     resolver = robot.mesh_resolver()
     messages: list[str] = []
+    for link, geometry, mesh in _visual_meshes(root):
+        filename = (mesh.get("filename") or "").strip()
+        found = resolver.resolve(filename) if filename else None
+        if found is not None:
+            mesh.set("filename", str(found))
+            continue
+        where = ", ".join(str(d) for d in resolver.search_dirs(filename)) or "-"
+        messages.append(
+            f"link {link.get('name')!r}: visual mesh {filename!r} not found "
+            f"(looked in {where}); {_drawn_as_box(placeholder)}"
+        )
+        _to_box(geometry, mesh, placeholder)
+    return ET.tostring(root, encoding="unicode"), messages
+
+
+def _visual_meshes(root: ET.Element) -> Iterator[tuple[ET.Element, ET.Element, ET.Element]]:
+    """(link, geometry, mesh) of every ``<visual>`` mesh of the URDF tree ``root``.
+
+    The caller may replace the mesh (:func:`_to_box`) before taking the next one."""
     for link in root.findall("link"):
         for visual in link.findall("visual"):
             geometry = visual.find("geometry")
             mesh = geometry.find("mesh") if geometry is not None else None
-            if mesh is None:
-                continue
-            filename = (mesh.get("filename") or "").strip()
-            found = resolver.resolve(filename) if filename else None
-            if found is not None:
-                mesh.set("filename", str(found))
-                continue
-            where = ", ".join(str(d) for d in resolver.search_dirs(filename)) or "-"
-            messages.append(
-                f"link {link.get('name')!r}: visual mesh {filename!r} not found "
-                f"(looked in {where}); drawn as a {placeholder * 100:g} cm box"
-            )
-            geometry.remove(mesh)
-            ET.SubElement(geometry, "box", size=f"{placeholder} {placeholder} {placeholder}")
-    return ET.tostring(root, encoding="unicode"), messages
+            if mesh is not None:
+                yield link, geometry, mesh
+
+
+def _to_box(geometry: ET.Element, mesh: ET.Element, edge: float) -> None:
+    """Replace ``mesh`` in ``geometry`` by a cube of edge ``edge`` [m]."""
+    geometry.remove(mesh)
+    ET.SubElement(geometry, "box", size=f"{edge} {edge} {edge}")
+
+
+def _drawn_as_box(edge: float) -> str:
+    """How the warnings say a mesh was replaced (:func:`_to_box`)."""
+    return f"drawn as a {edge * 100:g} cm box"
 
 
 def _boxes_only(urdf: str, placeholder: float) -> str:
     """``urdf`` with every visual mesh replaced by a box (the last resort)."""
     root = ET.fromstring(urdf)
-    for geometry in root.iter("geometry"):
-        mesh = geometry.find("mesh")
-        if mesh is not None:
-            geometry.remove(mesh)
-            ET.SubElement(geometry, "box", size=f"{placeholder} {placeholder} {placeholder}")
+    for _, geometry, mesh in _visual_meshes(root):
+        _to_box(geometry, mesh, placeholder)
     return ET.tostring(root, encoding="unicode")
 
 
@@ -352,27 +366,21 @@ def _box_unreadable_meshes(urdf: str, placeholder: float) -> tuple[str, list[str
     root = ET.fromstring(urdf)
     problems: dict[str, str | None] = {}
     users: dict[str, list[str]] = {}
-    for link in root.findall("link"):
-        for visual in link.findall("visual"):
-            geometry = visual.find("geometry")
-            mesh = geometry.find("mesh") if geometry is not None else None
-            if mesh is None:
-                continue
-            filename = (mesh.get("filename") or "").strip()
-            if filename not in problems:
-                problems[filename] = _mesh_problem(filename)
-            if problems[filename] is None:
-                continue
-            users.setdefault(filename, []).append(str(link.get("name")))
-            geometry.remove(mesh)
-            ET.SubElement(geometry, "box", size=f"{placeholder} {placeholder} {placeholder}")
+    for link, geometry, mesh in _visual_meshes(root):
+        filename = (mesh.get("filename") or "").strip()
+        if filename not in problems:
+            problems[filename] = _mesh_problem(filename)
+        if problems[filename] is None:
+            continue
+        users.setdefault(filename, []).append(str(link.get("name")))
+        _to_box(geometry, mesh, placeholder)
     messages = []
     for filename, links in users.items():
         names = list(dict.fromkeys(links))
         named = ("link " if len(names) == 1 else "links ") + ", ".join(map(repr, names))
         messages.append(
             f"{named}: visual mesh {filename!r} cannot be read ({problems[filename]}); "
-            f"drawn as a {placeholder * 100:g} cm box"
+            f"{_drawn_as_box(placeholder)}"
         )
     return ET.tostring(root, encoding="unicode"), messages
 
@@ -413,7 +421,7 @@ def _build_visual_model(robot: Robot) -> tuple[pin.GeometryModel, list[str]]:
     except _GeometryError as exc:  # not one mesh's fault: give up on meshes
         messages.append(
             f"Pinocchio could not load the visual geometry ({exc.reason}); every mesh is "
-            f"drawn as a {PLACEHOLDER_SIZE * 100:g} cm box"
+            f"{_drawn_as_box(PLACEHOLDER_SIZE)}"
         )
         return _geometry_model(robot, _boxes_only(text, PLACEHOLDER_SIZE)), messages
 
