@@ -41,6 +41,8 @@ import pinocchio as pin  # noqa: E402
 
 from robojac.model import load  # noqa: E402
 from robojac.sweep import (  # noqa: E402
+    _EPS,
+    DEFAULT_ACCURACY,
     _fill_block,
     _metrics,
     _plan,
@@ -179,10 +181,10 @@ def stages(robot, n: int, seed: int, repeat: int) -> dict[str, float]:
     )
     lam = timed("np.linalg.eigvalsh (batched)", lambda: np.linalg.eigvalsh(G))
     s = timed("sqrt, order", lambda: np.sqrt(np.maximum(lam[:, ::-1], 0.0)))
-    eps = np.finfo(float).eps
+    # the test of batch_singular_values, with the module's own constants
     bad = timed(
         "refinement test",
-        lambda: eps * s[:, 0] * s[:, 0] > 1e-10 * s[:, -1] * s[:, -1],
+        lambda: _EPS * s[:, 0] * s[:, 0] > DEFAULT_ACCURACY * s[:, -1] * s[:, -1],
     )
     timed("SVD of the ill-conditioned", lambda: np.linalg.svd(J[bad], compute_uv=False))
     timed("manipulability, condition", lambda: _metrics(s))
