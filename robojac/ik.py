@@ -675,17 +675,12 @@ class _Problem:
         self.kernel: _Kernel | None = None  # set by the caller that wants the compiled loop
         self.kvec: np.ndarray | None = None  # the kernel's target and settings, see _Kernel
         self.kvec_key: tuple | None = None
-        self.target = target
         vec = np.empty(12)  # position (3), transposed rotation (9): the kernel's target
         vec[:3] = target.translation
         vec[3:].reshape(3, 3)[:] = target.rotation.T
         self.target_vec = vec
         self.p_target = vec[:3]
         self.R_target_T = vec[3:].reshape(3, 3)
-
-    @property
-    def robot(self) -> Robot:
-        return self.st.robot
 
     def evaluate(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """-> (f (m,), df/dtheta (m, dof)) at theta, see the module docstring."""
@@ -764,9 +759,6 @@ class _Problem:
             g = np.where(held, 0.0, g)
         size = float(np.linalg.norm(J, 2))
         return bool(np.linalg.norm(g) <= _MINIMUM_GRADIENT * size * nf)
-
-    def random_starts(self, rng: _LazyRng, n: int, base: np.ndarray) -> np.ndarray:
-        return _random_starts(self, rng, n, base)
 
     def verify(
         self, q: np.ndarray, position_tolerance: float, orientation_tolerance: float
@@ -1362,7 +1354,7 @@ def _with_restarts(
             reason = "unreachable"
             break
         if pending is None or not len(pending):
-            pending = prob.random_starts(rng, 8, theta)  # lm/dls never move the others
+            pending = _random_starts(prob.st, rng, 8, theta)  # lm/dls never move the others
         theta, pending = pending[0], pending[1:]
         n_restarts += 1
     if reason == "unreachable" and best.reason == "stalled" and iterations < budget:
@@ -1475,7 +1467,7 @@ def _all_solutions(
         start = prob.clip(start)
     starts = start[None]
     if restarts:
-        starts = np.vstack([start, prob.random_starts(rng, restarts, start)])
+        starts = np.vstack([start, _random_starts(prob.st, rng, restarts, start)])
     per_start = _NEWTON_ITERATIONS if method == "newton" else _ATTEMPT_CAP
     budget_total = per_start * len(starts) if max_iterations is None else max_iterations
     found: list[np.ndarray] = []
