@@ -856,6 +856,7 @@ class Viewer:
         robot.frame_id(self.frame)
         self.warnings: list[str] = []
         self.camera: CameraView | None = None
+        # overlay name -> the options display() redraws it with (the trace is not redrawn)
         self._overlays: dict[str, dict[str, Any]] = {}
         # (N, 3) world points bounding each overlay drawn, for the camera framing
         self._extents: dict[str, np.ndarray] = {}
@@ -1030,8 +1031,7 @@ class Viewer:
         if self.camera is None:
             self.frame_camera()
         for name, options in list(self._overlays.items()):
-            if name != "trace":
-                getattr(self, _DRAW_METHODS[name])(**options)
+            getattr(self, _DRAW_METHODS[name])(**options)
 
     def frame_camera(
         self, q: JointPositions | None = None, direction: Sequence[float] | None = None
@@ -1479,7 +1479,6 @@ class Viewer:
                     frame[path].set_transform(T)
         self.display(configs[-1])
         self._send(self._vis.set_animation, anim, True, repetitions)
-        self._overlays["trace"] = {}
         return configs
 
     # -- export ---------------------------------------------------------------------------------
