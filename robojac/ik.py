@@ -523,8 +523,11 @@ class _Static:
         self.all_support = bool(self.support.all())
         self.fixed_columns = np.flatnonzero(~self.support)
         self.model = robot.model
-        self.data = robot.model.createData()  # never disturbs the robot's cached kinematics
-        self.check_data = robot.model.createData()  # the independent check's own pin.Data
+        # the solvers' pin.Data (_Problem.evaluate, _LoopKinematics), apart from the robot's
+        # own so that IK never disturbs its cached kinematics
+        self.data = robot.model.createData()
+        # the independent check's own pin.Data (_Problem.verify, _batch_finish): no solver uses it
+        self.check_data = robot.model.createData()
         self._kernel: _Kernel | bool | None = False  # False: not built yet
         self._tasks: dict[tuple[str, ...], dict] = {}
         self._merged: dict[tuple[str, ...], dict] = {}
@@ -1669,7 +1672,7 @@ class _LoopKinematics:
 
     def __init__(self, st: _Static):
         self.st = st
-        self.data = st.model.createData()
+        self.data = st.data  # the solvers' pin.Data, never the independent check's
 
     def __call__(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         st = self.st
@@ -2230,7 +2233,7 @@ def _batch_finish(
         lo, hi = st.lower[w], st.upper[w]
         inside = (Q[:, w] >= lo) & (Q[:, w] <= hi)
         Q[:, w] = np.where(inside, Q[:, w], np.clip(lo + np.mod(Q[:, w] - lo, 2 * math.pi), lo, hi))
-    model, data, fid = st.model, st.model.createData(), st.fid
+    model, data, fid = st.model, st.check_data, st.fid  # the pin.Data no solver uses
     task = st.task(axes)
     has_pos, has_rot = task["has_pos"], task["has_rot"]
     pe = np.full(N, np.nan)

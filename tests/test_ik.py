@@ -865,6 +865,17 @@ def test_batch_solves_many_targets(kinematics):
     assert d["count"] == n and len(d["results"]) == n
 
 
+def test_the_independent_check_has_a_data_no_solver_uses():
+    from robojac.ik import _LoopKinematics, _Problem, _static
+
+    robot = cached_robot("panda")
+    st = _static(robot, None)
+    prob = _Problem(robot, None, ("x", "y", "z"), pin.SE3.Identity())
+    assert st.check_data is not st.data and st.check_data is not robot.data
+    assert prob.data is st.data and _LoopKinematics(st).data is st.data  # the solvers'
+    assert prob.check_data is st.check_data  # solve_ik's check; solve_ik_batch's reads st
+
+
 @pytest.mark.parametrize("name", ["panda", "ur5"])
 def test_numpy_batch_follows_single_solves(name):
     """The numpy batch runs solve_ik's lm: from the same first start (initial damping from the
