@@ -1039,11 +1039,11 @@ def _descend(
                 )
             )
         if accepted:
-            if E_new <= accept2 and E_new > 0.25 * E:
-                theta, f, J, E = new, f_new, J_new, E_new
+            floor = E_new <= accept2 and E_new > 0.25 * E
+            theta, f, J, E = new, f_new, J_new, E_new
+            if floor:
                 reason = "converged"  # below the acceptance floor and no longer quadratic
                 break
-            theta, f, J, E = new, f_new, J_new, E_new
         history.append(E)
         if (
             plateau
@@ -1075,7 +1075,7 @@ def _descend(
         trace.append(row)
     if not lm and best_E < E:
         theta, E = best_theta, best_E
-    if reason == "stalled" and accept * accept >= E:
+    if reason == "stalled" and accept2 >= E:
         reason = "converged"
     return _Attempt(theta, math.sqrt(E), it, reason)
 
