@@ -992,13 +992,17 @@ class Viewer:
         for w in caught:
             self.warnings.append(str(w.message).replace("\n", " "))
 
-    def _visual_transforms(self, q: np.ndarray, scaled: bool = True) -> dict[str, np.ndarray]:
-        """Node path (under the root) -> 4x4 transform of every visual at user q (times the
-        mesh scale, unless ``scaled`` is false: animation keyframes hold no scale)."""
+    def _place_geometry(self, q: np.ndarray) -> None:
+        """Frame placements (``robot.data.oMf``) and visual placements (``oMg``) at user q."""
         self.robot.update(q, jacobians=False)
         pin.updateGeometryPlacements(
             self.robot.model, self.robot.data, self._visual_model, self._visual_data
         )
+
+    def _visual_transforms(self, q: np.ndarray, scaled: bool = True) -> dict[str, np.ndarray]:
+        """Node path (under the root) -> 4x4 transform of every visual at user q (times the
+        mesh scale, unless ``scaled`` is false: animation keyframes hold no scale)."""
+        self._place_geometry(q)
         out = {}
         for gid, obj in enumerate(self._visual_model.geometryObjects):
             T = self._visual_data.oMg[gid].homogeneous
@@ -1009,7 +1013,7 @@ class Viewer:
 
     def _robot_points(self, q: np.ndarray) -> np.ndarray:
         """(N, 3) world points bounding the robot at q: visual boxes and frame origins."""
-        self._visual_transforms(q)
+        self._place_geometry(q)
         points = []
         for gid, obj in enumerate(self._visual_model.geometryObjects):
             M = self._visual_data.oMg[gid]
