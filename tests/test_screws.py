@@ -418,3 +418,95 @@ def test_section_6_6_s_is_tdot_only_at_theta_zero(v, u, pitch, theta, rate):
     np.testing.assert_allclose(s, tdot - np.cross(omega, t_of(theta)), atol=1e-8)
     tdot0 = (t_of(h * rate) - t_of(-h * rate)) / (2 * h)
     np.testing.assert_allclose(s, tdot0, atol=1e-8)
+
+
+# one revolute joint with a general origin and axis, and a tool frame off the axis
+ONE_REVOLUTE_XYZ, ONE_REVOLUTE_RPY = (0.3, -0.2, 0.5), (0.4, -0.7, 1.1)
+ONE_REVOLUTE_AXIS = (0.6, 0.0, 0.8)
+TOOL_XYZ, TOOL_RPY = (0.4, 0.1, -0.2), (0.2, 0.3, -0.5)
+
+
+def _xyz(v):
+    return " ".join(map(str, v))
+
+
+ONE_REVOLUTE_URDF = f"""<robot name="one_revolute">
+  <link name="base"/><link name="arm"/><link name="tool"/>
+  <joint name="hinge" type="revolute"><parent link="base"/><child link="arm"/>
+    <origin xyz="{_xyz(ONE_REVOLUTE_XYZ)}" rpy="{_xyz(ONE_REVOLUTE_RPY)}"/>
+    <axis xyz="{_xyz(ONE_REVOLUTE_AXIS)}"/>
+    <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="tool_joint" type="fixed"><parent link="arm"/><child link="tool"/>
+    <origin xyz="{_xyz(TOOL_XYZ)}" rpy="{_xyz(TOOL_RPY)}"/></joint>
+</robot>"""
+
+
+def _urdf_origin(xyz, rpy):
+    T = np.eye(4)
+    T[:3, :3] = Rz(rpy[2]) @ Ry(rpy[1]) @ Rx(rpy[0])  # URDF: fixed-axis roll, pitch, yaw
+    T[:3, 3] = xyz
+    return T
+
+
+def _twist_by_differences(pose, theta, h=1e-6):
+    """(omega, tdot, t) of a body pose (R(theta), t(theta)) at unit joint rate, by central
+    differences: [omega] = Rdot R^T."""
+    Tp, Tm, T0 = pose(theta + h), pose(theta - h), pose(theta)
+    W = (Tp[:3, :3] - Tm[:3, :3]) / (2 * h) @ T0[:3, :3].T
+    omega = np.array([W[2, 1], W[0, 2], W[1, 0]])
+    return omega, (Tp[:3, 3] - Tm[:3, 3]) / (2 * h), T0[:3, 3]
+
+
+@pytest.mark.parametrize("theta", [0.0, 0.7, -2.1])
+def test_joint_screws_s_is_tdot_minus_omega_x_t_on_a_one_joint_urdf(theta):
+    # robojac's own construction (joint_screws) against the link transforms composed here by
+    # hand from the URDF numbers (origin, then the rotation about the axis, then the fixed tool
+    # joint) and differentiated numerically: s = tdot - omega x t for any frame on the body
+    robot = robojac.load(ONE_REVOLUTE_URDF)
+    axis = np.array(ONE_REVOLUTE_AXIS)
+    origin = _urdf_origin(ONE_REVOLUTE_XYZ, ONE_REVOLUTE_RPY)
+    tool = _urdf_origin(TOOL_XYZ, TOOL_RPY)
+
+    def arm(th):
+        R = np.eye(4)
+        R[:3, :3] = pin.exp3(th * axis)
+        return origin @ R
+
+    def tool_pose(th):
+        return arm(th) @ tool
+
+    for frame, pose in (("arm", arm), ("tool", tool_pose)):  # the hand poses are the model's
+        np.testing.assert_allclose(
+            robot.transform_frame_to_world([theta], frame).homogeneous, pose(theta), atol=1e-14
+        )
+    (hinge,) = joint_screws(robot, [theta])
+    assert hinge.name == "hinge" and hinge.screws.shape == (6, 1)
+    S = hinge.screw
+    for pose in (arm, tool_pose):
+        omega, tdot, t = _twist_by_differences(pose, theta)
+        np.testing.assert_allclose(S[:3], omega, atol=1e-8)
+        np.testing.assert_allclose(S[3:], tdot - np.cross(omega, t), atol=1e-8)
+    omega, tdot, t = _twist_by_differences(tool_pose, theta)
+    assert np.abs(np.cross(omega, t)).max() > 0.1  # s is not tdot: the omega x t term counts
+
+
+def test_joint_screws_s_is_tdot_minus_omega_x_t_on_ur5():
+    # each joint alone moves its child link by a screw motion; the link's pose from Pinocchio's
+    # forward kinematics (not robojac's numpy one), differentiated numerically
+    robot = cached_robot("ur5")
+    data = robot.model.createData()
+    for q in robot.random_configurations(3, 11):
+        for js in joint_screws(robot, q):
+            jid = robot.joint(js.name).pin_id
+
+            def pose(th, js=js, q=q, jid=jid):
+                qk = np.array(q, dtype=float)
+                qk[js.dof_index] = th
+                pin.forwardKinematics(robot.model, data, robot.to_pinocchio(qk))
+                return data.oMi[jid].homogeneous
+
+            omega, tdot, t = _twist_by_differences(pose, q[js.dof_index])
+            np.testing.assert_allclose(js.screw[:3], omega, atol=1e-8, err_msg=js.name)
+            np.testing.assert_allclose(
+                js.screw[3:], tdot - np.cross(omega, t), atol=1e-8, err_msg=js.name
+            )
