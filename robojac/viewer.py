@@ -999,6 +999,14 @@ class Viewer:
             self.robot.model, self.robot.data, self._visual_model, self._visual_data
         )
 
+    def _back_to_shown(self) -> None:
+        """Leave ``robot.data`` at the configuration shown after computing at another one.
+
+        The viewer's own readers update first and do not need it: it is for callers that
+        share the robot (``viewer.robot``) and read its data, and it keeps the robot's cache
+        at the configuration the next overlay is drawn for."""
+        self.robot.update(self._q, jacobians=False)
+
     def _visual_transforms(self, q: np.ndarray, scaled: bool = True) -> dict[str, np.ndarray]:
         """Node path (under the root) -> 4x4 transform of every visual at user q (times the
         mesh scale, unless ``scaled`` is false: animation keyframes hold no scale)."""
@@ -1072,7 +1080,7 @@ class Viewer:
             self._robot_radius = max(float(np.linalg.norm(extent)) / 2, 1e-3)
         points = np.vstack([subject, *self._extents.values()])
         view = _fit_camera(points, _VIEW_DIRECTION if direction is None else direction)
-        self.robot.update(self._q, jacobians=False)
+        self._back_to_shown()
         # meshcat 0.3.2 orbits the scene origin: shift the scene instead of the target
         shift = _translation(-view.centre)
         self._send(self._root.set_transform, shift)
@@ -1257,7 +1265,7 @@ class Viewer:
             elif np.linalg.norm(s) > 1e-9:
                 v = s / np.linalg.norm(s)
                 out.append(ScrewAxis(joint.name, "prismatic", v, origin, origin, leader))
-        self.robot.update(self._q, jacobians=False)
+        self._back_to_shown()
         return out
 
     def show_screws(self, length: float | None = None) -> list[ScrewAxis]:
@@ -1352,7 +1360,7 @@ class Viewer:
             # the largest semi-axis is drawn at 35 % of the robot's size, once: later
             # configurations use the same scale so that sizes compare
             self._ellipsoid_scale = 0.35 * self._size() / max(float(radii.max()), 1e-9)
-        self.robot.update(self._q, jacobians=False)
+        self._back_to_shown()
         return Ellipsoid(self.frame, centre, U, radii, self._ellipsoid_scale)
 
     def show_ellipsoid(self, opacity: float = 0.45) -> Ellipsoid:
@@ -1410,7 +1418,7 @@ class Viewer:
             for k in range(directions.shape[0]):  # deterministic signs
                 i = int(np.argmax(np.abs(directions[k])))
                 directions[k] *= np.sign(directions[k, i])
-        self.robot.update(self._q, jacobians=False)
+        self._back_to_shown()
         return LostDirections(self.frame, directions, S, rank, max(generic, rank))
 
     def show_lost_directions(self, tol: float = 1e-6) -> LostDirections:
