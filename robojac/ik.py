@@ -904,7 +904,7 @@ class _Attempt(NamedTuple):
     theta: np.ndarray
     error: float  # |f| at theta
     iterations: int
-    reason: str  # converged | stalled | budget | time
+    reason: str  # converged | stalled | budget | time (newton: singular | diverged too)
 
 
 def _descend(
@@ -1112,13 +1112,14 @@ def _newton(
     trace: list[TraceStep] | None,
     first_iteration: int = 0,
     start: int = 0,
-) -> tuple[np.ndarray, int, str]:
-    """-> (theta, iterations, reason) with reason converged | singular | diverged | budget |
-    time."""
+) -> _Attempt:
+    """-> (theta, |f| at theta (inf when theta is not finite), iterations, reason) with reason
+    converged | singular | diverged | budget | time."""
     it = 0
     while True:
-        f, J = prob.evaluate(theta)
-        if float(np.linalg.norm(f)) <= tol:
+        f, J = prob.evaluate(theta)  # every exit below leaves f = f(theta)
+        error = float(np.linalg.norm(f))
+        if error <= tol:
             reason = "converged"
             break
         if it >= budget:
@@ -1146,7 +1147,7 @@ def _newton(
         theta = new
     if trace is not None:
         trace.append(TraceStep(first_iteration + it, theta.copy(), f.copy(), None, J.copy(), start))
-    return theta, it, reason
+    return _Attempt(theta, error if np.all(np.isfinite(theta)) else math.inf, it, reason)
 
 
 # --------------------------------------------------------------------------------------------
@@ -1262,10 +1263,8 @@ def solve_ik(
 
     if method == "newton":
         budget = _NEWTON_ITERATIONS if max_iterations is None else max_iterations
-        theta, iterations, reason = _newton(
-            prob, start, tol=tol, budget=budget, deadline=deadline, trace=rows
-        )
-        n_restarts = 0
+        att = _newton(prob, start, tol=tol, budget=budget, deadline=deadline, trace=rows)
+        theta, iterations, reason, n_restarts = att.theta, att.iterations, att.reason, 0
     else:
         budget_total = (
             _ITERATIONS_PER_START * (restarts + 1) if max_iterations is None else max_iterations
@@ -1486,19 +1485,17 @@ def _all_solutions(
             reason = "time"
             break
         if method == "newton":
-            theta, its, why = _newton(
+            att = _newton(
                 prob, theta0, tol=tol, budget=budget, deadline=deadline, trace=rows,
                 first_iteration=iterations, start=k,
             )  # fmt: skip
-            f, _ = prob.evaluate(theta)
-            err = float(np.linalg.norm(f)) if np.all(np.isfinite(theta)) else math.inf
         else:
             att = _descend(
                 prob, theta0, method=method, tol=tol, budget=budget,
                 deadline=deadline, accept=accept, trace=rows, first_iteration=iterations,
                 start=k,
             )  # fmt: skip
-            theta, its, why, err = att.theta, att.iterations, att.reason, att.error
+        theta, its, why, err = att.theta, att.iterations, att.reason, att.error
         iterations += its
         if err < best_error:
             best_theta, best_error = theta, err
