@@ -1158,11 +1158,14 @@ def test_compiled_batch_equals_single_solves():
     starts = robot.random_configurations(30, rng)
     batch = solve_ik_batch(robot, poses, q0=starts, kinematics="numba")
     assert batch.kinematics == "numba" and batch.success.all()
+    compared = 0
     for k in range(len(Q)):
         one = solve_ik(robot, poses[k], q0=starts[k], kinematics="numba")
         if one.restarts == 0:  # the same first start, the same loop (restarts draw differently)
+            compared += 1
             assert batch.iterations[k] == one.iterations
             np.testing.assert_allclose(batch.q[k], one.q, atol=1e-12)
+    assert compared >= 5, compared  # not vacuous (10 of the 30 today)
 
 
 @needs_numba
