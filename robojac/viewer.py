@@ -1144,10 +1144,15 @@ class Viewer:
         if self._extents.pop(name, None) is not None:
             self._refit()
 
-    def show(self, names: str | Iterable[str]) -> None:
+    def show(self, names: str | Iterable[str]) -> dict[str, Any]:
         """Show overlays by name (``--show`` on the command line): one name (``"screws"``) or
         several. Not ``trace``: :meth:`animate` draws it from the configurations. The camera
-        is refitted once, to the robot and every overlay shown."""
+        is refitted once, to the robot and every overlay shown.
+
+        Returns:
+            Name -> what its ``show_*`` method returns (the screw axes, the
+            :class:`Ellipsoid`, None for frames, the :class:`LostDirections`).
+        """
         names = [names] if isinstance(names, str) else list(names)
         valid = ", ".join(o for o in OVERLAYS if o != "trace")
         for name in names:
@@ -1158,9 +1163,9 @@ class Viewer:
                 )
             if name not in _DRAW_METHODS:
                 raise InvalidArgument(f"unknown overlay {name!r}; use one of: {valid}")
-        for name in names:
-            getattr(self, _DRAW_METHODS[name])()
+        drawn = {name: getattr(self, _DRAW_METHODS[name])() for name in names}
         self._refit()
+        return drawn
 
     def _set_extent(self, name: str, points: Iterable[np.ndarray] | np.ndarray) -> None:
         """Record the world points (N, 3) bounding what overlay ``name`` draws (the framing

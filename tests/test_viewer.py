@@ -489,7 +489,9 @@ def test_overlay_names_are_checked(viewer):
         viewer.show(["screw"])
     with pytest.raises(InvalidArgument, match="robot"):
         viewer.set_visible("robots", False)
-    viewer.show(["screws", "frames"])
+    drawn = viewer.show(["screws", "frames"])
+    assert list(drawn) == ["screws", "frames"] and drawn["frames"] is None
+    assert [a.joint for a in drawn["screws"]] == [a.joint for a in viewer.screw_axes()]
     viewer.hide("screws")
     assert scene_node(viewer, "screws") is None
 

@@ -166,8 +166,8 @@ def run(args: argparse.Namespace) -> int:
                 f"serving on port {viewer.port} instead",
                 file=sys.stderr,
             )
-        viewer.show(n for n in args.show if n != "trace")
-        if "lost" in args.show and not viewer.lost_directions().singular:
+        drawn = viewer.show(n for n in args.show if n != "trace")
+        if "lost" in drawn and not drawn["lost"].singular:
             warn(f"{viewer.frame!r} loses no direction at this configuration (not singular)")
         if trace is not None:
             viewer.animate(trace)
