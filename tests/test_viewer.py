@@ -587,6 +587,17 @@ def test_serve_no_wait_exports_and_reports(tmp_path):
     assert "new MeshCat.Viewer" in html and len(html) > 100_000
 
 
+def test_serve_defaults_equal_the_viewer_constants():
+    """robojac.cli.viewer repeats them so that building the parser does not import the viewer."""
+    import robojac.cli.viewer as cli_viewer
+    import robojac.viewer as viewer_module
+    from robojac.cli import build_parser
+
+    assert cli_viewer._SHOWABLE == viewer_module.OVERLAYS
+    args = build_parser().parse_args(["serve", "planar_3r"])
+    assert (args.host, args.port) == (viewer_module.DEFAULT_HOST, viewer_module.DEFAULT_PORT)
+
+
 def test_serve_usage_errors(tmp_path):
     code, _, stderr = run_cli("serve", "planar_3r", "--show", "screws,bogus", "--no-wait")
     assert code == 2 and "bogus" in stderr

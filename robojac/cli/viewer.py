@@ -23,7 +23,11 @@ from robojac.cli._common import (
 )
 from robojac.exceptions import InvalidArgument
 
+# robojac.viewer's OVERLAYS, DEFAULT_HOST and DEFAULT_PORT, repeated so that building the
+# parser does not import the viewer (tests/test_viewer.py keeps them equal)
 _SHOWABLE = ("screws", "ellipsoid", "frames", "lost", "trace")
+_DEFAULT_HOST = "127.0.0.1"
+_DEFAULT_PORT = 7000
 
 # load warnings about dynamics only (masses, inertias): the viewer draws kinematics
 _DYNAMICS_ONLY = ("mass is zero", "mass is negative", "(zero mass in dynamics)")
@@ -43,12 +47,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_robot_args(p)
     add_q_arg(p)
     p.add_argument(
-        "--host", default="127.0.0.1", help="interface to listen on (default: %(default)s)"
+        "--host", default=_DEFAULT_HOST, help="interface to listen on (default: %(default)s)"
     )
     p.add_argument(
         "--port",
         type=_port,
-        default=7000,
+        default=_DEFAULT_PORT,
         help="web port (default: %(default)s; 0 picks a free one). A busy port moves to the "
         "next free one, with a message, unless --strict-port",
     )
