@@ -64,7 +64,6 @@ def main(argv: list[str] | None = None) -> int:
     if not CHROMIUM or not CHROMEDRIVER:
         print("make_screenshots: chromium and chromedriver are needed", file=sys.stderr)
         return 1
-    args.out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as profile:
         driver = start_chromium(Path(profile))
         try:
