@@ -1849,6 +1849,7 @@ def solve_ik_batch(
         frame, method, axes, tol, restarts, seed, position_tolerance, orientation_tolerance:
             as :func:`solve_ik` (``method`` is ``"lm"`` or ``"dls"``).
         q0: (dof,) start shared by all targets or (N, dof) one per target; default zeros.
+            Clipped into the limits, as :func:`solve_ik` clips its ``q0``.
         max_iterations: iteration budget per target over all its starts; default 50 per start.
         max_time: wall-clock budget of the solver for the whole batch [s]. The independent
             check of every answer afterwards (one Pinocchio forward kinematics per target,
@@ -1914,7 +1915,7 @@ def solve_ik_batch(
     deadline = None if max_time is None else time.perf_counter() + max_time
     accept = min(position_tolerance, orientation_tolerance) * 1e-2
     rng = _LazyRng(seed)
-    theta = np.minimum(np.maximum(theta, st.clip_lower), st.clip_upper)
+    theta = np.minimum(np.maximum(theta, st.lower), st.upper)  # as solve_ik clips its q0
     if kernel is not None:
         theta, iterations, n_restarts, reasons = _kernel_batch(
             st, kernel, st.task(task_axes), np.hstack([P, RT.reshape(N, 9)]), theta,

@@ -1168,6 +1168,31 @@ def test_compiled_batch_equals_single_solves():
     assert compared >= 5, compared  # not vacuous (10 of the 30 today)
 
 
+@pytest.mark.parametrize("kinematics", ["numpy", NUMBA])
+def test_batch_clips_q0_as_solve_ik_does(kinematics):
+    """A start beyond the range of a full-turn joint (ur5: [-2 pi, 2 pi]) is clipped into it by
+    solve_ik_batch as by solve_ik, so both start from the same point."""
+    robot = cached_robot("ur5")
+    rng = np.random.default_rng(4)
+    n = 60  # the numpy batch hands its last 16 targets to single solves (fresh damping)
+    poses = [robot.transform_frame_to_world(q) for q in robot.random_configurations(n, rng)]
+    starts = robot.random_configurations(n, rng)
+    starts[:, 0], starts[:, 3] = 7.5, -8.0
+    batch = solve_ik_batch(robot, poses, q0=starts, kinematics=kinematics)
+    assert batch.success.all()
+    single = "numba" if kinematics == "numba" else "pinocchio"
+    compared = same = 0
+    for k in range(n):
+        one = solve_ik(robot, poses[k], q0=starts[k], kinematics=single)
+        if one.restarts == 0 and batch.restarts[k] == 0:
+            compared += 1
+            same += one.iterations == batch.iterations[k] and np.allclose(
+                one.q, batch.q[k], atol=1e-9
+            )
+    assert compared >= 20, compared
+    assert same >= compared - 3, (same, compared)  # 2 of 36 when the batch did not clip
+
+
 @needs_numba
 def test_compiled_all_solutions_count_the_postures():
     robot = cached_robot("torus_3r_short")
