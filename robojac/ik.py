@@ -57,9 +57,11 @@ the Python loop.
 
 Success is never the solver's word: the returned ``q`` is evaluated again by a separate
 Pinocchio forward kinematics pass (``forwardKinematics`` and ``updateFramePlacement`` in a
-``pin.Data`` no solver uses, and ``pin.log3``) and ``success`` is true only when the position
-error <= ``position_tolerance``, the orientation error <= ``orientation_tolerance`` (both on
-the task axes) and ``q`` is within the joint limits.
+``pin.Data`` no solver uses; the orientation error from ``pin.log3`` in ``solve_ik``, from
+``_log3_batch``, the same rotation vector for all targets at once, tested against
+``pin.log3``, in ``solve_ik_batch``) and ``success`` is true only when the position error <=
+``position_tolerance``, the orientation error <= ``orientation_tolerance`` (both on the task
+axes) and ``q`` is within the joint limits.
 """
 
 from __future__ import annotations
@@ -1840,7 +1842,8 @@ def solve_ik_batch(
     Pinocchio (``"pinocchio"``) — then forms the stacked (n, m, m) damped systems and solves them
     with one batched ``numpy.linalg.solve``. Each target keeps its own damping, restarts and
     budget. Success is decided per target by a separate Pinocchio forward kinematics pass, as
-    in :func:`solve_ik`.
+    in :func:`solve_ik` (the orientation error from a vectorised log3, tested against
+    ``pin.log3``).
 
     Args:
         robot: the robot.
@@ -2219,8 +2222,10 @@ def _batch_finish(
     position_tolerance: float,
     orientation_tolerance: float,
 ) -> IKBatchResult:
-    """The independent check of every answer: Pinocchio's forward kinematics in a fresh
-    ``pin.Data``, target by target."""
+    """The independent check of every answer: Pinocchio's forward kinematics
+    (``forwardKinematics``, ``updateFramePlacement``) target by target in ``st.check_data``,
+    the ``pin.Data`` no solver uses, then the errors for all targets at once, the rotation's
+    with :func:`_log3_batch` (tested against ``pin.log3``)."""
     N = len(theta)
     Q = theta.copy()  # wrap continuous joints, bring full-turn joints into their limits
     if st.has_continuous:
