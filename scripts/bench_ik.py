@@ -67,6 +67,7 @@ class Runs:
     claimed: list[bool] = field(default_factory=list)  # the solver's own verdict
     total: float | None = None  # [s] for a batched call (the median of its repeats)
     totals: list[float] = field(default_factory=list)  # [s] every repeat of a batched call
+    answers: np.ndarray | None = None  # a batched call's q: every repeat must return the same
     note: str = ""
 
 
@@ -159,7 +160,9 @@ def ikpy_solver(robot: robojac.Robot, urdf: str):
     return (chain, np.array(mask)), ""
 
 
-def bench_robot(name: str, n: int, seed: int, ikpy_n: int, repeats: int) -> list[Runs]:
+def bench_robot(
+    name: str, n: int, seed: int, ikpy_n: int, repeats: int
+) -> tuple[list[Runs], dict[str, float]]:
     robot = robojac.load(name)
     rng = np.random.default_rng(seed)
     # the solvers' restarts get a stream of their own: with the targets' seed their first
@@ -201,14 +204,21 @@ def bench_robot(name: str, n: int, seed: int, ikpy_n: int, repeats: int) -> list
         runs.claimed.append(res.success)
         runs.success.append(check(robot, res.q, targets[k]))
 
-    def batch(kin: str, runs: Runs) -> None:
+    def batch(kin: str, runs: Runs, last: bool = True) -> None:
+        """One timed batched call; its answers are checked on the ``last`` repeat only (the same
+        seed gives the same answers every time, asserted)."""
         t0 = time.perf_counter()
         res = solve_ik_batch(robot, targets, q0=starts, kinematics=kin, seed=solver_seed)
         runs.totals.append(time.perf_counter() - t0)
         runs.total = float(np.median(runs.totals))
-        runs.iterations = [int(i) for i in res.iterations]
-        runs.claimed = [bool(s) for s in res.success]
-        runs.success = [check(robot, res.q[k], targets[k]) for k in range(n)]
+        if runs.answers is None:
+            runs.answers = res.q
+        elif not np.array_equal(res.q, runs.answers):
+            raise AssertionError(f"{runs.name}: repeated calls returned different joint positions")
+        if last:
+            runs.iterations = [int(i) for i in res.iterations]
+            runs.claimed = [bool(s) for s in res.success]
+            runs.success = [check(robot, res.q[k], targets[k]) for k in range(n)]
 
     # the fastest robojac single and RTB interleaved target by target; the other single row in
     # a pass of its own (a third solver in between would thrash the caches of both). The
@@ -234,7 +244,7 @@ def bench_robot(name: str, n: int, seed: int, ikpy_n: int, repeats: int) -> list
             runs.claimed.append(bool(sol.success))
             runs.success.append(check(robot, q, T))
         if k + 1 in slices and not numba_note:
-            batch("numba", fast_batch)
+            batch("numba", fast_batch, last=k + 1 == n)  # n is the last slice
 
     if not second.note:
         for k in range(n):
