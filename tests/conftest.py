@@ -1,10 +1,17 @@
 """Shared fixtures: the two tiers of robots (the book's, with closed forms; real arms from
-example-robot-data) and paths to test data."""
+example-robot-data) and paths to test data; the viewer tests' process helpers."""
 
 from __future__ import annotations
 
+import contextlib
+import json
+import os
+import subprocess
+import sys
+from collections.abc import Iterator
 from functools import cache
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -29,3 +36,45 @@ def cached_robot(source: str, floating_base: bool = False) -> robojac.Robot:
 @pytest.fixture
 def data_dir() -> Path:
     return DATA
+
+
+# --------------------------------------------------------------------------------------------
+# the viewer's processes (test_viewer.py, test_browser.py)
+
+
+def meshcat_server_processes() -> set[int]:
+    """PIDs of every meshcat server process on the machine (``meshcat-server`` or
+    ``python -m meshcat.servers.zmqserver``)."""
+    out = set()
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            cmdline = (entry / "cmdline").read_bytes()
+        except OSError:
+            continue
+        if b"meshcat.servers.zmqserver" in cmdline or b"meshcat-server" in cmdline:
+            out.add(int(entry.name))
+    return out
+
+
+@contextlib.contextmanager
+def serving(*argv: str) -> Iterator[tuple[subprocess.Popen, dict[str, Any]]]:
+    """``robojac serve *argv --json`` in a child process: yields it and the JSON it printed
+    (url, port, ...). On exit a server still running is killed, and its pipes are closed."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "robojac", "serve", *argv, "--json"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
+        env={**os.environ, "PYTHONUNBUFFERED": "1"},
+    )
+    try:
+        yield proc, json.loads(proc.stdout.readline())
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        proc.stdout.close()
+        proc.stderr.close()

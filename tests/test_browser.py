@@ -26,8 +26,6 @@ installs Debian's ``chromium`` and ``chromium-driver``).
 from __future__ import annotations
 
 import io
-import json
-import os
 import shutil
 import signal
 import subprocess
@@ -37,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import meshcat_server_processes, serving
 from PIL import Image
 
 import robojac
@@ -69,20 +68,6 @@ pytestmark = pytest.mark.browser
 
 # --------------------------------------------------------------------------------------------
 # helpers (scripts/make_screenshots.py uses them too)
-
-
-def meshcat_server_processes() -> set[int]:
-    """PIDs of every meshcat server process on the machine."""
-    out = set()
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                cmdline = (entry / "cmdline").read_bytes()
-            except OSError:
-                continue
-            if b"meshcat.servers.zmqserver" in cmdline or b"meshcat-server" in cmdline:
-                out.add(int(entry.name))
-    return out
 
 
 def start_chromium(profile: Path):
@@ -271,27 +256,12 @@ def test_static_export_renders_offline(browser, tmp_path):
 
 def test_serve_command_serves_the_same_scene_until_sigterm(browser, scene):
     q = ",".join(str(x) for x in Q1)
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "robojac", "serve", "puma560", "--q", q, "--port", "0", "--json"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        cwd=ROOT,
-        env={**os.environ, "PYTHONUNBUFFERED": "1"},
-    )
-    try:
-        info = json.loads(proc.stdout.readline())
+    with serving("puma560", "--q", q, "--port", "0") as (proc, info):
         browser.get(info["url"])
         served = settled_screenshot(browser, scene.meshes)
         assert changed(served, scene.base).mean() < 0.01
         proc.send_signal(signal.SIGTERM)
         assert proc.wait(timeout=15) == 0
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-        proc.stdout.close()
-        proc.stderr.close()
 
 
 def test_make_screenshots_writes_every_scene_quietly(browser, tmp_path):

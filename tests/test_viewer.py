@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import umsgpack
+from conftest import meshcat_server_processes, serving
 
 import robojac
 from robojac.cli import main
@@ -31,23 +32,7 @@ PYTHON = sys.executable
 
 
 # --------------------------------------------------------------------------------------------
-# helpers (shared with test_browser.py by copy: tests/conftest.py belongs to another module)
-
-
-def meshcat_server_processes() -> set[int]:
-    """PIDs of every meshcat server process on the machine (``meshcat-server`` or
-    ``python -m meshcat.servers.zmqserver``)."""
-    out = set()
-    for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            cmdline = (entry / "cmdline").read_bytes()
-        except OSError:
-            continue
-        if b"meshcat.servers.zmqserver" in cmdline or b"meshcat-server" in cmdline:
-            out.add(int(entry.name))
-    return out
+# helpers (meshcat_server_processes and serving are in conftest.py, shared with test_browser.py)
 
 
 def child_processes(pid: int) -> set[int]:
@@ -667,15 +652,7 @@ def test_serve_busy_port_message_and_strict_error(capsys):
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
 def test_serve_runs_until_signalled_then_stops_cleanly(sig):
-    proc = subprocess.Popen(
-        [PYTHON, "-m", "robojac", "serve", "planar_3r", "--port", "0", "--json"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        cwd=ROOT,
-    )
-    try:
-        info = json.loads(proc.stdout.readline())
+    with serving("planar_3r", "--port", "0") as (proc, info):
         status, body = http_get(info["url"])
         assert status == 200 and b"MeshCat" in body
         assert child_processes(proc.pid) == set()  # the server is a thread, not a process
@@ -683,12 +660,6 @@ def test_serve_runs_until_signalled_then_stops_cleanly(sig):
         assert proc.poll() is None  # still serving
         proc.send_signal(sig)
         assert proc.wait(timeout=15) == 0
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-        proc.stdout.close()
-        proc.stderr.close()
     with pytest.raises(urllib.error.URLError):
         http_get(info["url"], timeout=2)
 
@@ -716,25 +687,11 @@ def _browser_visit(url: str) -> int:
 
 def test_serve_prints_nothing_when_browsers_connect():
     # meshcat prints "opened: <WebSocketHandler ...>" per tab, tornado logs each 404
-    proc = subprocess.Popen(
-        [PYTHON, "-m", "robojac", "serve", "planar_3r", "--port", "0", "--json"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        cwd=ROOT,
-    )
-    try:
-        info = json.loads(proc.stdout.readline())
+    with serving("planar_3r", "--port", "0") as (proc, info):
         assert _browser_visit(info["url"]) > 0 and _browser_visit(info["url"]) > 0
         proc.send_signal(signal.SIGTERM)
         assert proc.wait(timeout=15) == 0
         stderr = proc.stderr.read()
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-        proc.stdout.close()
-        proc.stderr.close()
     assert stderr == ""
 
 
