@@ -88,13 +88,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from robojac.exceptions import InvalidArgument
-from robojac.jacobian import (
-    ROW_LABELS,
-    Reference,
-    check_reference,
-    jacobian,
-    jacobian_time_variation,
-)
+from robojac.jacobian import ROW_LABELS, Reference, check_reference, jacobian
 from robojac.model import JointPositions, Robot
 
 __all__ = [
@@ -629,7 +623,7 @@ def singularity(
     m, n = J.shape
     derivatives = None
     if m > n:
-        # Only needed to choose among unreachable directions; cheap (n time variations).
+        # Only needed to choose among unreachable directions; cheap (2n Jacobians).
         s = np.linalg.svd(J, compute_uv=False)
         if s.size and np.sum(s > rank_threshold(s, rtol)) < min(m, n):
             derivatives = _jacobian_derivatives(robot, theta, frame_name, ref, rows)
@@ -657,32 +651,14 @@ def singularity(
 def _jacobian_derivatives(
     robot: Robot, theta: np.ndarray, frame: str, ref: str, rows: list[int], h: float = 1e-6
 ) -> np.ndarray:
-    """(n, m, n) partial derivatives dJ/dtheta_k of the task rows, in user coordinates.
-
-    For a 1-DoF joint (revolute, continuous, prismatic; a mimic follower moving with its
-    leader) the rate of the user position is the velocity coordinate, so dJ/dtheta_k is the
-    analytic time variation along the unit joint velocity e_k. The (x, y, z, rotation vector)
-    coordinates of a free-flyer or a URDF planar / floating joint are not its velocity
-    coordinates (the base twist in its own axes): for those, central differences in the user
-    coordinates, as :func:`singularity` has always defined them.
-    """
-    multi = {
-        k
-        for j in robot.joints
-        if j.mimic is None and j.nv > 1
-        for k in range(j.dof_index, j.dof_index + j.nv)
-    }
-    unit = np.eye(robot.dof)
     out = []
     for k in range(robot.dof):
-        if k in multi:
-            Jp = jacobian(robot, theta + h * unit[k], frame, ref)[rows]
-            Jm = jacobian(robot, theta - h * unit[k], frame, ref)[rows]
-            out.append((Jp - Jm) / (2 * h))
-        else:  # a private pin.Data: the robot's cached kinematics stay at theta
-            out.append(jacobian_time_variation(robot, theta, unit[k], frame, ref)[rows])
-    if multi:
-        robot.update(theta)  # jacobian() moved the cached kinematics: back to theta
+        dq = np.zeros(robot.dof)
+        dq[k] = h
+        Jp = jacobian(robot, theta + dq, frame, ref)[rows]
+        Jm = jacobian(robot, theta - dq, frame, ref)[rows]
+        out.append((Jp - Jm) / (2 * h))
+    robot.update(theta)  # leave the robot's kinematics at q
     return np.array(out)  # (n, m, n)
 
 

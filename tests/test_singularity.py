@@ -17,7 +17,6 @@ from robojac._io import to_jsonable
 from robojac.exceptions import InvalidArgument
 from robojac.jacobian import REFERENCES, jacobian
 from robojac.singularity import (
-    _jacobian_derivatives,
     analyse_jacobian,
     classify,
     direction_words,
@@ -117,46 +116,6 @@ def test_all_six_rows_lose_x_not_the_never_reachable_directions():
     r = singularity(robot, [0, 0, 0])
     assert r.rank == 2 and r.singular
     assert r.lost_directions[0].text == "no translation along +x"
-
-
-PLANAR_JOINT_ARM = """<robot name="planar_joint_arm">
-  <link name="base"/><link name="cart"/><link name="arm"/>
-  <joint name="slide" type="planar"><parent link="base"/><child link="cart"/>
-    <origin xyz="0.1 0.2 0.3" rpy="0.3 -0.2 0.5"/><axis xyz="0 0 1"/></joint>
-  <joint name="elbow" type="revolute"><parent link="cart"/><child link="arm"/>
-    <origin xyz="0.5 0 0"/><axis xyz="0 1 0"/>
-    <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
-</robot>"""
-
-
-@pytest.mark.parametrize(
-    ("source", "floating"),
-    [("planar_3r", False), ("wrist_3r", False), ("rp_planar", True), (PLANAR_JOINT_ARM, False)],
-)
-def test_jacobian_derivatives_are_partials_in_user_coordinates(source, floating):
-    # the lost-direction choice uses dJ/dtheta_k: analytic for 1-DoF joints, differences for a
-    # free-flyer's or URDF planar joint's (x, y, rotation) coordinates; both against central
-    # differences of jacobian() in the user coordinates, and the robot's kinematics left at q
-    robot = cached_robot(source, floating)
-    frame = robot.tool_frame
-    h = 1e-6
-    for q in robot.random_configurations(2, 6):
-        for ref in REFERENCES:
-            rows = list(range(6))
-            D = _jacobian_derivatives(robot, q, frame, ref, rows)
-            assert D.shape == (robot.dof, 6, robot.dof)
-            for k in range(robot.dof):
-                e = h * np.eye(robot.dof)[k]
-                fd = (jacobian(robot, q + e, frame, ref) - jacobian(robot, q - e, frame, ref)) / (
-                    2 * h
-                )
-                np.testing.assert_allclose(D[k], fd, atol=1e-8, err_msg=f"{ref} {k}")
-            robot.update(q)
-            _jacobian_derivatives(robot, q, frame, ref, rows)
-            np.testing.assert_array_equal(
-                robot.data.oMf[robot.frame_id(frame)].homogeneous,
-                robot.transform_frame_to_world(q, frame).homogeneous,
-            )
 
 
 @settings(max_examples=60, deadline=None)
