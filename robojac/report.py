@@ -32,7 +32,14 @@ from typing import Any
 
 import numpy as np
 
-from robojac._io import _is_number, atomic_write_text, dumps_json, format_number, to_jsonable
+from robojac._io import (
+    _is_number,
+    atomic_write_text,
+    dumps_json,
+    format_number,
+    format_vector,
+    to_jsonable,
+)
 from robojac.exceptions import InvalidArgument
 from robojac.model import JointPositions, Robot
 
@@ -287,10 +294,6 @@ def _img(png: bytes, alt: str) -> str:
     return f'<img src="data:image/png;base64,{data}" alt="{_e(alt)}">'
 
 
-def _q_text(q: np.ndarray) -> str:
-    return "(" + ", ".join(format_number(float(v), 4) for v in q) + ")"
-
-
 def _verdict(ok: bool, yes: str = "pass", no: str = "FAIL") -> _Raw:
     return _Raw(f'<span class="{"ok" if ok else "bad"}">{_e(yes if ok else no)}</span>')
 
@@ -415,7 +418,7 @@ def _render(robot, content, audit_result, configs, sing, errs, summary, plots) -
 
 
 def _config_section(robot: Robot, c: _Configuration, r, e) -> str:
-    parts = ['<div class="config">', f"<h3>{_e(c.label)}: q = {_e(_q_text(c.q))}</h3>"]
+    parts = ['<div class="config">', f"<h3>{_e(c.label)}: q = {_e(format_vector(c.q))}</h3>"]
     state = "SINGULAR" if r.singular else "regular"
     parts.append(
         f"<p>rank {r.rank} of {r.singular_values.size} — "
@@ -561,8 +564,8 @@ def _sweep_section(summary, robot: Robot) -> str:
                     s.inverse_condition,
                     s.sigma_min,
                     s.manipulability,
-                    _q_text(s.position),
-                    _q_text(s.q),
+                    format_vector(s.position),
+                    format_vector(s.q),
                 )
                 for s in summary.most_singular
             ],
