@@ -1973,6 +1973,7 @@ def _batch_descend(
     scale = np.ones(N)
     nu = np.full(N, 2.0)
     rejected = np.zeros(N, dtype=int)
+    slow = np.zeros(N, dtype=int)
     since_best = np.zeros(N, dtype=int)
     attempt_its = np.zeros(N, dtype=int)
     its = np.zeros(N, dtype=int)
@@ -2028,7 +2029,7 @@ def _batch_descend(
             scale[a_new] = np.maximum(diag.max(1), 1e-12)
             lam[a_new] = _LAM0 * scale[a_new]
             nu[a_new] = 2.0
-            attempt_its[a_new] = rejected[a_new] = since_best[a_new] = 0
+            attempt_its[a_new] = rejected[a_new] = since_best[a_new] = slow[a_new] = 0
             history[a_new] = 0.0
             history[a_new, 0] = E[a_new]
             attempt_best_E[a_new] = E[a_new]
@@ -2056,6 +2057,8 @@ def _batch_descend(
             lam[a] *= np.where(acc, np.maximum(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3), nu[a])
             nu[a] = np.where(acc, 2.0, nu[a] * 2.0)
             rejected[a] = np.where(acc, 0, rejected[a] + 1)
+            # accepted steps that barely lower |f|^2, three in a row: stalled (as _descend)
+            slow[a] = np.where(acc, np.where(Ea - E_new < 1e-9 * Ea, slow[a] + 1, 0), slow[a])
         else:
             acc = np.isfinite(E_new)
         # below the acceptance floor and no longer quadratic: done
@@ -2076,7 +2079,7 @@ def _batch_descend(
         )
         stalled = (t >= W) & (Ea > _PLATEAU_FACTOR * mid) & ~heading
         if lm:
-            stalled |= (lam[a] > _LAMBDA_MAX * scale[a]) | (rejected[a] >= 6)
+            stalled |= (lam[a] > _LAMBDA_MAX * scale[a]) | (slow[a] >= 3) | (rejected[a] >= 6)
         else:
             better = Ea < attempt_best_E[a] * (1 - 1e-9)
             kb = a[better]
