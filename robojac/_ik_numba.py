@@ -811,18 +811,46 @@ def _descend_many(thetas, targets, budgets, cfg, mf, plateau):
     return err, its, reasons
 
 
+@njit(inline="always", **_JIT)
+def _nearest_seeds(poses, w, target, near):
+    """near (K,) <- the rows of poses (S, 12) nearest target (12,), nearest first, by the
+    weighted squared distance sum_j w_j (poses[s, j] - target[j])^2 (ties: the lower row), as
+    ``robojac.ik._Static.nearest_seeds``."""
+    S = poses.shape[0]
+    K = near.shape[0]
+    d = np.empty(S)
+    for s in range(S):
+        acc = 0.0
+        for j in range(12):
+            if w[j] != 0.0:
+                diff = poses[s, j] - target[j]
+                acc += w[j] * (diff * diff)
+        d[s] = acc
+    for r in range(K):
+        best = 0
+        for s in range(1, S):
+            if d[s] < d[best]:
+                best = s
+        near[r] = best
+        d[best] = np.inf
+
+
 @njit(parallel=True, **_JIT)
 def _solve_many(
     starts, pool, targets, its, n_restarts, best_theta, best_err, best_code, status,
-    budget, cap, restarts, cfg, mf,
+    budget, cap, restarts, cfg, mf, seeds, poses, w, K, support,
 ):  # fmt: skip
     """``robojac.ik._with_restarts`` (without the polish) for N targets in parallel threads.
 
-    Target k runs from ``starts[k]``, then from ``pool[k, 0]``, ``pool[k, 1]``, ... while its
-    starts stall. In/out: ``its``, ``n_restarts`` (N,) spent so far, the best end point
-    ``best_theta`` (N, dof), its ``best_err`` |f| and ``best_code`` (reason code). Out:
-    ``status`` (N,): 0 converged, 1 restarts spent (unreachable), 2 budget spent, 4 the pool ran
-    out (the caller draws more starts).
+    Target k runs from ``starts[k]``; while its starts stall, restart r (0-based, counted in
+    ``n_restarts``) runs from the seed (of ``seeds`` (S, dof), their frame poses ``poses``
+    (S, 12)) r-th nearest the target while r < K (K == 0: no seeds), then
+    from ``pool[k, 0]``, ``pool[k, 1]``, ...; a seed start takes the joints of ``support``
+    (dof,) (1.0: moves the frame) from the seed. ``w`` (12,): the distance's weights. In/out:
+    ``its``, ``n_restarts`` (N,) spent so far, the best end point ``best_theta`` (N, dof), its
+    ``best_err`` |f| and ``best_code`` (reason code). Out: ``status`` (N,): 0 converged,
+    1 restarts spent (unreachable), 2 budget spent, 4 the pool ran out (the caller draws more
+    starts).
     """
     N, dof = starts.shape
     P = pool.shape[1]
@@ -831,9 +859,11 @@ def _solve_many(
     for c in prange((N + chunk - 1) // chunk):
         ws = np.empty(shape)
         th = np.empty(dof)
+        near = np.empty(max(K, 1), dtype=np.int64)
         for k in range(c * chunk, min(N, (c + 1) * chunk)):
             th[:] = starts[k]
             used = 0
+            found = False
             while True:
                 e, i, r = _descend(th, targets[k], cfg, mf, ws, budget - its[k], cap, True)
                 its[k] += i
@@ -850,21 +880,30 @@ def _solve_many(
                 if n_restarts[k] >= restarts:
                     status[k] = 1
                     break
-                if used == P:
-                    status[k] = 4
-                    break
-                th[:] = pool[k, used]
-                used += 1
+                r = n_restarts[k]
+                if r < K:  # the seeds nearest the target first
+                    if not found:
+                        _nearest_seeds(poses, w, targets[k], near)
+                        found = True
+                    for j in range(dof):
+                        if support[j] != 0.0:
+                            th[j] = seeds[near[r], j]
+                else:
+                    if used == P:
+                        status[k] = 4
+                        break
+                    th[:] = pool[k, used]
+                    used += 1
                 n_restarts[k] += 1
 
 
 def solve_many(
     starts, pool, targets, its, n_restarts, best_theta, best_err, best_code, status,
-    budget, cap, restarts, cfg, mf,
+    budget, cap, restarts, cfg, mf, seeds, poses, w, K, support,
 ):  # fmt: skip
     """:func:`_solve_many` with its chunks of targets handed to the threads one at a time."""
     with numba.parallel_chunksize(1):
         _solve_many(
             starts, pool, targets, its, n_restarts, best_theta, best_err, best_code, status,
-            budget, cap, restarts, cfg, mf,
+            budget, cap, restarts, cfg, mf, seeds, poses, w, K, support,
         )  # fmt: skip

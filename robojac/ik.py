@@ -105,6 +105,17 @@ _PLATEAU_WINDOW = 5  # a start whose |f|^2 does not halve in this many iteration
 _PLATEAU_FACTOR = 0.5  # unless it is heading for zero (see _heading_to_zero)
 _LAM0 = 1e-2  # initial lm damping, relative to max diag(J J^T)
 _LAMBDA_MAX = 1e10  # lm: damping (relative to the initial scale) that means "stalled"
+# lm/dls restarts: the first _SEED_RESTARTS start from the configurations of a fixed table of
+# _SEEDS (per robot and frame) whose frame poses are nearest the target, nearest first; later
+# ones are random. Distance: squared position error of the task's position rows plus, when the
+# task has all three rotation rows, _SEED_ROTATION_WEIGHT x (the table's largest squared
+# distance from its mean position) x the squared chordal distance |R - R*|_F^2. On ur5 / panda
+# (2000 random targets and starts) the mean iterations per target fall from 17.7 / 28.5 (random
+# restarts only) to 16.0 / 20.4.
+_SEEDS = 512
+_SEED_RESTARTS = 3
+_SEED_ROTATION_WEIGHT = 0.1
+_SEED_STREAM = 20261213  # the table's random stream: the same table in every process
 _SUPPORTED_JOINTS = ("revolute", "continuous", "prismatic")
 _PLAIN_JOINTS = ("revolute", "prismatic")
 
@@ -130,7 +141,8 @@ class TraceStep:
         step: (dof,) h(i) with theta(i+1) = theta(i) - h(i) (the chapter's sign), zero for a
             rejected lm trial; None on the last row of a start.
         jacobian: (m, dof) df/dtheta at theta(i) [m/rad, rad/rad].
-        start: the start the row belongs to: 0 from ``q0``, k from the k-th random start.
+        start: the start the row belongs to: 0 from ``q0``, k from the k-th restart (1-3 from
+            the seeds nearest the target, later ones random).
         polish: the row belongs to the final polish of the best start (``start`` is that
             start's number), run when every start stalled.
     """
@@ -178,7 +190,7 @@ class IKResult:
               succeed.
         q: (dof,) user joint positions [rad or m]: the solution, or the best effort.
         iterations: iterations over all starts.
-        restarts: random restarts used.
+        restarts: restarts used (seeded and random).
         position_error: norm of the position error on the task's position axes [m] (None
             when the task has none), from the independent check.
         orientation_error: norm of the rotation-vector error on the task's rotation axes [rad]
@@ -233,7 +245,7 @@ class IKBatchResult:
         success: (N,) independent check passed.
         status: N statuses (see :data:`STATUSES`).
         iterations: (N,) iterations per target, over all its starts.
-        restarts: (N,) random restarts per target.
+        restarts: (N,) restarts per target (seeded and random).
         position_error: (N,) [m] (NaN when the task has no position axis).
         orientation_error: (N,) [rad] (NaN when the task has no rotation axis).
         within_limits: (N,) bool.
@@ -531,6 +543,8 @@ class _Static:
         # the independent check's own pin.Data (_Problem.verify, _batch_finish): no solver uses it
         self.check_data = robot.model.createData()
         self._kernel: _Kernel | bool | None = False  # False: not built yet
+        self._seeds: tuple[np.ndarray, np.ndarray, float] | None = None
+        self._seed_w: dict[tuple[str, ...], np.ndarray | None] = {}
         self._tasks: dict[tuple[str, ...], dict] = {}
         self._merged: dict[tuple[str, ...], dict] = {}
         M = robot.velocity_map
@@ -585,6 +599,68 @@ class _Static:
             chain = _ChainKinematics.build(self) if mod is not None else None
             self._kernel = None if chain is None else _Kernel(self, mod, chain)
         return self._kernel  # type: ignore[return-value]
+
+    def seed_table(self) -> tuple[np.ndarray, np.ndarray]:
+        """The restart seeds: (_SEEDS, dof) configurations uniform within the limits (as
+        :func:`_random_starts`, from the fixed stream _SEED_STREAM) and (_SEEDS, 12) the frame's
+        pose at each by Pinocchio, laid out as a target vector (position, transposed rotation
+        row-major). Built on first use (~3 ms)."""
+        if self._seeds is None:
+            rng = np.random.default_rng(_SEED_STREAM)
+            theta = self.sample_lower + self.sample_span * rng.random((_SEEDS, self.dof))
+            Q = self.q_pin(theta)
+            poses = np.empty((_SEEDS, 12))
+            fk, place = pin.forwardKinematics, pin.updateFramePlacement
+            for k in range(_SEEDS):
+                fk(self.model, self.data, Q[k])
+                H = place(self.model, self.data, self.fid).homogeneous
+                poses[k, :3] = H[:3, 3]
+                poses[k, 3:] = H[:3, :3].T.reshape(9)
+            p = poses[:, :3]
+            spread = float(((p - p.mean(0)) ** 2).sum(1).max())
+            self._seeds = (theta, poses, spread if spread > 0 else 1.0)
+        return self._seeds[0], self._seeds[1]
+
+    def seed_weights(self, task: dict) -> np.ndarray | None:
+        """(12,) weights of the squared differences between a seed's pose vector and a target
+        vector (see _SEED_ROTATION_WEIGHT), or None when the task has no row they measure
+        (then every restart is random)."""
+        axes = task["axes"]
+        if axes not in self._seed_w:
+            self.seed_table()
+            w = np.zeros(12)
+            w[task["pos_index"]] = 1.0
+            if len(task["rot_rows"]) == 3:
+                w[3:] = _SEED_ROTATION_WEIGHT * self._seeds[2]  # type: ignore[index]
+            self._seed_w[axes] = w if w.any() else None
+        return self._seed_w[axes]
+
+    def nearest_seeds(self, task: dict, targets: np.ndarray) -> np.ndarray:
+        """(n, K) rows of the seed table nearest each target vector of targets (n, 12),
+        nearest first (ties: the lower row), K = _SEED_RESTARTS; (n, 0) when
+        :meth:`seed_weights` is None. The compiled kernel ranks the same way
+        (``_ik_numba._nearest_seeds``)."""
+        w = self.seed_weights(task)
+        targets = np.atleast_2d(targets)
+        if w is None:
+            return np.empty((len(targets), 0), dtype=np.int64)
+        _, poses = self.seed_table()
+        cols = np.flatnonzero(w)
+        out = np.empty((len(targets), _SEED_RESTARTS), dtype=np.int64)
+        for a in range(0, len(targets), 64):  # (64, _SEEDS, 12) at most at a time
+            t = targets[a : a + 64]
+            d = np.zeros((len(t), _SEEDS))
+            for j in cols:  # the kernel's order of summation
+                diff = poses[None, :, j] - t[:, j, None]
+                d += w[j] * (diff * diff)
+            out[a : a + 64] = np.argsort(d, axis=1, kind="stable")[:, :_SEED_RESTARTS]
+        return out
+
+    def seed_start(self, row: int, theta: np.ndarray) -> np.ndarray:
+        """Seed ``row`` as a start: its joints that move the frame, theta's for the others."""
+        out = np.array(theta, dtype=float)
+        out[self.support] = self.seed_table()[0][row, self.support]
+        return out
 
     def task(self, axes: tuple[str, ...]) -> dict:
         """What a task's axes imply (row indices, flags), cached per axes."""
@@ -1193,8 +1269,10 @@ def solve_ik(
             50 per start.
         max_time: wall-clock budget of the solver [s]; None for none. The independent check
             of the answer afterwards (one forward kinematics) is not counted.
-        restarts: lm/dls: random restarts allowed when a start stalls (with
-            ``all_solutions``: the number of extra starts, all of which are run).
+        restarts: lm/dls: restarts allowed when a start stalls: the first three from the
+            configurations of a fixed table whose frame poses are nearest the target, then
+            random ones (with ``all_solutions``: the number of extra starts, all random, all
+            of which are run).
         seed: seed of the random restarts (None: fresh entropy).
         trace: record every iterate (``result.trace``).
         all_solutions: run every start to its end and return the distinct solutions in
@@ -1322,7 +1400,8 @@ def _with_restarts(
     iterations: int = 0,
     n_restarts: int = 0,
 ) -> tuple[np.ndarray, int, int, str]:
-    """lm / dls from ``theta``, restarting from random configurations while a start stalls.
+    """lm / dls from ``theta``, restarting while a start stalls: from the seeds nearest the
+    target (:meth:`_Static.nearest_seeds`), then from random configurations.
 
     ``iterations`` and ``n_restarts`` already spent count against ``budget`` and ``restarts``.
 
@@ -1331,6 +1410,7 @@ def _with_restarts(
     """
     best: _Attempt | None = None
     pending: np.ndarray | None = None
+    near: np.ndarray | None = None  # the nearest seeds' rows, found at the first restart
     while True:
         att = _descend(
             prob,
@@ -1357,9 +1437,14 @@ def _with_restarts(
         if n_restarts >= restarts:
             reason = "unreachable"
             break
-        if pending is None or not len(pending):
-            pending = _random_starts(prob.st, rng, 8, theta)  # lm/dls never move the others
-        theta, pending = pending[0], pending[1:]
+        if near is None:
+            near = prob.st.nearest_seeds(prob.__dict__, prob.target_vec)[0]
+        if n_restarts < len(near):  # the seeds nearest the target first (lm/dls never move
+            theta = prob.st.seed_start(near[n_restarts], theta)  # the other joints)
+        else:
+            if pending is None or not len(pending):
+                pending = _random_starts(prob.st, rng, 8, theta)
+            theta, pending = pending[0], pending[1:]
         n_restarts += 1
     if reason == "unreachable" and best.reason == "stalled" and iterations < budget:
         # every start stalled: polish the best one into its (non-zero) minimum
@@ -1741,12 +1826,17 @@ class _BatchTask:
 
     def __init__(self, kin: Any, task: dict, P: np.ndarray, RT: np.ndarray):
         self.kin = kin
+        self.info = task
         self.axes = task["axes"]
         self.rows = task["rows"]
         self.pos_only = task["pos_only"]
         self.full = task["full"]
         self.P = P  # (N, 3) target positions
         self.RT = RT  # (N, 3, 3) transposed target rotations
+
+    def target_vecs(self, idx: np.ndarray) -> np.ndarray:
+        """(n, 12) target vectors (position, transposed rotation row-major) of targets idx."""
+        return np.hstack([self.P[idx], self.RT[idx].reshape(len(idx), 9)])
 
     def __call__(self, idx: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         p, R, J = self.kin(theta)
@@ -1985,6 +2075,7 @@ def _batch_descend(
     attempt_best_theta, attempt_best_E = theta.copy(), np.full(N, np.inf)
     reason = np.full(N, -1)  # -1 running; else an index into _BATCH_REASONS
     pending = np.ones(N, dtype=bool)  # theta is a start not evaluated yet
+    near = np.full((N, _SEED_RESTARTS), -1)  # the nearest seeds' rows, found at a first restart
     while True:
         a = np.flatnonzero(reason < 0)
         if len(a) <= handoff and not pending[a].any():
@@ -2107,8 +2198,20 @@ def _batch_descend(
         reason[k_stall[n_restarts[k_stall] >= restarts]] = 1
         k_restart = k_stall[n_restarts[k_stall] < restarts]
         if len(k_restart):
+            seeded = k_restart[n_restarts[k_restart] < _SEED_RESTARTS]
+            if len(seeded) and st.seed_weights(task.info) is not None:
+                ranks = n_restarts[seeded]  # restart r starts from the r-th nearest seed
+                new_near = seeded[near[seeded, 0] < 0]
+                if len(new_near):
+                    near[new_near] = st.nearest_seeds(task.info, task.target_vecs(new_near))
+                sup = st.support
+                seeds = st.seed_table()[0][near[seeded, ranks]]
+                theta[seeded[:, None], np.flatnonzero(sup)] = seeds[:, sup]
+                k_random = k_restart[n_restarts[k_restart] >= _SEED_RESTARTS]
+            else:
+                k_random = k_restart
             n_restarts[k_restart] += 1
-            theta[k_restart] = _random_starts(st, rng, len(k_restart), theta[k_restart])
+            theta[k_random] = _random_starts(st, rng, len(k_random), theta[k_random])
             pending[k_restart] = True
     unfinished = reason != 0
     worse = unfinished & (best_E < E)
@@ -2174,20 +2277,31 @@ def _kernel_batch(
     active = np.arange(N)
     starts = np.array(theta, dtype=float)
     base = starts.copy()  # the joints that do not move the frame keep these values
+    w = st.seed_weights(task)
+    if w is None:  # every restart random
+        n_seeded, seeds, poses, w = 0, np.zeros((1, dof)), np.zeros((1, 12)), np.zeros(12)
+    else:
+        n_seeded = _SEED_RESTARTS
+        seeds, poses = st.seed_table()
+    support = st.support.astype(float)
     pool_size = 8  # random starts drawn ahead per target and round
+    first = True
     while len(active):
         if deadline is not None and time.perf_counter() > deadline:
             reason[active] = 3
             break
         n = len(active)
-        ahead = min(pool_size, restarts)
+        # the first round's restarts are the seeds': the few targets that need more come
+        # back for random ones (status 4)
+        ahead = 0 if first and n_seeded else min(pool_size, restarts)
+        first = False
         held = None if st.all_support else np.repeat(base[active], ahead, axis=0)
         pool = _random_starts(st, rng, n * ahead, held).reshape(n, ahead, dof)
         sub = [its[active], n_restarts[active], best_theta[active], best_err[active]]
         sub += [best_code[active], np.empty(n, dtype=np.int64)]
         kernel.mod.solve_many(
             starts, pool, targets[active], *sub, int(budget), _ATTEMPT_CAP, int(restarts), cfg,
-            kernel.mf,
+            kernel.mf, seeds, poses, w, n_seeded, support,
         )  # fmt: skip
         its[active], n_restarts[active], best_theta[active], best_err[active] = sub[:4]
         best_code[active] = sub[4]

@@ -191,8 +191,9 @@ def test_json_explains_a_check_failed(capsys):
 
 def test_trace_table_labels_restarts_and_shows_raw_iterates(capsys):
     """With restarts a start column appears; within a start each printed row is the previous
-    one minus its h (to the printed decimals), also where a joint has passed -pi."""
-    argv = ["ik", "planar_3r", "--position", "5,0,0", "--axes", "x,y", "--restarts", "2"]
+    one minus its h (to the printed decimals), also where a joint has passed -pi (in start 4,
+    the first random one after the three seeded restarts)."""
+    argv = ["ik", "planar_3r", "--position", "5,0,0", "--axes", "x,y", "--restarts", "4"]
     code, out, _ = run(capsys, *argv, "--q0", "0.3,0.2,0.1", "--trace")
     assert code == 1
     lines = out.splitlines()
@@ -205,7 +206,7 @@ def test_trace_table_labels_restarts_and_shows_raw_iterates(capsys):
         polish = cells[1] == "polish"
         cells = [cells[0] + " polish", *cells[2:]] if polish else cells
         rows.append((cells[0], int(cells[1]), [float(x) for x in cells[2:] if x != "-"]))
-    assert {r[0] for r in rows} >= {"0", "1", "2"}
+    assert {r[0] for r in rows} >= {"0", "1", "2", "3", "4"}
     assert any(abs(v) > math.pi for r in rows for v in r[2][:3])  # not shifted by 2 pi
     for (start_a, _, a), (start_b, _, b) in itertools.pairwise(rows):
         if len(a) == 5:  # h(i) is "-": the start ends here

@@ -304,12 +304,13 @@ def test_trace_rows_follow_the_step_rule_across_wraps_and_restarts(method):
     them (a joint that ran past -pi is not shifted by 2 pi in the trace; only the answer is
     tidied), restarts and the polish labelled, and every residual the chapter's f of its row."""
     robot = cached_robot("planar_3r")
+    # restarts 1-3 start from the seeds nearest the target, the 4th from a random configuration
     result = solve_ik(
-        robot, [5.0, 0.0, 0.0], axes="x,y", method=method, q0=[0.3, 0.2, 0.1], restarts=2,
+        robot, [5.0, 0.0, 0.0], axes="x,y", method=method, q0=[0.3, 0.2, 0.1], restarts=4,
         trace=True,
     )  # fmt: skip
     rows = result.trace
-    assert {r.start for r in rows} == {0, 1, 2} and result.restarts == 2
+    assert {r.start for r in rows} == {0, 1, 2, 3, 4} and result.restarts == 4
     assert len({(r.start, r.polish, r.iteration) for r in rows}) == len(rows)  # labels unique
     for a, b in itertools.pairwise(rows):
         if a.step is None:  # a start ends: the next row begins another start (or the polish)
@@ -717,6 +718,108 @@ def test_restarts_leave_the_joints_off_the_frames_chain_alone():
         assert np.all(batch.q[:, finger] == 0.03), kinematics
 
 
+def _brute_force_nearest(robot, seeds, position, rotation, axes, k=3):
+    """The seeds whose tool poses (robot.transform_frame_to_world of each, not the table) are
+    nearest a target: squared error over the task's position axes plus, when it has all three
+    rotation axes, 0.1 x (the largest squared distance of a seed position from their mean) x
+    |R - R*|_F^2."""
+    poses = [robot.transform_frame_to_world(q) for q in seeds]
+    P = np.array([T.translation for T in poses])
+    pos = [i for i, a in enumerate("xyz") if a in axes]
+    d = ((P[:, pos] - position[pos]) ** 2).sum(1)
+    if {"rx", "ry", "rz"} <= set(axes):
+        spread = ((P - P.mean(0)) ** 2).sum(1).max()
+        d += 0.1 * spread * np.array([((T.rotation - rotation) ** 2).sum() for T in poses])
+    return list(np.argsort(d, kind="stable")[:k])
+
+
+def test_seed_table_is_pinocchio_fk_of_its_configurations():
+    robot = cached_robot("panda")
+    st = robojac.ik._static(robot, None)
+    seeds, poses = st.seed_table()
+    assert seeds.shape == (512, robot.dof) and poses.shape == (512, 12)
+    assert np.all((seeds >= robot.lower) & (seeds <= robot.upper))
+    for k in (0, 1, 200, 511):
+        T = robot.transform_frame_to_world(seeds[k])
+        np.testing.assert_allclose(poses[k, :3], T.translation, atol=1e-12)
+        np.testing.assert_allclose(poses[k, 3:], T.rotation.T.reshape(9), atol=1e-12)
+    again = robojac.ik._Static(robot, robot.frame_id(None)).seed_table()[0]
+    np.testing.assert_array_equal(again, seeds)  # a fixed stream: the same table every time
+
+
+@pytest.mark.parametrize(
+    "name, axes",
+    [("panda", None), ("ur5", "x,y,z"), ("ur5", "x,z,rz"), ("panda", "x,y,z,rx,ry,rz")],
+)
+def test_nearest_seeds_by_a_brute_force_distance(name, axes):
+    """The Python ranking and the kernel's against the distance written out here (on the
+    partial-rotation task x,z,rz only the positions count)."""
+    robot = cached_robot(name)
+    st = robojac.ik._static(robot, None)
+    task = st.task(parse_axes(axes))
+    seeds, poses = st.seed_table()
+    rng = np.random.default_rng(5)
+    for q in robot.random_configurations(4, rng):
+        T = robot.transform_frame_to_world(q)
+        vec = np.concatenate([T.translation, T.rotation.T.reshape(9)])
+        expected = _brute_force_nearest(robot, seeds, T.translation, T.rotation, task["axes"])
+        assert list(st.nearest_seeds(task, vec)[0]) == expected
+        if HAVE_NUMBA:
+            near = np.empty(3, dtype=np.int64)
+            robojac.ik._numba_module()._nearest_seeds(poses, st.seed_weights(task), vec, near)
+            assert list(near) == expected
+
+
+def test_a_task_without_a_measured_row_restarts_at_random():
+    robot = cached_robot("ur5")
+    st = robojac.ik._static(robot, None)
+    task = st.task(parse_axes("rx,rz"))
+    assert st.seed_weights(task) is None
+    assert st.nearest_seeds(task, np.zeros(12)).shape == (1, 0)
+
+
+def test_first_restarts_start_from_the_nearest_seeds():
+    """planar_3r cannot reach (5, 0) (reach 4): every start stalls. Starts 1-3 begin at the
+    seeds nearest the target, in that order; start 4 at a random configuration."""
+    robot = cached_robot("planar_3r")
+    st = robojac.ik._static(robot, None)
+    seeds, _ = st.seed_table()
+    goal = np.array([5.0, 0.0, 0.0])
+    nearest = _brute_force_nearest(robot, seeds, goal, np.eye(3), ("x", "y"))
+    for method in ("lm", "dls"):
+        result = solve_ik(
+            robot, goal, axes="x,y", method=method, q0=[0.3, 0.2, 0.1], restarts=4, trace=True
+        )
+        first = {}
+        for row in result.trace:
+            first.setdefault((row.start, row.polish), row.q)
+        for r in (1, 2, 3):
+            np.testing.assert_array_equal(first[(r, False)], seeds[nearest[r - 1]])
+        assert not any(np.array_equal(first[(4, False)], s) for s in seeds)
+
+
+@pytest.mark.parametrize("kinematics", ["numpy", NUMBA])
+def test_seeded_restarts_are_the_same_in_batch_and_single_solves(kinematics, monkeypatch):
+    """With at most 3 restarts no random start is drawn: batch and single solves of unreachable
+    targets (every start stalls) start from the same seeds and end alike, restarts and
+    iterations included; on panda the finger (off the tool's chain) keeps its start. (The numpy
+    batch hands its last 16 targets to single solves, which reset the damping: not here.)"""
+    monkeypatch.setitem(robojac.ik._batch_descend.__kwdefaults__, "handoff", 0)
+    robot = cached_robot("panda")
+    finger = robot.dof_names.index("panda_finger_joint1")
+    rng = np.random.default_rng(8)
+    far = [target_pose([1.2 + 0.3 * k, 0.1 * k, 0.4]) for k in range(4)]
+    starts = robot.random_configurations(4, rng)
+    batch = solve_ik_batch(robot, far, q0=starts, restarts=3, kinematics=kinematics)
+    single_kin = "pinocchio" if kinematics == "numpy" else "numba"
+    for k in range(4):
+        one = solve_ik(robot, far[k], q0=starts[k], restarts=3, kinematics=single_kin)
+        assert not one.success and one.restarts == batch.restarts[k] == 3
+        assert one.iterations == batch.iterations[k]
+        np.testing.assert_allclose(batch.q[k], one.q, atol=1e-9)
+        assert batch.q[k, finger] == starts[k, finger]
+
+
 @pytest.mark.parametrize("kinematics", KINEMATICS)
 def test_all_solutions_count_postures_of_the_frames_joints_only(kinematics):
     """mimic_gripper: the tool's orientation is Rz(j1) Ry(j2 + j3), its second column
@@ -877,9 +980,12 @@ def test_the_independent_check_has_a_data_no_solver_uses():
 
 
 @pytest.mark.parametrize("name", ["panda", "ur5"])
-def test_numpy_batch_follows_single_solves(name):
+def test_numpy_batch_follows_single_solves(name, monkeypatch):
     """The numpy batch runs solve_ik's lm: from the same first start (initial damping from the
-    max of diag(J J^T), as in _descend), the same iterations and answer."""
+    max of diag(J J^T), as in _descend) and the same seeded restarts, the same iterations and
+    answer. (Its last 16 targets it hands to single solves, which reset the damping: not
+    here.)"""
+    monkeypatch.setitem(robojac.ik._batch_descend.__kwdefaults__, "handoff", 0)
     robot = cached_robot(name)
     rng = np.random.default_rng(31)
     n = 60
@@ -890,13 +996,14 @@ def test_numpy_batch_follows_single_solves(name):
     compared = same = 0
     for k in range(n):
         one = solve_ik(robot, poses[k], q0=starts[k], kinematics="pinocchio")
-        if one.restarts == 0 and batch.restarts[k] == 0:  # restarts draw differently
+        # the first start and the seeded restarts are the same; random restarts draw differently
+        if one.restarts <= 3 and batch.restarts[k] == one.restarts:
             compared += 1
             same += one.iterations == batch.iterations[k] and np.allclose(
                 one.q, batch.q[k], atol=1e-9
             )
-    assert compared >= 20, compared
-    assert same >= compared - 3, (same, compared)  # a handed-off start resets its damping
+    assert compared >= 40, compared
+    assert same == compared, (same, compared)
 
 
 @pytest.mark.parametrize("kinematics", ["numpy", NUMBA])
@@ -1161,11 +1268,12 @@ def test_compiled_batch_equals_single_solves():
     compared = 0
     for k in range(len(Q)):
         one = solve_ik(robot, poses[k], q0=starts[k], kinematics="numba")
-        if one.restarts == 0:  # the same first start, the same loop (restarts draw differently)
+        if one.restarts <= 3:  # the same starts (the first, then seeds), the same loop
             compared += 1
+            assert batch.restarts[k] == one.restarts
             assert batch.iterations[k] == one.iterations
             np.testing.assert_allclose(batch.q[k], one.q, atol=1e-12)
-    assert compared >= 5, compared  # not vacuous (10 of the 30 today)
+    assert compared >= 20, compared  # not vacuous (27 of the 30 today)
 
 
 @pytest.mark.parametrize("kinematics", ["numpy", NUMBA])

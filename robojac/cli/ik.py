@@ -51,7 +51,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--all-solutions", action="store_true", help="multi-start: list the distinct solutions"
     )
     p.add_argument("--seed", type=seed, default=0, help="seed of the random restarts (0)")
-    p.add_argument("--restarts", type=int, default=50, help="random restarts allowed (50)")
+    p.add_argument(
+        "--restarts",
+        type=int,
+        default=50,
+        help="restarts allowed (50): 3 from the nearest seeds, then random",
+    )
     p.add_argument("--max-iterations", type=int, default=None, help="iteration budget")
     p.add_argument("--max-time", type=number, default=None, metavar="S", help="time budget [s]")
     p.add_argument(
@@ -154,7 +159,8 @@ def _print_result(robot, result, args, position, rpy, quat) -> None:
         if starts:
             print(
                 "theta(i+1) = theta(i) - h(i) within a start; start 0 is q0, start k the k-th "
-                "random restart, 'polish' the last descent of the best start"
+                "restart (1-3 from the seeds nearest the target, then random), 'polish' the "
+                "last descent of the best start"
             )
         else:
             print("theta(i+1) = theta(i) - h(i)")
