@@ -835,6 +835,14 @@ def _nearest_seeds(poses, w, target, near):
         d[best] = np.inf
 
 
+@njit(**_JIT)
+def nearest_seeds(poses, w, target, K):
+    """-> (K,) :func:`_nearest_seeds` for one target (for single solves and tests)."""
+    near = np.empty(K, dtype=np.int64)
+    _nearest_seeds(poses, w, target, near)
+    return near
+
+
 @njit(parallel=True, **_JIT)
 def _solve_many(
     starts, pool, targets, its, n_restarts, best_theta, best_err, best_code, status,

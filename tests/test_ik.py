@@ -757,7 +757,7 @@ def test_nearest_seeds_by_a_brute_force_distance(name, axes):
     robot = cached_robot(name)
     st = robojac.ik._static(robot, None)
     task = st.task(parse_axes(axes))
-    seeds, poses = st.seed_table()
+    seeds, _ = st.seed_table()
     rng = np.random.default_rng(5)
     for q in robot.random_configurations(4, rng):
         T = robot.transform_frame_to_world(q)
@@ -765,9 +765,7 @@ def test_nearest_seeds_by_a_brute_force_distance(name, axes):
         expected = _brute_force_nearest(robot, seeds, T.translation, T.rotation, task["axes"])
         assert list(st.nearest_seeds(task, vec)[0]) == expected
         if HAVE_NUMBA:
-            near = np.empty(3, dtype=np.int64)
-            robojac.ik._numba_module()._nearest_seeds(poses, st.seed_weights(task), vec, near)
-            assert list(near) == expected
+            assert list(st.nearest_seeds(task, vec, st.kernel())[0]) == expected
 
 
 def test_a_task_without_a_measured_row_restarts_at_random():
