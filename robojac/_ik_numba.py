@@ -102,13 +102,60 @@ def _unpack(mf):
 # --------------------------------------------------------------------------------------------
 # Kinematics
 
+# sin and cos on [-pi/4, pi/4] (Cephes, sin.c: relative error below 2.2e-16 there) after a
+# reduction by multiples of pi/2 in three parts (exact products for |n| < 2^29)
+_SIN = (
+    1.58962301576546568060e-10, -2.50507477628578072866e-8, 2.75573136213857245213e-6,
+    -1.98412698295895385996e-4, 8.33333333332211858878e-3, -1.66666666666666307295e-1,
+)  # fmt: skip
+_COS = (
+    -1.13585365213876817300e-11, 2.08757008419747316778e-9, -2.75573141792967388112e-7,
+    2.48015872888517045348e-5, -1.38888888888730564116e-3, 4.16666666666665929218e-2,
+)  # fmt: skip
+_PIO2_1, _PIO2_2, _PIO2_3 = (
+    2 * 7.85398125648498535156e-1,
+    2 * 3.77489470793079817668e-8,
+    2 * 2.69515142907905952645e-15,
+)
+
 
 @njit(inline="always", **_JIT)
-def _kinematics(theta, chain_f, frame_f, p_f, R_f, J6, pj, wj):
+def _sincos(x):
+    """(sin x, cos x), both from one range reduction and two short polynomials with no branch
+    on the quadrant: ~3x faster than math.sin and math.cos in the kinematics (a joint's two
+    library calls were ~45 % of a UR5 evaluation); within 3e-16 of them (tested). NaN and
+    inf give NaN."""
+    if not math.isfinite(x):
+        return math.nan, math.nan
+    n = math.floor(x * (2.0 / math.pi) + 0.5)
+    z = ((x - n * _PIO2_1) - n * _PIO2_2) - n * _PIO2_3  # |z| <= pi/4
+    zz = z * z
+    ps = ((((_SIN[0] * zz + _SIN[1]) * zz + _SIN[2]) * zz + _SIN[3]) * zz + _SIN[4]) * zz
+    sp = z + z * zz * (ps + _SIN[5])
+    pc = ((((_COS[0] * zz + _COS[1]) * zz + _COS[2]) * zz + _COS[3]) * zz + _COS[4]) * zz
+    cp = 1.0 - 0.5 * zz + zz * zz * (pc + _COS[5])
+    q = int(n) & 3
+    a = cp if q & 1 else sp
+    b = sp if q & 1 else cp
+    return (-a if q & 2 else a), (-b if (q + 1) & 2 else b)
+
+
+@njit(**_JIT)
+def sincos(x):
+    """(sin x, cos x) of :func:`_sincos` (for tests)."""
+    return _sincos(x)
+
+
+@njit(inline="always", **_JIT)
+def _kinematics(theta, chain_f, frame_f, p_f, R_f, J6, pj, wj, sc):
     """Frame position p_f (3,), rotation R_f (3, 3) and Jacobian J6 (6, dof) rows (v; omega),
-    ``local_world_aligned``, at user joint positions theta. pj, wj (n, 3): scratch (joint
-    origins and axes); the running pose lives in scalars, which stay in registers."""
+    ``local_world_aligned``, at user joint positions theta. pj, wj (n, 3), sc (n, 2): scratch
+    (joint origins and axes; sines and cosines); the running pose lives in scalars, which stay
+    in registers."""
     n = chain_f.shape[0]
+    for k in range(n):  # first, apart from the chain's serial products: they overlap
+        q = chain_f[k, 15] * theta[int(chain_f[k, 18])] + chain_f[k, 16]
+        sc[k, 0], sc[k, 1] = _sincos(q)
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
     px, py, pz = 0.0, 0.0, 0.0
     for k in range(n):
@@ -134,28 +181,24 @@ def _kinematics(theta, chain_f, frame_f, p_f, R_f, J6, pj, wj):
             t20 = r20 * b00 + r21 * b10 + r22 * b20
             t21 = r20 * b01 + r21 * b11 + r22 * b21
             t22 = r20 * b02 + r21 * b12 + r22 * b22
-        q = chain_f[k, 15] * theta[int(chain_f[k, 18])] + chain_f[k, 16]
         kind = chain_f[k, 17]
         # w = T axis, the same before and after the joint's own rotation (for an axis x, y or z
         # a column of T); then R <- T Rot(axis, q), or for a prismatic joint p <- p + w q
         if kind == 4.0:  # about z: columns 0 and 1 of T turn
             wx, wy, wz = t02, t12, t22
-            c = math.cos(q)
-            s = math.sin(q)
+            s, c = sc[k, 0], sc[k, 1]
             r00, r01, r02 = c * t00 + s * t01, c * t01 - s * t00, t02
             r10, r11, r12 = c * t10 + s * t11, c * t11 - s * t10, t12
             r20, r21, r22 = c * t20 + s * t21, c * t21 - s * t20, t22
         elif kind == 2.0:  # about x: columns 1 and 2
             wx, wy, wz = t00, t10, t20
-            c = math.cos(q)
-            s = math.sin(q)
+            s, c = sc[k, 0], sc[k, 1]
             r00, r01, r02 = t00, c * t01 + s * t02, c * t02 - s * t01
             r10, r11, r12 = t10, c * t11 + s * t12, c * t12 - s * t11
             r20, r21, r22 = t20, c * t21 + s * t22, c * t22 - s * t21
         elif kind == 3.0:  # about y: columns 2 and 0
             wx, wy, wz = t01, t11, t21
-            c = math.cos(q)
-            s = math.sin(q)
+            s, c = sc[k, 0], sc[k, 1]
             r00, r01, r02 = c * t00 - s * t02, t01, c * t02 + s * t00
             r10, r11, r12 = c * t10 - s * t12, t11, c * t12 + s * t10
             r20, r21, r22 = c * t20 - s * t22, t21, c * t22 + s * t20
@@ -165,8 +208,7 @@ def _kinematics(theta, chain_f, frame_f, p_f, R_f, J6, pj, wj):
             wy = t10 * ax + t11 * ay + t12 * az
             wz = t20 * ax + t21 * ay + t22 * az
             if kind == 0.0:  # about any axis: Rot = c I + s [a] + (1 - c) a a^T
-                c = math.cos(q)
-                s = math.sin(q)
+                s, c = sc[k, 0], sc[k, 1]
                 t = 1.0 - c
                 m00, m01, m02 = c + t * ax * ax, t * ax * ay - s * az, t * ax * az + s * ay
                 m10, m11, m12 = t * ay * ax + s * az, c + t * ay * ay, t * ay * az - s * ax
@@ -184,6 +226,7 @@ def _kinematics(theta, chain_f, frame_f, p_f, R_f, J6, pj, wj):
                 r00, r01, r02 = t00, t01, t02
                 r10, r11, r12 = t10, t11, t12
                 r20, r21, r22 = t20, t21, t22
+                q = chain_f[k, 15] * theta[int(chain_f[k, 18])] + chain_f[k, 16]
                 px += wx * q
                 py += wy * q
                 pz += wz * q
@@ -226,17 +269,20 @@ def chain_kinematics(theta, mf):
     p = np.empty(3)
     R = np.empty((3, 3))
     J6 = np.empty((6, dof))
-    _kinematics(theta, chain_f, frame_f, p, R, J6, np.empty((n, 3)), np.empty((n, 3)))
+    pj, wj, sc = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 2))
+    _kinematics(theta, chain_f, frame_f, p, R, J6, pj, wj, sc)
     return p, R, J6
 
 
 @njit(inline="always", **_JIT)
 def _log3(R, out):
-    """Rotation vector of R (3, 3) into out (3,), robust near 0 and pi (as ``pin.log3``)."""
+    """Rotation vector of R (3, 3) into out (3,), robust near 0 and pi (as ``pin.log3``).
+    Returns (angle, its sine, its cosine) as estimated from R (for :func:`_jlinv_rows`)."""
     cos = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
     cos = min(max(cos, -1.0), 1.0)
     vx, vy, vz = R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]
-    th = math.atan2(0.5 * math.sqrt(vx * vx + vy * vy + vz * vz), cos)
+    sin = 0.5 * math.sqrt(vx * vx + vy * vy + vz * vz)
+    th = math.atan2(sin, cos)
     if th > math.pi - 1e-3:
         # near pi the skew part vanishes: the axis from the symmetric part (1 - cos) a a^T
         best = 0
@@ -259,9 +305,12 @@ def _log3(R, out):
         if ax * vx + ay * vy + az * vz < 0.0:
             ax, ay, az = -ax, -ay, -az
         out[0], out[1], out[2] = th * ax, th * ay, th * az
-        return
-    k = 0.5 + th * th / 12.0 if th < 1e-4 else th / (2.0 * math.sin(th))
+        return th, sin, cos
+    # th / (2 sin th), with the sine estimated from R: (sin, cos) lie on the unit circle but
+    # for rounding, so atan2 gives sin th = sin to a relative 1e-16 (no library sine needed)
+    k = 0.5 + th * th / 12.0 if th < 1e-4 else th / (2.0 * sin)
     out[0], out[1], out[2] = k * vx, k * vy, k * vz
+    return th, sin, cos
 
 
 @njit(**_JIT)
@@ -273,16 +322,18 @@ def log3(R):
 
 
 @njit(inline="always", **_JIT)
-def _jlinv_rows(phi, J6):
+def _jlinv_rows(phi, J6, th, sin, cos):
     """J6[3:6] <- Jl^-1(phi) J6[3:6]: the inverse left Jacobian of SO(3),
-    ``I - [phi]/2 + beta [phi]^2``, ``beta = 1/th^2 - 1/(2 th tan(th/2))``."""
+    ``I - [phi]/2 + beta [phi]^2``, ``beta = 1/th^2 - 1/(2 th tan(th/2))``; th, sin, cos: the
+    angle and its sine and cosine from :func:`_log3` (1 / tan(th/2) is (1 + cos) / sin, or
+    sin / (1 - cos) beyond pi/2, where that is the better conditioned)."""
     x, y, z = phi[0], phi[1], phi[2]
     th2 = x * x + y * y + z * z
-    th = math.sqrt(th2)
     if th < 1e-4:
         beta = 1.0 / 12.0 + th2 / 720.0
     else:
-        beta = 1.0 / th2 - 1.0 / (2.0 * th * math.tan(0.5 * th))
+        cot = (1.0 + cos) / sin if th <= 0.5 * math.pi else sin / (1.0 - cos)
+        beta = 1.0 / th2 - cot / (2.0 * th)
     for c in range(J6.shape[1]):
         wx, wy, wz = J6[3, c], J6[4, c], J6[5, c]
         dot = x * wx + y * wy + z * wz
@@ -297,11 +348,11 @@ def _task(theta, target, rows, has_rot, chain_f, frame_f, f, J, s, full=False):
     transposed rotation (9, row-major); ``rows`` (m,): task rows (as floats) of
     ``(x y z rx ry rz)``; ``s``: the scratch tuple of :func:`_scratch`. ``full``: the rows are
     all six in order, so the kinematics write straight into f and J (no copy)."""
-    p_f, R_f, J6, pj, wj, e6, Re, phi = s
+    p_f, R_f, J6, pj, wj, sc, e6, Re, phi = s
     if full:
         J6 = J
         e6 = f
-    _kinematics(theta, chain_f, frame_f, p_f, R_f, J6, pj, wj)
+    _kinematics(theta, chain_f, frame_f, p_f, R_f, J6, pj, wj, sc)
     for i in range(3):
         e6[i] = p_f[i] - target[i]
     if has_rot:
@@ -312,9 +363,9 @@ def _task(theta, target, rows, has_rot, chain_f, frame_f, f, J, s, full=False):
                     + R_f[i, 1] * target[6 + j]
                     + R_f[i, 2] * target[9 + j]
                 )
-        _log3(Re, phi)
+        th, sin, cos = _log3(Re, phi)
         e6[3], e6[4], e6[5] = phi[0], phi[1], phi[2]
-        _jlinv_rows(phi, J6)
+        _jlinv_rows(phi, J6, th, sin, cos)
     E = 0.0
     if full:
         for i in range(6):
@@ -343,7 +394,7 @@ def _is_full(rows, has_rot):
 def workspace_shape(n, dof, m, window):
     """Shape of the float64 workspace :func:`_carve` slices for a chain of n joints, dof user
     joints, m task rows and a plateau window: (rows, columns)."""
-    return 25 + 2 * n + 4 * m, max(dof, 6, 2 * window + 1)
+    return 25 + 3 * n + 4 * m, max(dof, 6, 2 * window + 1)
 
 
 @njit(inline="always", **_JIT)
@@ -369,12 +420,13 @@ def _carve(ws, n, dof, m, window):
     o = 25
     pj = ws[o : o + n, :3]
     wj = ws[o + n : o + 2 * n, :3]
-    o += 2 * n
+    sc = ws[o + 2 * n : o + 3 * n, :2]
+    o += 3 * n
     J = ws[o : o + m, :dof]
     J_new = ws[o + m : o + 2 * m, :dof]
     A = ws[o + 2 * m : o + 3 * m, :m]
     L = ws[o + 3 * m : o + 4 * m, :m]
-    s = (p_f, R_f, J6, pj, wj, e6, Re, phi)
+    s = (p_f, R_f, J6, pj, wj, sc, e6, Re, phi)
     return s, theta, new, h, best_theta, f, f_new, r, y, J, J_new, A, L, history, frozen
 
 

@@ -1217,6 +1217,53 @@ def test_generated_solve_is_up_to_date():
 
 
 @needs_numba
+@pytest.mark.parametrize(
+    "angle",
+    [0.0, 1e-7, 1e-4 - 1e-12, 1e-4 + 1e-12, 0.5, math.pi / 2 - 1e-9, math.pi / 2 + 1e-9, 2.5,
+     math.pi - 1e-3 - 1e-9, math.pi - 1e-3 + 1e-9, math.pi - 1e-7],
+)  # fmt: skip
+def test_kernel_rotation_rows_across_its_branches(angle):
+    """The residual's rotation rows log3(R R*^T) and their Jacobian Jl^-1(f_rot) omega against
+    Pinocchio's log3 and Jlog3 (the Python loop) at rotation errors of chosen angles, on each
+    side of every switch of the kernel's formulas (series below 1e-4, the cotangent's two forms
+    at pi/2, the axis from the symmetric part beyond pi - 1e-3)."""
+    from robojac.ik import _Problem
+
+    robot = cached_robot("ur5")
+    kernel = kernel_of(robot)
+    rng = np.random.default_rng(9)
+    for q in robot.random_configurations(4, rng):
+        T = robot.transform_frame_to_world(q)
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        # R R*^T = exp3(angle axis): the target's rotation is exp3(-angle axis) R
+        target = pin.SE3(pin.exp3(-angle * axis) @ T.rotation, T.translation + 0.1)
+        prob = _Problem(robot, None, parse_axes(None), target)
+        f, J = kernel.mod.task(q, prob.target_vec, prob.rows.astype(float), True, kernel.mf)
+        f_py, J_py = prob.evaluate(q)
+        np.testing.assert_allclose(np.linalg.norm(f[3:]), angle, atol=1e-12)
+        np.testing.assert_allclose(f, f_py, atol=1e-12)
+        np.testing.assert_allclose(J, J_py, atol=1e-9 if angle > 3 else 1e-11)
+
+
+@needs_numba
+def test_kernel_sincos_equals_the_library():
+    """The kinematics' own sine and cosine against math.sin and math.cos: within 3e-16 over
+    many turns (joint angles of continuous joints wander), exact at 0, NaN for NaN and inf."""
+    sincos = robojac.ik._numba_module().sincos
+    rng = np.random.default_rng(4)
+    xs = np.concatenate(
+        [rng.uniform(-1, 1, 4000), rng.uniform(-200, 200, 4000), np.arange(-64, 65) * math.pi / 4]
+    )
+    for x in xs:
+        s, c = sincos(float(x))
+        assert abs(s - math.sin(x)) <= 3e-16 and abs(c - math.cos(x)) <= 3e-16, x
+    assert sincos(0.0) == (0.0, 1.0) and sincos(1e-300) == (1e-300, 1.0)
+    for bad in (math.nan, math.inf, -math.inf):
+        assert all(math.isnan(v) for v in sincos(bad))
+
+
+@needs_numba
 def test_kernel_log3_equals_pinocchio():
     from robojac import _ik_numba
 
