@@ -186,14 +186,20 @@ def bench_robot(
     ]
     rtb_default = Runs("RTB ik_LM (defaults)", note=rtb_note)
     rtb_tight = Runs("RTB ik_LM (tol=1e-14)", note=rtb_note)
+    # a target out of reach: its warm-up solve restarts and polishes (every compiled function)
+    far = pin.SE3(np.eye(3), np.array([10.0, 0.0, 0.0]))
     for runs, kin in singles:  # warm-up (caches, imports, the kernel's machine code)
         if not runs.note:
             t0 = time.perf_counter()
             solve_ik(robot, targets[0], q0=starts[0], kinematics=kin, seed=solver_seed)
+            solve_ik(robot, far, q0=starts[0], kinematics=kin, restarts=4, seed=solver_seed)
             first_calls[f"single ({kin})"] = time.perf_counter() - t0
     if not numba_note:
         t0 = time.perf_counter()
-        solve_ik_batch(robot, targets[:4], q0=starts[:4], kinematics="numba", seed=solver_seed)
+        solve_ik_batch(
+            robot, [*targets[:4], far], q0=starts[:5], kinematics="numba", restarts=4,
+            seed=solver_seed,
+        )  # fmt: skip
         first_calls["batched (numba)"] = time.perf_counter() - t0
 
     def solve_one(runs: Runs, kin: str, k: int) -> None:
