@@ -864,47 +864,50 @@ def _descend_many(thetas, targets, budgets, cfg, mf, plateau):
 
 
 @njit(inline="always", **_JIT)
-def _nearest_seeds(poses, w, target, near):
-    """near (K,) <- the rows of poses (S, 12) nearest target (12,), nearest first, by the
-    weighted squared distance sum_j w_j (poses[s, j] - target[j])^2 (ties: the lower row), as
-    ``robojac.ik._Static.nearest_seeds``."""
-    S = poses.shape[0]
+def _nearest_seeds(poses_T, w, target, near, d):
+    """near (K,) <- the columns of poses_T (12, S) (seed poses, one a column) nearest target
+    (12,), nearest first, by the weighted squared distance sum_j w_j (poses_T[j, s] -
+    target[j])^2 (ties: the lower column), as ``robojac.ik._Static.nearest_seeds``. d (S,):
+    scratch. One pass for the distances (~0.7 us for 512 seeds), one that keeps the K best."""
+    S = poses_T.shape[1]
     K = near.shape[0]
-    d = np.empty(S)
-    for s in range(S):
+    for s in range(S):  # seeds outer: ~2x faster than rows outer (d stays in registers)
         acc = 0.0
         for j in range(12):
-            if w[j] != 0.0:
-                diff = poses[s, j] - target[j]
-                acc += w[j] * (diff * diff)
+            diff = poses_T[j, s] - target[j]
+            acc += w[j] * (diff * diff)
         d[s] = acc
-    for r in range(K):
-        best = 0
-        for s in range(1, S):
-            if d[s] < d[best]:
-                best = s
-        near[r] = best
-        d[best] = np.inf
+    best = np.full(K, np.inf)
+    for s in range(S):
+        v = d[s]
+        if v < best[K - 1]:  # insert, keeping the earlier of equal distances first
+            i = K - 1
+            while i > 0 and v < best[i - 1]:
+                best[i] = best[i - 1]
+                near[i] = near[i - 1]
+                i -= 1
+            best[i] = v
+            near[i] = s
 
 
 @njit(**_JIT)
-def nearest_seeds(poses, w, target, K):
+def nearest_seeds(poses_T, w, target, K):
     """-> (K,) :func:`_nearest_seeds` for one target (for single solves and tests)."""
     near = np.empty(K, dtype=np.int64)
-    _nearest_seeds(poses, w, target, near)
+    _nearest_seeds(poses_T, w, target, near, np.empty(poses_T.shape[1]))
     return near
 
 
 @njit(parallel=True, **_JIT)
 def _solve_many(
     starts, pool, targets, its, n_restarts, best_theta, best_err, best_code, status,
-    budget, cap, restarts, cfg, mf, seeds, poses, w, K, support,
+    budget, cap, restarts, cfg, mf, seeds, poses_T, w, K, support,
 ):  # fmt: skip
     """``robojac.ik._with_restarts`` (without the polish) for N targets in parallel threads.
 
     Target k runs from ``starts[k]``; while its starts stall, restart r (0-based, counted in
-    ``n_restarts``) runs from the seed (of ``seeds`` (S, dof), their frame poses ``poses``
-    (S, 12)) r-th nearest the target while r < K (K == 0: no seeds), then
+    ``n_restarts``) runs from the seed (of ``seeds`` (S, dof), their frame poses ``poses_T``
+    (12, S)) r-th nearest the target while r < K (K == 0: no seeds), then
     from ``pool[k, 0]``, ``pool[k, 1]``, ...; a seed start takes the joints of ``support``
     (dof,) (1.0: moves the frame) from the seed. ``w`` (12,): the distance's weights. In/out:
     ``its``, ``n_restarts`` (N,) spent so far, the best end point ``best_theta`` (N, dof), its
@@ -920,6 +923,7 @@ def _solve_many(
         ws = np.empty(shape)
         th = np.empty(dof)
         near = np.empty(max(K, 1), dtype=np.int64)
+        d = np.empty(poses_T.shape[1])
         for k in range(c * chunk, min(N, (c + 1) * chunk)):
             th[:] = starts[k]
             used = 0
@@ -943,7 +947,7 @@ def _solve_many(
                 r = n_restarts[k]
                 if r < K:  # the seeds nearest the target first
                     if not found:
-                        _nearest_seeds(poses, w, targets[k], near)
+                        _nearest_seeds(poses_T, w, targets[k], near, d)
                         found = True
                     for j in range(dof):
                         if support[j] != 0.0:
@@ -959,11 +963,11 @@ def _solve_many(
 
 def solve_many(
     starts, pool, targets, its, n_restarts, best_theta, best_err, best_code, status,
-    budget, cap, restarts, cfg, mf, seeds, poses, w, K, support,
+    budget, cap, restarts, cfg, mf, seeds, poses_T, w, K, support,
 ):  # fmt: skip
     """:func:`_solve_many` with its chunks of targets handed to the threads one at a time."""
     with numba.parallel_chunksize(1):
         _solve_many(
             starts, pool, targets, its, n_restarts, best_theta, best_err, best_code, status,
-            budget, cap, restarts, cfg, mf, seeds, poses, w, K, support,
+            budget, cap, restarts, cfg, mf, seeds, poses_T, w, K, support,
         )  # fmt: skip

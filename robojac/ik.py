@@ -543,7 +543,7 @@ class _Static:
         # the independent check's own pin.Data (_Problem.verify, _batch_finish): no solver uses it
         self.check_data = robot.model.createData()
         self._kernel: _Kernel | bool | None = False  # False: not built yet
-        self._seeds: tuple[np.ndarray, np.ndarray, float] | None = None
+        self._seeds: tuple[np.ndarray, np.ndarray, float, np.ndarray] | None = None
         self._seed_w: dict[tuple[str, ...], np.ndarray | None] = {}
         self._tasks: dict[tuple[str, ...], dict] = {}
         self._merged: dict[tuple[str, ...], dict] = {}
@@ -618,8 +618,13 @@ class _Static:
                 poses[k, 3:] = H[:3, :3].T.reshape(9)
             p = poses[:, :3]
             spread = float(((p - p.mean(0)) ** 2).sum(1).max())
-            self._seeds = (theta, poses, spread if spread > 0 else 1.0)
+            self._seeds = (theta, poses, spread if spread > 0 else 1.0, poses.T.copy())
         return self._seeds[0], self._seeds[1]
+
+    def seed_poses_T(self) -> np.ndarray:
+        """(12, _SEEDS): :meth:`seed_table`'s poses, a seed a column (the kernel's layout)."""
+        self.seed_table()
+        return self._seeds[3]  # type: ignore[index]
 
     def seed_weights(self, task: dict) -> np.ndarray | None:
         """(12,) weights of the squared differences between a seed's pose vector and a target
@@ -649,7 +654,8 @@ class _Static:
         _, poses = self.seed_table()
         K = _SEED_RESTARTS
         if kernel is not None:
-            return np.array([kernel.mod.nearest_seeds(poses, w, t, K) for t in targets])
+            P = self.seed_poses_T()
+            return np.array([kernel.mod.nearest_seeds(P, w, t, K) for t in targets])
         cols = np.flatnonzero(w)
         out = np.empty((len(targets), K), dtype=np.int64)
         for a in range(0, len(targets), 64):  # (64, _SEEDS, 12) at most at a time
@@ -2283,10 +2289,10 @@ def _kernel_batch(
     base = starts.copy()  # the joints that do not move the frame keep these values
     w = st.seed_weights(task)
     if w is None:  # every restart random
-        n_seeded, seeds, poses, w = 0, np.zeros((1, dof)), np.zeros((1, 12)), np.zeros(12)
+        n_seeded, seeds, poses_T, w = 0, np.zeros((1, dof)), np.zeros((12, 1)), np.zeros(12)
     else:
         n_seeded = _SEED_RESTARTS
-        seeds, poses = st.seed_table()
+        seeds, poses_T = st.seed_table()[0], st.seed_poses_T()
     support = st.support.astype(float)
     pool_size = 8  # random starts drawn ahead per target and round
     first = True
@@ -2305,7 +2311,7 @@ def _kernel_batch(
         sub += [best_code[active], np.empty(n, dtype=np.int64)]
         kernel.mod.solve_many(
             starts, pool, targets[active], *sub, int(budget), _ATTEMPT_CAP, int(restarts), cfg,
-            kernel.mf, seeds, poses, w, n_seeded, support,
+            kernel.mf, seeds, poses_T, w, n_seeded, support,
         )  # fmt: skip
         its[active], n_restarts[active], best_theta[active], best_err[active] = sub[:4]
         best_code[active] = sub[4]
