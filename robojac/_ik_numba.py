@@ -41,7 +41,7 @@ _JIT = {"cache": True, "error_model": "numpy", "fastmath": {"contract"}}
 # Packing a chain (plain Python, once per robot and frame)
 
 
-_HEAD = 8  # model header: n, dof, has_clipped, lam0, lambda_max, window, factor, unused
+_HEAD = 8  # model header: n, dof, has_clipped, lam0, lambda_max, window, factor, lam_down
 _CHAIN_COLS = 20  # axis (3), placement rotation (9), translation (3), mul, off, kind, column,
 # placement rotation is the identity (1.0)
 
@@ -52,21 +52,21 @@ def pack_model(
     frame_translation: np.ndarray,
     limits: np.ndarray,
     has_clipped: bool,
-    constants: tuple[float, float, int, float],
+    constants: tuple[float, float, int, float, float],
 ) -> np.ndarray:
     """The chain of ``robojac.ik._ChainKinematics``, the limits and the solver's constants as
     one float64 array (every array argument costs numba an unboxing per call).
 
     Layout: header (8: n joints, dof, has_clipped, lam0, lambda_max, plateau window, plateau
-    factor, 0), the frame's placement in its joint (rotation (9, row-major), translation (3)),
-    limits (4, dof: lower, upper, clip lower, clip upper), then one row of 20 per joint: axis
-    (3), joint placement rotation (9, row-major) and translation (3), mimic multiplier and
+    factor, lam_down), the frame's placement in its joint (rotation (9, row-major), translation
+    (3)), limits (4, dof: lower, upper, clip lower, clip upper), then one row of 20 per joint:
+    axis (3), joint placement rotation (9, row-major) and translation (3), mimic multiplier and
     offset, kind (0 revolute about any axis, 1 prismatic, 2, 3, 4 revolute about x, y, z (the
     unit axis)), user column, 1.0 when the placement rotation is exactly the identity.
     """
     n, dof = len(steps), limits.shape[1]
-    lam0, lambda_max, window, factor = constants
-    head = [n, dof, float(has_clipped), lam0, lambda_max, window, factor, 0.0]
+    lam0, lambda_max, window, factor, lam_down = constants
+    head = [n, dof, float(has_clipped), lam0, lambda_max, window, factor, lam_down]
     chain = np.zeros((n, _CHAIN_COLS))
     for k, (kind, axis, letter, _K, _K2, Rp, tp, col, mul, off) in enumerate(steps):
         chain[k, 0:3] = axis
@@ -676,7 +676,7 @@ def _descend(theta_io, target, cfg, mf, ws, budget, cap, plateau):
     """
     n, dof, chain_f, frame_f, limits = _unpack(mf)
     has_clipped = mf[2] != 0.0
-    lam0, lambda_max, window, factor = mf[3], mf[4], int(mf[5]), mf[6]
+    lam0, lambda_max, window, factor, lam_down = mf[3], mf[4], int(mf[5]), mf[6], mf[7]
     tol, accept, lm, has_rot = cfg[0], cfg[1], cfg[2] != 0.0, cfg[3] != 0.0
     m = int(cfg[4])
     six = m == 6
@@ -767,7 +767,7 @@ def _descend(theta_io, target, cfg, mf, ws, budget, cap, plateau):
                 predicted = E - rr
             if E_new < E and predicted > 0:
                 rho = (E - E_new) / predicted
-                lam *= max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
+                lam *= max(lam_down, 1.0 - (2.0 * rho - 1.0) ** 3)
                 nu = 2.0
                 slow = slow + 1 if E - E_new < 1e-9 * E else 0
                 rejected = 0

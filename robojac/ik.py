@@ -105,6 +105,12 @@ _PLATEAU_WINDOW = 5  # a start whose |f|^2 does not halve in this many iteration
 _PLATEAU_FACTOR = 0.5  # unless it is heading for zero (see _heading_to_zero)
 _LAM0 = 1e-2  # initial lm damping, relative to max diag(J J^T)
 _LAMBDA_MAX = 1e10  # lm: damping (relative to the initial scale) that means "stalled"
+# lm: an accepted step multiplies the damping by max(_LAM_DOWN, 1 - (2 rho - 1)^3) (Nielsen's
+# rule, whose usual floor is 1/3). Near the root the damping, not the Jacobian, sets the rate
+# (the error falls ~100x an iteration while the damping falls 3x): with 1/10, over 40000 random
+# targets and starts, mean iterations per target ur5 15.95 -> 15.10, panda 21.39 -> 20.41, the
+# targets left unsolved after 50 restarts 0 -> 0 and 8 -> 6.
+_LAM_DOWN = 0.1
 # lm/dls restarts: the first _SEED_RESTARTS start from the configurations of a fixed table of
 # _SEEDS (per robot and frame) whose frame poses are nearest the target, nearest first; later
 # ones are random. Distance: squared position error of the task's position rows plus, when the
@@ -933,7 +939,7 @@ class _Kernel:
         limits = np.vstack([st.lower, st.upper, st.clip_lower, st.clip_upper])
         self.mf = mod.pack_model(
             chain.steps, chain.R_frame, chain.t_frame, limits, st.has_clipped,
-            (_LAM0, _LAMBDA_MAX, _PLATEAU_WINDOW, _PLATEAU_FACTOR),
+            (_LAM0, _LAMBDA_MAX, _PLATEAU_WINDOW, _PLATEAU_FACTOR, _LAM_DOWN),
         )  # fmt: skip
         self.ws = np.empty(mod.workspace_shape(self.n, st.dof, 6, _PLATEAU_WINDOW))
         self._cfgs: dict[tuple, np.ndarray] = {}
@@ -1102,7 +1108,7 @@ def _descend(
                 predicted = E - r.dot(r)
             if E_new < E and predicted > 0:
                 rho = (E - E_new) / predicted
-                lam *= max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
+                lam *= max(_LAM_DOWN, 1.0 - (2.0 * rho - 1.0) ** 3)
                 nu = 2.0
                 slow = slow + 1 if E - E_new < 1e-9 * E else 0
                 rejected = 0
@@ -2155,7 +2161,7 @@ def _batch_descend(
             acc = (E_new < Ea) & (predicted > 0)
             with np.errstate(divide="ignore", invalid="ignore"):
                 rho = np.where(acc, (Ea - E_new) / predicted, 0.0)
-            lam[a] *= np.where(acc, np.maximum(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3), nu[a])
+            lam[a] *= np.where(acc, np.maximum(_LAM_DOWN, 1.0 - (2.0 * rho - 1.0) ** 3), nu[a])
             nu[a] = np.where(acc, 2.0, nu[a] * 2.0)
             rejected[a] = np.where(acc, 0, rejected[a] + 1)
             # accepted steps that barely lower |f|^2, three in a row: stalled (as _descend)

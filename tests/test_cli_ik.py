@@ -159,7 +159,7 @@ def test_module_entry_point_exit_code():
 def test_success_tolerances_follow_a_loose_tol(capsys):
     """--tol is the solver's stopping rule; success is judged by the position and orientation
     tolerances, so a tol looser than 1e-6 needs looser success tolerances to succeed."""
-    argv = ["ik", "ur5", "--position", "0.4,0.2,0.3", "--rpy", "pi,0,0", "--tol", "1e-4"]
+    argv = ["ik", "ur5", "--position", "0.4,0.2,0.3", "--rpy", "pi,0,0", "--tol", "1e-3"]
     code, out, _ = run(capsys, *argv, "--json")
     assert code == 1 and json.loads(out)["status"] == "check_failed"
     loose = ["--position-tolerance", "1e-3", "--orientation-tolerance", "1e-3"]
