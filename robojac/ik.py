@@ -25,8 +25,9 @@ Methods:
   solve ``J h = f`` by Gauss elimination (``numpy.linalg.solve``), ``theta <- theta - h``. No
   limits, no damping, no restarts; a singular J stops with status ``"singular"``.
 * ``lm`` — Levenberg-Marquardt: ``(J^T J + lambda I) d = -J^T f`` solved in task space, with the
-  damping ``lambda`` adapted by the gain ratio (Nielsen's rule), so it never breaks down at a
-  singular configuration and becomes Gauss-Newton (quadratic) near a regular root.
+  damping ``lambda`` adapted by the gain ratio (Nielsen's rule, the damping cut at most tenfold
+  a step), so it never breaks down at a singular configuration and becomes Gauss-Newton near a
+  regular root.
 * ``dls`` — damped least squares with the damping following the error (Sugihara's
   ``lambda = |f|^2 + lambda_bar``); every step is taken.
 
@@ -36,9 +37,11 @@ and a revolute joint whose range spans a full turn is not stopped at its limits:
 brought back into them by a multiple of 2 pi (the same pose) in the answer (the trace shows the
 iterates as the solver had them). A start that stalls (the damping blows up, ``|f|^2`` does not
 halve in 5 iterations, or 200 iterations pass, unless the error still heads for zero: a steady,
-slow fall, as near a singular root, runs on to the budget) is restarted from a seeded random
-configuration within the limits of the joints that move the frame (its chain, a mimic follower
-standing for its leader; the others, another leg or the fingers, keep their start); when every
+slow fall, as near a singular root, runs on to the budget) is restarted: the first three
+restarts from the configurations of a fixed table of 512 (per robot and frame) whose frame poses
+are nearest the target, the later ones from seeded random configurations within the limits,
+both for the joints that move the frame (its chain, a mimic follower standing for its leader;
+the others, another leg or the fingers, keep their start); when every
 start has stalled, the best one is polished into its (non-zero) minimum and returned as the best
 effort, with status ``"unreachable"`` only when it is a local minimum of the error (see
 :class:`IKResult`). A start that is below 1e-2 x the tolerances and no longer converging
@@ -48,7 +51,7 @@ quadratically (a singular root) counts as converged.
 
 Where to compute (``kinematics=``): lm and dls run either as a Python loop over Pinocchio's
 ``computeFrameJacobian`` (~20 us an iteration) or, with numba installed, compiled whole
-(:mod:`robojac._ik_numba`, ~1 us an iteration): the same loop, operation for operation, on a
+(:mod:`robojac._ik_numba`, ~0.5 us a UR5 iteration): the same loop, operation for operation, on a
 forward kinematics of the frame's chain built from Pinocchio's joint placements and axes (tested
 against Pinocchio to 1e-12). ``"auto"`` picks the compiled loop once a process has asked for
 100 targets, so a single ``robojac ik`` command does not pay numba's ~0.5 s import; the first
