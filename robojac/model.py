@@ -37,7 +37,9 @@ from robojac.exceptions import (
     _close_matches,
 )
 
-ROBOTS_DIR = Path(__file__).resolve().parent.parent / "robots"
+ROBOTS_DIR = Path(__file__).resolve().parent / "robots"  # in an installed wheel (setup.py)
+if not ROBOTS_DIR.is_dir():  # the source tree (a checkout, an editable install)
+    ROBOTS_DIR = Path(__file__).resolve().parent.parent / "robots"
 """Folder of the bundled robots (the book's robots)."""
 
 FREE_FLYER_NAME = "root_joint"
