@@ -123,10 +123,13 @@ _PIO2_1, _PIO2_2, _PIO2_3 = (
 def _sincos(x):
     """(sin x, cos x), both from one range reduction and two short polynomials with no branch
     on the quadrant: ~3x faster than math.sin and math.cos in the kinematics (a joint's two
-    library calls were ~45 % of a UR5 evaluation); within 3e-16 of them (tested). NaN and
-    inf give NaN."""
-    if not math.isfinite(x):
-        return math.nan, math.nan
+    library calls were ~45 % of a UR5 evaluation); within 3e-16 of them for |x| < 1e12
+    (tested), beyond 1e15 they themselves answer (the reduction's n would overflow an int64
+    near 1e19). NaN and inf give NaN."""
+    if not abs(x) < 1e15:
+        if not math.isfinite(x):
+            return math.nan, math.nan
+        return math.sin(x), math.cos(x)
     n = math.floor(x * (2.0 / math.pi) + 0.5)
     z = ((x - n * _PIO2_1) - n * _PIO2_2) - n * _PIO2_3  # |z| <= pi/4
     zz = z * z
@@ -878,6 +881,8 @@ def _nearest_seeds(poses_T, w, target, near, d):
             acc += w[j] * (diff * diff)
         d[s] = acc
     best = np.full(K, np.inf)
+    for i in range(K):  # rows 0..K-1 stand when no distance is finite (an absurd target)
+        near[i] = i
     for s in range(S):
         v = d[s]
         if v < best[K - 1]:  # insert, keeping the earlier of equal distances first

@@ -36,16 +36,16 @@ limit is frozen for that step and the step re-solved without it); continuous joi
 and a revolute joint whose range spans a full turn is not stopped at its limits: its angle is
 brought back into them by a multiple of 2 pi (the same pose) in the answer (the trace shows the
 iterates as the solver had them). A start that stalls (the damping blows up, ``|f|^2`` does not
-halve in 5 iterations, or 200 iterations pass, unless the error still heads for zero: a steady,
-slow fall, as near a singular root, runs on to the budget) is restarted: the first three
-restarts from the configurations of a fixed table of 512 (per robot and frame) whose frame poses
-are nearest the target, the later ones from seeded random configurations within the limits,
-both for the joints that move the frame (its chain, a mimic follower standing for its leader;
-the others, another leg or the fingers, keep their start); when every
-start has stalled, the best one is polished into its (non-zero) minimum and returned as the best
-effort, with status ``"unreachable"`` only when it is a local minimum of the error (see
-:class:`IKResult`). A start that is below 1e-2 x the tolerances and no longer converging
-quadratically (a singular root) counts as converged.
+halve in 5 iterations, or 200 iterations pass, unless the error still heads for zero: a steady, slow
+fall, as near a singular root, runs on to the budget) is restarted: the first three restarts from
+the configurations of a fixed table of 512 (per robot and frame) whose frame poses are nearest the
+target (when the task has a position axis or all three rotation axes to measure by; otherwise every
+restart is random), the later ones from seeded random configurations within the limits, both for the
+joints that move the frame (its chain, a mimic follower standing for its leader; the others, another
+leg or the fingers, keep their start); when every start has stalled, the best one is polished into
+its (non-zero) minimum and returned as the best effort, with status ``"unreachable"`` only when it
+is a local minimum of the error (see :class:`IKResult`). A start that is below 1e-2 x the tolerances
+and no longer converging quadratically (a singular root) counts as converged.
 
 ``solve_ik_batch`` runs the same lm/dls for many targets at once (see its docstring).
 
@@ -115,12 +115,13 @@ _LAMBDA_MAX = 1e10  # lm: damping (relative to the initial scale) that means "st
 # targets left unsolved after 50 restarts 0 -> 0 and 8 -> 6.
 _LAM_DOWN = 0.1
 # lm/dls restarts: the first _SEED_RESTARTS start from the configurations of a fixed table of
-# _SEEDS (per robot and frame) whose frame poses are nearest the target, nearest first; later
-# ones are random. Distance: squared position error of the task's position rows plus, when the
-# task has all three rotation rows, _SEED_ROTATION_WEIGHT x (the table's largest squared
-# distance from its mean position) x the squared chordal distance |R - R*|_F^2. On ur5 / panda
-# (2000 random targets and starts) the mean iterations per target fall from 17.7 / 28.5 (random
-# restarts only) to 16.0 / 20.4.
+# _SEEDS (per robot and frame) whose frame poses are nearest the target, nearest first; later ones
+# are random (all of them when the task has neither a position row nor all three rotation rows:
+# :meth:`_Static.seed_weights`). Distance: squared position error of the task's position rows
+# plus, when the task has all three rotation rows, _SEED_ROTATION_WEIGHT x (the table's largest
+# squared distance from its mean position) x the squared chordal distance |R - R*|_F^2. On ur5 /
+# panda (2000 random targets and starts) the mean iterations per target fall from 17.7 / 28.5
+# (random restarts only) to 16.0 / 20.4.
 _SEEDS = 512
 _SEED_RESTARTS = 3
 _SEED_ROTATION_WEIGHT = 0.1
@@ -151,7 +152,8 @@ class TraceStep:
             rejected lm trial; None on the last row of a start.
         jacobian: (m, dof) df/dtheta at theta(i) [m/rad, rad/rad].
         start: the start the row belongs to: 0 from ``q0``, k from the k-th restart (1-3 from
-            the seeds nearest the target, later ones random).
+            the seeds nearest the target when the task has a position axis or all three
+            rotation axes, the others random).
         polish: the row belongs to the final polish of the best start (``start`` is that
             start's number), run when every start stalled.
     """
@@ -534,8 +536,8 @@ class _Static:
             np.where(np.isfinite(self.upper), self.upper, math.pi) - self.sample_lower
         )
         # the user joints that move the frame: its parent joint's supports, a mimic follower
-        # standing for its leader; random starts perturb only these (the others, e.g. another
-        # leg or the fingers, keep their start) and postures are told apart by these only
+        # standing for its leader; restarts (seeded and random) set only these (the others, e.g.
+        # another leg or the fingers, keep their start) and postures are told apart by these only
         by_name = {j.name: j for j in robot.joints}
         supports = set(robot.model.supports[robot.model.frames[fid].parentJoint])
         self.support = np.zeros(self.dof, dtype=bool)
@@ -617,14 +619,8 @@ class _Static:
         if self._seeds is None:
             rng = np.random.default_rng(_SEED_STREAM)
             theta = self.sample_lower + self.sample_span * rng.random((_SEEDS, self.dof))
-            Q = self.q_pin(theta)
-            poses = np.empty((_SEEDS, 12))
-            fk, place = pin.forwardKinematics, pin.updateFramePlacement
-            for k in range(_SEEDS):
-                fk(self.model, self.data, Q[k])
-                H = place(self.model, self.data, self.fid).homogeneous
-                poses[k, :3] = H[:3, 3]
-                poses[k, 3:] = H[:3, :3].T.reshape(9)
+            H = _frame_poses(self, self.q_pin(theta), self.data)
+            poses = _target_vectors(H[:, :3, 3], H[:, :3, :3])
             p = poses[:, :3]
             spread = float(((p - p.mean(0)) ** 2).sum(1).max())
             self._seeds = (theta, poses, spread if spread > 0 else 1.0, poses.T.copy())
@@ -675,10 +671,12 @@ class _Static:
             out[a : a + 64] = np.take_along_axis(part, order, 1)
         return out
 
-    def seed_start(self, row: int, theta: np.ndarray) -> np.ndarray:
-        """Seed ``row`` as a start: its joints that move the frame, theta's for the others."""
+    def seed_starts(self, rows: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        """Seeds ``rows`` (n,) as starts (n, dof): their joints that move the frame, theta's
+        (n, dof) for the others."""
         out = np.array(theta, dtype=float)
-        out[self.support] = self.seed_table()[0][row, self.support]
+        sup = self.support
+        out[:, sup] = self.seed_table()[0][rows][:, sup]
         return out
 
     def task(self, axes: tuple[str, ...]) -> dict:
@@ -775,7 +773,7 @@ class _Problem:
         self.kernel: _Kernel | None = None  # set by the caller that wants the compiled loop
         self.kvec: np.ndarray | None = None  # the kernel's target and settings, see _Kernel
         self.kvec_key: tuple | None = None
-        vec = np.empty(12)  # position (3), transposed rotation (9): the kernel's target
+        vec = np.empty(12)  # _target_vectors' layout, for one target without its overhead
         vec[:3] = target.translation
         vec[3:].reshape(3, 3)[:] = target.rotation.T
         self.target_vec = vec
@@ -1289,9 +1287,9 @@ def solve_ik(
         max_time: wall-clock budget of the solver [s]; None for none. The independent check
             of the answer afterwards (one forward kinematics) is not counted.
         restarts: lm/dls: restarts allowed when a start stalls: the first three from the
-            configurations of a fixed table whose frame poses are nearest the target, then
-            random ones (with ``all_solutions``: the number of extra starts, all random, all
-            of which are run).
+            configurations of a fixed table whose frame poses are nearest the target (when
+            the task has a position axis or all three rotation axes), then random ones (with
+            ``all_solutions``: the number of extra starts, all random, all of which are run).
         seed: seed of the random restarts (None: fresh entropy).
         trace: record every iterate (``result.trace``).
         all_solutions: run every start to its end and return the distinct solutions in
@@ -1458,8 +1456,8 @@ def _with_restarts(
             break
         if near is None:
             near = prob.st.nearest_seeds(prob.__dict__, prob.target_vec, prob.kernel)[0]
-        if n_restarts < len(near):  # the seeds nearest the target first (lm/dls never move
-            theta = prob.st.seed_start(near[n_restarts], theta)  # the other joints)
+        if n_restarts < len(near):  # the seeds nearest the target first
+            theta = prob.st.seed_starts(near[n_restarts : n_restarts + 1], theta[None])[0]
         else:
             if pending is None or not len(pending):
                 pending = _random_starts(prob.st, rng, 8, theta)
@@ -1854,8 +1852,8 @@ class _BatchTask:
         self.RT = RT  # (N, 3, 3) transposed target rotations
 
     def target_vecs(self, idx: np.ndarray) -> np.ndarray:
-        """(n, 12) target vectors (position, transposed rotation row-major) of targets idx."""
-        return np.hstack([self.P[idx], self.RT[idx].reshape(len(idx), 9)])
+        """(n, 12) :func:`_target_vectors` of targets idx."""
+        return _target_vectors(self.P[idx], np.transpose(self.RT[idx], (0, 2, 1)))
 
     def __call__(self, idx: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         p, R, J = self.kin(theta)
@@ -1873,6 +1871,28 @@ class _BatchTask:
         if self.pos_only and len(self.rows) == 3:
             return e, J[:, :3]
         return e[:, self.rows], J[:, self.rows]
+
+
+def _target_vectors(P: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """(n, 12) target vectors of positions P (n, 3) and rotations R (n, 3, 3): the position,
+    then R^T row-major (the kernel's layout of a target, and of the seed table's poses;
+    ``_Problem`` writes its one vector in place)."""
+    out = np.empty((len(P), 12))
+    out[:, :3] = P
+    out[:, 3:] = np.transpose(R, (0, 2, 1)).reshape(len(P), 9)
+    return out
+
+
+def _frame_poses(st: _Static, Qp: np.ndarray, data: Any) -> np.ndarray:
+    """(n, 4, 4) Pinocchio's placement of the frame at configurations Qp (n, nq), computed in
+    ``data``: ``forwardKinematics`` and ``updateFramePlacement`` row by row."""
+    model, fid = st.model, st.fid
+    H = np.empty((len(Qp), 4, 4))
+    fk, place = pin.forwardKinematics, pin.updateFramePlacement
+    for k in range(len(Qp)):
+        fk(model, data, Qp[k])
+        H[k] = place(model, data, fid).homogeneous  # one conversion per pose
+    return H
 
 
 def _as_targets(targets: Any) -> tuple[np.ndarray, np.ndarray, bool]:
@@ -2030,7 +2050,7 @@ def solve_ik_batch(
     theta = np.minimum(np.maximum(theta, st.lower), st.upper)  # as solve_ik clips its q0
     if kernel is not None:
         theta, iterations, n_restarts, reasons = _kernel_batch(
-            st, kernel, st.task(task_axes), np.hstack([P, RT.reshape(N, 9)]), theta,
+            st, kernel, st.task(task_axes), _target_vectors(P, Rt), theta,
             method=method, tol=tol, budget=budget, restarts=restarts, deadline=deadline,
             accept=accept, rng=rng,
         )  # fmt: skip
@@ -2223,17 +2243,15 @@ def _batch_descend(
                 new_near = seeded[near[seeded, 0] < 0]
                 if len(new_near):
                     near[new_near] = st.nearest_seeds(task.info, task.target_vecs(new_near))
-                sup = st.support
-                seeds = st.seed_table()[0][near[seeded, ranks]]
-                theta[seeded[:, None], np.flatnonzero(sup)] = seeds[:, sup]
+                theta[seeded] = st.seed_starts(near[seeded, ranks], theta[seeded])
                 k_random = k_restart[n_restarts[k_restart] >= _SEED_RESTARTS]
             else:
                 k_random = k_restart
             n_restarts[k_restart] += 1
             theta[k_random] = _random_starts(st, rng, len(k_random), theta[k_random])
             pending[k_restart] = True
-    unfinished = reason != 0
-    worse = unfinished & (best_E < E)
+    gave_up = reason > 0  # a target still running (-1) keeps its current start for the handoff
+    worse = gave_up & (best_E < E)
     theta[worse] = best_theta[worse]
     E[worse] = best_E[worse]
     # the last few targets: a loop of single solves is cheaper than a nearly empty batch
@@ -2372,18 +2390,12 @@ def _batch_finish(
         lo, hi = st.lower[w], st.upper[w]
         inside = (Q[:, w] >= lo) & (Q[:, w] <= hi)
         Q[:, w] = np.where(inside, Q[:, w], np.clip(lo + np.mod(Q[:, w] - lo, 2 * math.pi), lo, hi))
-    model, data, fid = st.model, st.check_data, st.fid  # the pin.Data no solver uses
     task = st.task(axes)
     has_pos, has_rot = task["has_pos"], task["has_rot"]
     pe = np.full(N, np.nan)
     oe = np.full(N, np.nan)
     inside = np.all((st.lower <= Q) & (st.upper >= Q), axis=1)
-    Qp = st.q_pin(Q)
-    H = np.empty((N, 4, 4))
-    fk, place = pin.forwardKinematics, pin.updateFramePlacement
-    for k in range(N):  # Pinocchio's forward kinematics, target by target
-        fk(model, data, Qp[k])
-        H[k] = place(model, data, fid).homogeneous  # one conversion per pose
+    H = _frame_poses(st, st.q_pin(Q), st.check_data)  # the pin.Data no solver uses
     if has_pos:
         dp = (H[:, :3, 3] - P)[:, task["pos_index"]]
         pe = np.sqrt(np.einsum("ni,ni->n", dp, dp))

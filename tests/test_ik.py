@@ -818,6 +818,46 @@ def test_seeded_restarts_are_the_same_in_batch_and_single_solves(kinematics, mon
         assert batch.q[k, finger] == starts[k, finger]
 
 
+@pytest.mark.parametrize("seeded", [True, False])
+def test_every_path_spends_exactly_the_restarts_allowed(seeded, monkeypatch):
+    """Out of reach every start stalls: single solves (both loops) and batches (numpy, kernel)
+    use exactly ``restarts`` restarts, the seeded ones and the random ones after them (whose
+    pool the kernel draws in a second round). ``seeded=False``: a task with no distance to rank
+    seeds by (seed_weights None), every restart random."""
+    if not seeded:
+        monkeypatch.setattr(robojac.ik._Static, "seed_weights", lambda self, task: None)
+    robot = cached_robot("panda")
+    far = [target_pose([1.5 + 0.2 * k, 0.0, 0.5]) for k in range(3)]
+    kinds = ["pinocchio", "numba"] if HAVE_NUMBA else ["pinocchio"]
+    for restarts in (2, 5, 12):
+        for kin in kinds:
+            one = solve_ik(robot, far[0], restarts=restarts, kinematics=kin)
+            assert (one.success, one.restarts) == (False, restarts), kin
+        for kin in ["numpy", *kinds[1:]]:
+            batch = solve_ik_batch(robot, far, restarts=restarts, kinematics=kin)
+            assert not batch.success.any() and list(batch.restarts) == [restarts] * 3, kin
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # |f|^2 ~ 1e400 overflows
+def test_a_target_beyond_floating_point_reach_ends_unreachable():
+    """A coordinate of 1e200 (on an axis outside the task, too) overflows every seed distance:
+    the ranking still names rows of the table and the solve ends without a crash."""
+    robot = cached_robot("ur5")
+    for axes in ("x,y", "x,y,z"):
+        target = [5.0, 0.2, 1e200]
+        for kin in ["pinocchio", "numba"] if HAVE_NUMBA else ["pinocchio"]:
+            assert not solve_ik(robot, target, axes=axes, restarts=4, kinematics=kin).success
+        for kin in ["numpy", "numba"] if HAVE_NUMBA else ["numpy"]:
+            batch = solve_ik_batch(robot, [target] * 2, axes=axes, restarts=4, kinematics=kin)
+            assert not batch.success.any() and list(batch.restarts) == [4, 4]
+    st = robojac.ik._static(robot, None)
+    task = st.task(parse_axes("x,y"))
+    vec = np.array([5.0, 0.2, 1e200, *np.eye(3).reshape(9)])
+    assert set(st.nearest_seeds(task, vec)[0]) <= set(range(512))
+    if HAVE_NUMBA:
+        assert set(st.nearest_seeds(task, vec, st.kernel())[0]) <= set(range(512))
+
+
 @pytest.mark.parametrize("kinematics", KINEMATICS)
 def test_all_solutions_count_postures_of_the_frames_joints_only(kinematics):
     """mimic_gripper: the tool's orientation is Rz(j1) Ry(j2 + j3), its second column
@@ -995,7 +1035,8 @@ def test_numpy_batch_follows_single_solves(name, monkeypatch):
     for k in range(n):
         one = solve_ik(robot, poses[k], q0=starts[k], kinematics="pinocchio")
         # the first start and the seeded restarts are the same; random restarts draw differently
-        if one.restarts <= 3 and batch.restarts[k] == one.restarts:
+        if one.restarts <= 3:
+            assert batch.restarts[k] == one.restarts, k
             compared += 1
             same += one.iterations == batch.iterations[k] and np.allclose(
                 one.q, batch.q[k], atol=1e-9
@@ -1249,7 +1290,8 @@ def test_kernel_rotation_rows_across_its_branches(angle):
 @needs_numba
 def test_kernel_sincos_equals_the_library():
     """The kinematics' own sine and cosine against math.sin and math.cos: within 3e-16 over
-    many turns (joint angles of continuous joints wander), exact at 0, NaN for NaN and inf."""
+    many turns (joint angles of continuous joints wander), exact at 0, NaN for NaN and inf,
+    the library's beyond 1e15."""
     sincos = robojac.ik._numba_module().sincos
     rng = np.random.default_rng(4)
     xs = np.concatenate(
@@ -1261,6 +1303,8 @@ def test_kernel_sincos_equals_the_library():
     assert sincos(0.0) == (0.0, 1.0) and sincos(1e-300) == (1e-300, 1.0)
     for bad in (math.nan, math.inf, -math.inf):
         assert all(math.isnan(v) for v in sincos(bad))
+    for big in (1e15, -3e17, 1e20, 1e300):  # the library's own answers out there
+        assert sincos(big) == (math.sin(big), math.cos(big))
 
 
 @needs_numba

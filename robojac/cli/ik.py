@@ -55,7 +55,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--restarts",
         type=int,
         default=50,
-        help="restarts allowed (50): 3 from the nearest seeds, then random",
+        help="restarts allowed (50): 3 from the seeds nearest the target, then random",
     )
     p.add_argument("--max-iterations", type=int, default=None, help="iteration budget")
     p.add_argument("--max-time", type=number, default=None, metavar="S", help="time budget [s]")
@@ -159,7 +159,8 @@ def _print_result(robot, result, args, position, rpy, quat) -> None:
         if starts:
             print(
                 "theta(i+1) = theta(i) - h(i) within a start; start 0 is q0, start k the k-th "
-                "restart (1-3 from the seeds nearest the target, then random), 'polish' the "
+                "restart (1-3 from the seeds nearest the target, unless the axes give no "
+                "distance, then random), 'polish' the "
                 "last descent of the best start"
             )
         else:
