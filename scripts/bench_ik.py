@@ -14,7 +14,9 @@ Solvers:
 * robojac batched — one ``robojac.solve_ik_batch`` call for all N targets: compiled (numba,
   targets spread over threads; timed ``--repeats`` times, spread over the single-solve pass,
   median reported, since one call of tens of milliseconds is at the mercy of a momentary
-  change of load on a shared machine), vectorised numpy kinematics, and the Pinocchio loop;
+  change of load on a shared machine; each call followed by the same call on one thread, a
+  control that tells when a core was missing), vectorised numpy kinematics, and the Pinocchio
+  loop;
 * Robotics Toolbox ``ik_LM`` (C++) on the same URDF, with its defaults (``tol=1e-6`` on
   ``E = 0.5 e^T e``: it claims success at errors near 1e-3) and with ``tol=1e-14`` (the same
   accuracy as the 1e-6 criterion), started from the same q0;
@@ -210,12 +212,21 @@ def bench_robot(
         runs.claimed.append(res.success)
         runs.success.append(check(robot, res.q, targets[k]))
 
-    def batch(kin: str, runs: Runs, last: bool = True) -> None:
-        """One timed batched call; its answers are checked on the ``last`` repeat only (the same
-        seed gives the same answers every time, asserted)."""
-        t0 = time.perf_counter()
-        res = solve_ik_batch(robot, targets, q0=starts, kinematics=kin, seed=solver_seed)
-        runs.totals.append(time.perf_counter() - t0)
+    def batch(kin: str, runs: Runs, last: bool = True, threads: int | None = None) -> None:
+        """One timed batched call (on ``threads`` of numba's threads: None, all of them); its
+        answers are checked on the ``last`` repeat only (the same seed gives the same answers
+        every time, asserted)."""
+        kernel = robojac.ik._numba_module()
+        if threads is not None:
+            all_threads = kernel.numba.get_num_threads()
+            kernel.numba.set_num_threads(threads)
+        try:
+            t0 = time.perf_counter()
+            res = solve_ik_batch(robot, targets, q0=starts, kinematics=kin, seed=solver_seed)
+            runs.totals.append(time.perf_counter() - t0)
+        finally:
+            if threads is not None:
+                kernel.numba.set_num_threads(all_threads)
         runs.total = float(np.median(runs.totals))
         if runs.answers is None:
             runs.answers = res.q
@@ -233,6 +244,9 @@ def bench_robot(
     # single solves; its row gives the median of the repeats.
     (first, first_kin), (second, second_kin) = singles if not numba_note else singles[::-1]
     fast_batch = Runs("robojac batched (numba kinematics)", note=numba_note)
+    # the same call on one thread, as a control: when it beats the threaded call, a core was
+    # not there for the threads (a shared machine's other tenants)
+    one_thread = Runs("robojac batched (numba, 1 thread)", note=numba_note)
     slices = {min(n, (r + 1) * n // repeats) for r in range(repeats)}
     for k in range(n):
         T, q0 = targets[k], starts[k]
@@ -251,12 +265,13 @@ def bench_robot(
             runs.success.append(check(robot, q, T))
         if k + 1 in slices and not numba_note:
             batch("numba", fast_batch, last=k + 1 == n)  # n is the last slice
+            batch("numba", one_thread, last=k + 1 == n, threads=1)
 
     if not second.note:
         for k in range(n):
             solve_one(second, second_kin, k)
     out = [runs for runs, _ in singles]
-    out.append(fast_batch)
+    out += [fast_batch, one_thread]
     for kin in ("numpy", "pinocchio"):  # one call each: they take seconds
         batched = Runs(f"robojac batched ({kin} kinematics)")
         batch(kin, batched)
@@ -341,6 +356,14 @@ def summarise(name: str, runs: list[Runs], first_calls: dict[str, float]) -> Non
             f"over those calls {np.median(single.times) / spread.max():.1f}x-"
             f"{np.median(single.times) / spread.min():.1f}x)"
         )
+        control = next((r for r in batches if r.name.endswith("1 thread)")), None)
+        if control is not None and control is not batched:
+            ratio = control.total / batched.total
+            print(
+                f"one thread: {1e6 * control.total / len(control.success):.1f} us per target, "
+                f"{ratio:.2f}x the threaded call's time"
+                + (" (below 1: the threads lacked a core for part of the run)" if ratio < 1 else "")
+            )
     if first_calls:
         print(
             "first call in this process (not in the table; loading the kernel's cached "
