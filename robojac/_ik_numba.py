@@ -185,23 +185,21 @@ def _kinematics(theta, chain_f, frame_f, p_f, R_f, J6, pj, wj, sc):
             t21 = r20 * b01 + r21 * b11 + r22 * b21
             t22 = r20 * b02 + r21 * b12 + r22 * b22
         kind = chain_f[k, 17]
+        s, c = sc[k, 0], sc[k, 1]  # (unused by a prismatic joint)
         # w = T axis, the same before and after the joint's own rotation (for an axis x, y or z
         # a column of T); then R <- T Rot(axis, q), or for a prismatic joint p <- p + w q
         if kind == 4.0:  # about z: columns 0 and 1 of T turn
             wx, wy, wz = t02, t12, t22
-            s, c = sc[k, 0], sc[k, 1]
             r00, r01, r02 = c * t00 + s * t01, c * t01 - s * t00, t02
             r10, r11, r12 = c * t10 + s * t11, c * t11 - s * t10, t12
             r20, r21, r22 = c * t20 + s * t21, c * t21 - s * t20, t22
         elif kind == 2.0:  # about x: columns 1 and 2
             wx, wy, wz = t00, t10, t20
-            s, c = sc[k, 0], sc[k, 1]
             r00, r01, r02 = t00, c * t01 + s * t02, c * t02 - s * t01
             r10, r11, r12 = t10, c * t11 + s * t12, c * t12 - s * t11
             r20, r21, r22 = t20, c * t21 + s * t22, c * t22 - s * t21
         elif kind == 3.0:  # about y: columns 2 and 0
             wx, wy, wz = t01, t11, t21
-            s, c = sc[k, 0], sc[k, 1]
             r00, r01, r02 = c * t00 - s * t02, t01, c * t02 + s * t00
             r10, r11, r12 = c * t10 - s * t12, t11, c * t12 + s * t10
             r20, r21, r22 = c * t20 - s * t22, t21, c * t22 + s * t20
@@ -211,7 +209,6 @@ def _kinematics(theta, chain_f, frame_f, p_f, R_f, J6, pj, wj, sc):
             wy = t10 * ax + t11 * ay + t12 * az
             wz = t20 * ax + t21 * ay + t22 * az
             if kind == 0.0:  # about any axis: Rot = c I + s [a] + (1 - c) a a^T
-                s, c = sc[k, 0], sc[k, 1]
                 t = 1.0 - c
                 m00, m01, m02 = c + t * ax * ax, t * ax * ay - s * az, t * ax * az + s * ay
                 m10, m11, m12 = t * ay * ax + s * az, c + t * ay * ay, t * ay * az - s * ax

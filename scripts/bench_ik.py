@@ -216,8 +216,8 @@ def bench_robot(
         """One timed batched call (on ``threads`` of numba's threads: None, all of them); its
         answers are checked on the ``last`` repeat only (the same seed gives the same answers
         every time, asserted)."""
-        kernel = robojac.ik._numba_module()
         if threads is not None:
+            kernel = robojac.ik._numba_module()
             all_threads = kernel.numba.get_num_threads()
             kernel.numba.set_num_threads(threads)
         try:
