@@ -124,7 +124,8 @@ def test_cyclic_urdf_is_rejected_fast():
     start = time.perf_counter()
     with pytest.raises(URDFError, match="cycle"):
         robojac.load(DATA / "bad" / "cycle.urdf")
-    assert time.perf_counter() - start < 1.0  # hang guard: urdfdom loops forever on some
+    # hang guard (not speed): urdfdom loops forever on some
+    assert time.perf_counter() - start < 30.0
 
 
 def test_bad_file_error_names_file_line_and_element():
