@@ -3,16 +3,17 @@
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 VENV="$ROOT/.venv"
-EXTRAS="${ROBOJAC_EXTRAS:-plot}"
+EXTRAS="${ROBOJAC_EXTRAS:-}"
 PY="${PYTHON:-python3}"
 if [ ! -x "$VENV/bin/python" ]; then
   echo "robojac: creating $VENV" >&2
   "$PY" -m venv "$VENV"
 fi
-stamp="$VENV/.robojac-installed-$EXTRAS"
+stamp="$VENV/.robojac-installed-${EXTRAS:-core}"
 if [ ! -f "$stamp" ] || [ "$ROOT/pyproject.toml" -nt "$stamp" ]; then
-  echo "robojac: installing robojac[$EXTRAS] into $VENV (first run takes a minute)" >&2
+  spec="$ROOT"; [ -n "$EXTRAS" ] && spec="$ROOT[$EXTRAS]"
+  echo "robojac: installing $spec into $VENV (first run takes a minute)" >&2
   "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check --upgrade pip >&2
-  "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check -e "$ROOT[$EXTRAS]" >&2
+  "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check -e "$spec" >&2
   touch "$stamp"
 fi
