@@ -30,8 +30,10 @@ _MODULE_OF = {
     "xacro": "xacro",
     "matplotlib": "matplotlib",
 }
-# optional modules robojac may import, each only where a missing one is handled
-_OPTIONAL = {"numba"}
+# optional modules robojac may import, each only where a missing one is handled: numba (the
+# compiled IK kernel), hppfcl (the name of coal before Pinocchio 3), pytest (robojac's pytest
+# plugin, which only pytest itself loads)
+_OPTIONAL = {"numba", "hppfcl", "pytest"}
 
 
 def _project() -> dict:
@@ -67,8 +69,32 @@ def test_matplotlib_is_a_core_dependency_and_the_plot_extra_is_gone():
     assert "plot" not in project.get("optional-dependencies", {})
 
 
+def _installed_closure(dists: set[str]) -> set[str]:
+    """``dists`` and every distribution they require, transitively (installed metadata)."""
+    import importlib.metadata as md
+
+    seen: set[str] = set()
+    todo = list(dists)
+    while todo:
+        name = todo.pop()
+        if name in seen:
+            continue
+        seen.add(name)
+        try:
+            requires = md.requires(name) or []
+        except md.PackageNotFoundError:
+            continue
+        todo += [_dist_name(r) for r in requires if "extra ==" not in r]
+    return seen
+
+
 def test_every_third_party_import_is_a_core_dependency_or_a_guarded_optional_one():
-    core = {_MODULE_OF.get(_dist_name(r), _dist_name(r)) for r in _project()["dependencies"]}
+    import importlib.metadata as md
+
+    dists = _installed_closure({_dist_name(r) for r in _project()["dependencies"]})
+    module_dists = md.packages_distributions()
+    core = {_MODULE_OF.get(d, d.replace("-", "_")) for d in dists}
+    core |= {m for m, owners in module_dists.items() if {o.lower() for o in owners} & dists}
     third_party = {
         module: files
         for module, files in _imported_modules().items()
@@ -78,7 +104,7 @@ def test_every_third_party_import_is_a_core_dependency_or_a_guarded_optional_one
     assert not unknown, f"imports that a plain install does not bring: {unknown}"
     # numba is imported only by robojac/_ik_numba.py, which robojac.ik imports under an
     # `except ImportError` (the Pinocchio loop runs instead)
-    assert third_party.get("numba") == ["robojac/_ik_numba.py"]
+    assert set(third_party.get("numba", ())) == {"robojac/_ik_numba.py"}
     ik = (ROOT / "robojac" / "ik.py").read_text(encoding="utf-8")
     assert re.search(r"from robojac import _ik_numba\n\s+.*\n\s+except ImportError:", ik)
 
