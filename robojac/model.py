@@ -22,7 +22,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -36,6 +36,9 @@ from robojac.exceptions import (
     URDFError,
     _close_matches,
 )
+
+if TYPE_CHECKING:
+    from robojac.preflight import _Element
 
 ROBOTS_DIR = Path(__file__).resolve().parent / "robots"  # in an installed wheel (setup.py)
 if not ROBOTS_DIR.is_dir():  # the source tree (a checkout, an editable install)
@@ -703,12 +706,57 @@ def load(
         URDFError: the file fails preflight (names file, line and element) or Pinocchio
             refuses it (with the parser's own reason).
     """
-    text, path, label = _read_source(source, xacro_args)
-    from robojac.preflight import check_urdf
-
-    result = check_urdf(path if path is not None else label, text=text, package_dirs=package_dirs)
+    robot, result = _load_checked(
+        source,
+        floating_base=floating_base,
+        package_dirs=package_dirs,
+        tool=tool,
+        xacro_args=xacro_args,
+    )
     result.raise_for_errors()
+    assert robot is not None  # no error, so a robot
+    return robot
+
+
+def _load_checked(
+    source: str | os.PathLike,
+    *,
+    floating_base: bool = False,
+    package_dirs: Sequence[str | os.PathLike] = (),
+    tool: str | None = None,
+    xacro_args: Mapping[str, str] | None = None,
+) -> tuple[Robot | None, Any]:
+    """:func:`load` without raising for a bad file: the robot (None when the file is unusable)
+    and the :class:`robojac.preflight.CheckResult` whose errors include what Pinocchio refused.
+    ``robojac check`` reports this result, so that it says ``ok`` exactly when :func:`load`
+    succeeds.
+
+    Raises:
+        RobotNotFound: unknown name or missing file.
+        URDFError: the source cannot be read as text or its xacro expansion fails.
+        FrameNotFound: ``tool`` is not a frame of the robot.
+    """
+    from robojac.preflight import CheckResult, Problem, _check
+
+    text, path, label = _read_source(source, xacro_args)
+    result, parsed = _check(
+        path if path is not None else label, text=text, package_dirs=package_dirs
+    )
+    if not result.ok or parsed is None:
+        return None, result
     warnings = [_warning_text(result.file, w) for w in result.warnings]
+
+    def refused(message: str) -> tuple[None, CheckResult]:
+        return None, CheckResult(result.file, (Problem(message, None, None),), result.warnings)
+
+    # Namespace-aware readers (ElementTree, lxml, yourdfpy) read robot.urdf: the text with its
+    # undeclared namespace prefixes declared (same lines); Pinocchio ignores them either way.
+    if parsed.undeclared:
+        text = parsed.data.decode("utf-8")
+        try:
+            ET.fromstring(text)
+        except ET.ParseError as exc:
+            return refused(f"XML that namespace-aware parsers refuse: {exc}")
 
     from robojac.resources import package_search_roots
 
@@ -721,14 +769,16 @@ def load(
                 model = pin.buildModelFromXML(text)
     except Exception as exc:  # Pinocchio raises RuntimeError/ValueError with little context
         reason = err.text().strip()
-        raise URDFError(
-            f"{label}: Pinocchio could not build the model: {exc}"
-            + (f" (parser said: {reason})" if reason else ""),
-            file=label,
-        ) from None
+        return refused(
+            f"Pinocchio could not build the model: {exc}"
+            + (f" (parser said: {reason})" if reason else "")
+        )
 
-    root = ET.fromstring(text)
-    joints = _joint_table(model, root, floating_base)
+    root = parsed.root
+    try:
+        joints = _joint_table(model, root, floating_base)
+    except URDFError as exc:
+        return refused(str(exc))
     robot_name = root.get("name") or Path(label).stem
     names = {f.name for f in model.frames}
     if tool is not None:
@@ -739,7 +789,7 @@ def load(
         tool_frame = "tool"
     else:
         tool_frame = _default_tool(root, names)
-    return Robot(
+    robot = Robot(
         name=robot_name,
         source=label,
         path=path,
@@ -751,6 +801,7 @@ def load(
         warnings=tuple(warnings),
         package_dirs=roots,
     )
+    return robot, result
 
 
 def _warning_text(file: str, problem: Any) -> str:
@@ -835,11 +886,11 @@ def _capture_stderr():
 # Joint table and the default tool frame
 
 
-def _urdf_joints(root: ET.Element) -> dict[str, ET.Element]:
+def _urdf_joints(root: _Element) -> dict[str, _Element]:
     return {j.get("name", ""): j for j in root.findall("joint")}
 
 
-def _joint_table(model: pin.Model, root: ET.Element, floating_base: bool) -> tuple[Joint, ...]:
+def _joint_table(model: pin.Model, root: _Element, floating_base: bool) -> tuple[Joint, ...]:
     xml_joints = _urdf_joints(root)
     out: list[Joint] = []
     dof = 0
@@ -916,7 +967,7 @@ def _joint_table(model: pin.Model, root: ET.Element, floating_base: bool) -> tup
     return tuple(out)
 
 
-def _root_link(root: ET.Element) -> str:
+def _root_link(root: _Element) -> str:
     children = {j.find("child").get("link") for j in root.findall("joint")}
     for link in root.findall("link"):
         if link.get("name") not in children:
@@ -930,7 +981,7 @@ _GRIPPER_JOINT = re.compile(
 )
 
 
-def _default_tool(root: ET.Element, frame_names: set[str]) -> str:
+def _default_tool(root: _Element, frame_names: set[str]) -> str:
     """End of the longest chain. Follow the deepest subtree of moving joints from the root
     (gripper and finger joints do not extend the arm; ties go to the first in the file), then
     prefer a fixed-attached descendant named like a tool (``tcp``, ``tool0``, ``ee_link``),

@@ -21,7 +21,7 @@ import difflib
 import math
 import re
 import xml.parsers.expat
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -115,7 +115,11 @@ class CheckResult:
 
 
 class _Element:
-    """An XML element and the line its start tag is on."""
+    """An XML element and the line its start tag is on.
+
+    It answers the few ElementTree calls the loader makes (``find``, ``findall``, ``get``), so
+    that :func:`robojac.load` builds its joint table from this very parse.
+    """
 
     __slots__ = ("attrib", "children", "line", "tag")
 
@@ -131,38 +135,104 @@ class _Element:
                 return child
         return None
 
-    def findall(self, tag: str) -> Iterator[_Element]:
-        return (child for child in self.children if child.tag == tag)
+    def findall(self, tag: str) -> list[_Element]:
+        return [child for child in self.children if child.tag == tag]
+
+    def get(self, key: str, default: str | None = None) -> str | None:
+        return self.attrib.get(key, default)
 
 
-def _parse_xml(data: bytes, encoding: str | None) -> tuple[_Element, _Element | None]:
-    """Parses XML into :class:`_Element` nodes.
+# Prefixes every XML document has; "xmlns" itself declares the others.
+_BUILTIN_PREFIXES = frozenset({"xml", "xmlns"})
+_UNDECLARED_URI = "urn:robojac:undeclared-prefix:"
 
-    Returns:
-        The root element, and the first ``xacro:`` element (None when there is none).
+
+@dataclass
+class _Parsed:
+    """The result of :func:`_parse_xml`.
+
+    Attributes:
+        root: the root element.
+        xacro: the first ``xacro:`` element, or None.
+        undeclared: prefix -> (line, ``<tag>`` or ``attr=``) of its first use, for every
+            namespace prefix used without an ``xmlns:`` declaration in scope, in order of use.
+        data: the document with a declaration of each undeclared prefix added to the root's
+            start tag (on the root's own line, so line numbers do not move), which namespace
+            aware parsers (ElementTree, lxml) read; the input itself when nothing was added.
+    """
+
+    root: _Element
+    xacro: _Element | None
+    undeclared: dict[str, tuple[int, str]]
+    data: bytes
+
+
+class _XMLError(Exception):
+    """Not well-formed XML: ``message`` (what and where it opened) at ``line``."""
+
+    def __init__(self, message: str, line: int | None):
+        super().__init__(message)
+        self.message = message
+        self.line = line
+
+
+def _describe(element: _Element) -> str:
+    name = element.attrib.get("name")
+    return f"<{element.tag} name={name!r}>" if name is not None else f"<{element.tag}>"
+
+
+def _parse_xml(data: bytes, encoding: str | None) -> _Parsed:
+    """Parses XML into :class:`_Element` nodes, as urdfdom reads it: a namespace prefix
+    without a declaration is no error (its elements and attributes match no URDF tag), it is
+    recorded in :attr:`_Parsed.undeclared`.
 
     Raises:
-        xml.parsers.expat.ExpatError: the XML is not well formed.
+        _XMLError: the XML is not well formed; for a tag left open, the message names the
+            element and the line it opened on.
     """
     parser = xml.parsers.expat.ParserCreate(encoding)
     stack: list[_Element] = []
+    scopes: list[frozenset[str]] = [_BUILTIN_PREFIXES]
     roots: list[_Element] = []
     xacro: list[_Element] = []
+    undeclared: dict[str, tuple[int, str]] = {}
+    root_tag_end: list[int] = []  # byte offset just after the root's tag name
 
     def start(tag: str, attrib: dict[str, str]) -> None:
-        element = _Element(tag, attrib, parser.CurrentLineNumber)
+        line = parser.CurrentLineNumber
+        element = _Element(tag, attrib, line)
+        if not stack and not roots:
+            root_tag_end.append(parser.CurrentByteIndex + 1 + len(tag.encode("utf-8")))
         (stack[-1].children if stack else roots).append(element)
         stack.append(element)
+        declared = [a[6:] for a in attrib if a.startswith("xmlns:")]
+        scope = scopes[-1] | frozenset(declared) if declared else scopes[-1]
+        scopes.append(scope)
+        for name, what in ((tag, f"<{tag}>"), *((a, f"attribute {a}") for a in attrib)):
+            prefix, colon, _ = name.partition(":")
+            if colon and prefix not in scope and prefix not in undeclared:
+                undeclared[prefix] = (line, what)
         if not xacro and tag.startswith("xacro:"):
             xacro.append(element)
 
     def end(_tag: str) -> None:
         stack.pop()
+        scopes.pop()
 
     parser.StartElementHandler = start
     parser.EndElementHandler = end
-    parser.Parse(data, True)
-    return roots[0], (xacro[0] if xacro else None)
+    try:
+        parser.Parse(data, True)
+    except xml.parsers.expat.ExpatError as err:
+        reason = xml.parsers.expat.ErrorString(err.code)
+        raise _XMLError(f"invalid XML: {reason} (column {err.offset + 1})", err.lineno) from None
+    if undeclared:
+        declarations = "".join(f' xmlns:{p}="{_UNDECLARED_URI}{p}"' for p in undeclared).encode(
+            "utf-8"
+        )
+        cut = root_tag_end[0]
+        data = data[:cut] + declarations + data[cut:]
+    return _Parsed(roots[0], xacro[0] if xacro else None, undeclared, data)
 
 
 def _python_float(text: str) -> float | None:
@@ -582,12 +652,21 @@ def _check_mimics(checker: _Checker, joints: dict[str, _Joint]) -> None:
 
 def _check_robot(
     checker: _Checker,
-    root: _Element,
-    xacro: _Element | None,
+    parsed: _Parsed,
     resolver_path: Path | None,
     package_dirs: Sequence,
     check_meshes: bool,
 ) -> None:
+    root, xacro = parsed.root, parsed.xacro
+    for prefix, (line, what) in parsed.undeclared.items():
+        if prefix == "xacro" and xacro is not None:
+            continue  # the xacro warning below says it
+        checker.warn(
+            None,
+            f"namespace prefix {prefix!r} is not declared (first used in {what}); its elements "
+            "and attributes are ignored, as urdfdom ignores them",
+            line,
+        )
     if root.tag != "robot":
         checker.error(None, f"the root element is <{root.tag}>, not <robot>", root.line)
         return
@@ -597,8 +676,12 @@ def _check_robot(
         checker.error("robot", "has no name", root.line)
 
     if xacro is not None:
+        undeclared = " (its prefix is not declared)" if "xacro" in parsed.undeclared else ""
         checker.warn(
-            None, f"<{xacro.tag}> is a xacro element: expand the file with xacro first", xacro.line
+            None,
+            f"<{xacro.tag}> is a xacro element{undeclared}: expand the file with xacro first; "
+            "urdfdom ignores it",
+            xacro.line,
         )
 
     links: dict[str, _Element] = {}
@@ -685,6 +768,18 @@ def check_urdf(
         unreadable file is an error of the result; call :meth:`CheckResult.raise_for_errors`
         to raise.
     """
+    return _check(source, text=text, package_dirs=package_dirs, check_meshes=check_meshes)[0]
+
+
+def _check(
+    source: str | Path,
+    *,
+    text: str | bytes | None = None,
+    package_dirs: Sequence[str | Path] = (),
+    check_meshes: bool = True,
+) -> tuple[CheckResult, _Parsed | None]:
+    """:func:`check_urdf`, and the parse it made (None when the XML is unreadable), from
+    which :func:`robojac.load` builds the robot: one parse, so one verdict."""
     file = str(source)
     checker = _Checker()
     resolver_path: Path | None = None if file == "<string>" else Path(source)
@@ -694,18 +789,17 @@ def check_urdf(
             data = Path(source).read_bytes()
         except OSError as err:
             checker.error(None, f"cannot read {file}: {err.strerror or err}", None)
-            return CheckResult(file, tuple(checker.errors), ())
+            return CheckResult(file, tuple(checker.errors), ()), None
     elif isinstance(text, str):
         data, encoding = text.encode("utf-8"), "utf-8"  # overrides the XML declaration
     else:
         data = text
 
     try:
-        root, xacro = _parse_xml(data, encoding)
-    except xml.parsers.expat.ExpatError as err:
-        reason = xml.parsers.expat.ErrorString(err.code)
-        checker.error(None, f"invalid XML: {reason} (column {err.offset + 1})", err.lineno)
-        return CheckResult(file, tuple(checker.errors), ())
+        parsed = _parse_xml(data, encoding)
+    except _XMLError as err:
+        checker.error(None, err.message, err.line)
+        return CheckResult(file, tuple(checker.errors), ()), None
 
-    _check_robot(checker, root, xacro, resolver_path, package_dirs, check_meshes)
-    return CheckResult(file, _by_line(checker.errors), _by_line(checker.warnings))
+    _check_robot(checker, parsed, resolver_path, package_dirs, check_meshes)
+    return CheckResult(file, _by_line(checker.errors), _by_line(checker.warnings)), parsed

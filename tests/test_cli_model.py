@@ -121,3 +121,43 @@ def test_output_path_errors_name_the_path(capsys, tmp_path):
 def test_check_refuses_folders_and_devices(capsys, tmp_path):
     code, out, _ = run(capsys, "check", str(tmp_path), "/dev/null")
     assert code == 1 and "a folder" in out and "a device or pipe" in out
+
+
+def test_check_and_inspect_agree_on_undeclared_prefixes(capsys):
+    """`check` and `inspect` (that is, `load`) run one parse: a file with undeclared namespace
+    prefixes is ok for both, with the same warnings, and never a traceback."""
+    path = DATA / "undeclared_prefixes.urdf"
+    code, out, _ = run(capsys, "check", str(path), "--json")
+    (result,) = json.loads(out)
+    assert code == 0 and result["ok"]
+    prefixes = [w for w in result["warnings"] if "namespace prefix" in w["message"]]
+    assert {w["line"] for w in prefixes} == {13, 46}
+    code, out, err = run(capsys, "inspect", str(path))
+    assert code == 0 and "Traceback" not in err and "head_tilt_joint" in out
+    for w in prefixes:
+        assert f"{path}:{w['line']}: {w['message']}" in err
+
+
+def test_check_reports_what_pinocchio_refuses(capsys, tmp_path):
+    """A file preflight passes but Pinocchio refuses fails `check` as it fails `load`."""
+    from robojac.exceptions import URDFError
+
+    urdf = tmp_path / "r.urdf"
+    # a mimic whose leader is fixed: Pinocchio builds it, robojac's joint table refuses it
+    urdf.write_text(
+        '<robot name="r"><link name="a"/><link name="b"/><link name="c"/>'
+        '<joint name="lead" type="fixed"><parent link="a"/><child link="b"/></joint>'
+        '<joint name="f" type="revolute"><parent link="b"/><child link="c"/>'
+        '<limit lower="-1" upper="1" effort="1" velocity="1"/><mimic joint="lead"/></joint>'
+        "</robot>"
+    )
+    with pytest.raises(URDFError) as info:
+        robojac_load(urdf)
+    code, out, _ = run(capsys, "check", str(urdf))
+    assert code == 1 and "FAILED" in out and str(info.value).split(": ", 1)[1] in out
+
+
+def robojac_load(path):
+    import robojac
+
+    return robojac.load(path)

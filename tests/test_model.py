@@ -342,3 +342,67 @@ def test_with_tool_keeps_the_warnings_once():
     notes = [w for w in robot.warnings if "j2" in w]
     assert len(notes) == 1
     assert robot.with_tool("b").with_tool("c").warnings == robot.warnings
+
+
+# -- undeclared namespace prefixes (issue 12, item 1) ----------------------------------------
+
+UNDECLARED = DATA / "undeclared_prefixes.urdf"
+
+
+def _strip_prefixed(text: str) -> str:
+    """The file without what urdfdom ignores, written independently of robojac: every
+    element whose tag has a prefix (with its content) and every prefixed attribute, removed
+    from the text with regular expressions (the test file has no nested same-name tags)."""
+    import re
+
+    text = re.sub(r"<(\w+):(\w+)\b[^>]*/>", "", text)
+    text = re.sub(r"<(\w+):(\w+)\b[^>]*>.*?</\1:\2>", "", text, flags=re.S)
+    return re.sub(r'\s\w+:\w+="[^"]*"', "", text)
+
+
+def test_undeclared_prefixes_load_as_urdfdom_reads_them():
+    """A Fetch-like file with Gazebo and xacro leftovers (<sensor:camera>, <xacro:property>,
+    foo:bar="1") and no xmlns: robojac loads it, with the same model Pinocchio builds from the
+    file stripped of the prefixed content, and one warning per prefix with its first line."""
+    text = UNDECLARED.read_text(encoding="utf-8")
+    stripped = _strip_prefixed(text)
+    assert "sensor:" not in stripped and "xacro:" not in stripped and "foo:" not in stripped
+    reference = pin.buildModelFromXML(stripped)
+    robot = robojac.load(UNDECLARED)
+    assert list(robot.model.names) == list(reference.names)
+    q = np.array([0.4, -0.3])
+    data = reference.createData()
+    pin.framesForwardKinematics(reference, data, q)
+    tool = reference.getFrameId(robot.tool_frame)
+    assert robot.transform_frame_to_world(q).isApprox(data.oMf[tool], 1e-12)
+    lines = text.splitlines()
+    warned = {}
+    for prefix in ("sensor", "foo", "xacro"):
+        hits = [w for w in robot.warnings if f"'{prefix}'" in w or f"<{prefix}:" in w]
+        assert len(hits) == 1, (prefix, robot.warnings)
+        line = int(hits[0].split(":")[1])
+        assert f"{prefix}:" in lines[line - 1]  # the first line that uses it
+        assert all(f"{prefix}:" not in earlier for earlier in lines[: line - 1])
+        warned[prefix] = hits[0]
+    assert "not declared" in warned["sensor"] and "<sensor:camera>" in warned["sensor"]
+    assert "attribute foo:bar" in warned["foo"]
+    # robot.urdf stays readable by namespace-aware parsers (the viewer's, yourdfpy's)
+    import xml.etree.ElementTree as ET
+
+    assert [j.get("name") for j in ET.fromstring(robot.urdf).findall("joint")] == [
+        "head_pan_joint",
+        "head_tilt_joint",
+        "head_camera_rgb_optical_joint",
+    ]
+    assert robot.urdf.count("\n") == text.count("\n")  # same lines
+    assert robojac.audit(robot).ok
+
+
+def test_undeclared_prefix_in_a_string_source_and_a_declared_one():
+    base = '<link name="a"/><link name="b"/><joint name="j" type="continuous">'
+    base += '<parent link="a"/><child link="b"/></joint>'
+    robot = robojac.load(f'<robot name="r"><gazebo:plugin x="1"/>{base}</robot>')
+    assert robot.dof == 1
+    assert any("namespace prefix 'gazebo' is not declared" in w for w in robot.warnings)
+    declared = f'<robot name="r" xmlns:gazebo="urn:g"><gazebo:plugin/>{base}</robot>'
+    assert not any("namespace" in w for w in robojac.load(declared).warnings)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 from pathlib import Path
 
 from robojac._io import format_number, format_table
@@ -93,7 +94,9 @@ def cmd_inspect(args: argparse.Namespace) -> int:
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    from robojac.preflight import CheckResult, Problem, check_urdf
+    from robojac.exceptions import RobojacError
+    from robojac.model import _load_checked
+    from robojac.preflight import CheckResult, Problem
 
     def failed(f: str, message: str) -> CheckResult:
         return CheckResult(file=f, errors=(Problem(message, None, None),), warnings=())
@@ -108,17 +111,14 @@ def cmd_check(args: argparse.Namespace) -> int:
         if not path.is_file():
             results.append(failed(f, f"{f}: no such file"))
             continue
-        text = None
-        if path.suffix == ".xacro":
-            from robojac.exceptions import URDFError
-            from robojac.model import _expand_xacro
-
-            try:
-                text = _expand_xacro(path.resolve(), None)
-            except URDFError as exc:
-                results.append(failed(f, str(exc)))
-                continue
-        results.append(check_urdf(path, text=text, package_dirs=args.package_dir))
+        # the very load() runs (preflight, then Pinocchio): `check` says ok exactly when
+        # `load` succeeds
+        try:
+            _, result = _load_checked(path, package_dirs=args.package_dir)
+        except RobojacError as exc:  # unreadable text, a failed xacro expansion
+            results.append(failed(f, str(exc)))
+            continue
+        results.append(dataclasses.replace(result, file=f))
     if args.json:
         print_json([r.to_dict() for r in results])
     else:
