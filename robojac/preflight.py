@@ -76,7 +76,9 @@ class CheckResult:
 
     Attributes:
         file: the checked path, or ``"<string>"``.
-        errors: problems that make the file unusable or silently wrong, in file order.
+        errors: problems that make the file unusable or silently wrong: the causes in file
+            order, then what follows from them (the tree's shape: several roots, a link with
+            two parents, a cycle) in file order.
         warnings: problems Pinocchio accepts but that are probably unintended, in file order.
     """
 
@@ -102,13 +104,21 @@ class CheckResult:
         """Raises when there is an error.
 
         Raises:
-            URDFError: message ``"<file>:<line>: <first error> (+N more)"``, with every error in
-                ``problems``.
+            URDFError: message ``"<file>:<line>: <first error> (+N more: robojac check
+                <file> lists them)"``, with every error in ``problems``.
         """
         if not self.errors:
             return
         first = self.errors[0]
-        more = f" (+{len(self.errors) - 1} more)" if len(self.errors) > 1 else ""
+        more = ""
+        if len(self.errors) > 1:
+            n = len(self.errors) - 1
+            see = (
+                "URDFError.problems lists them"
+                if self.file == "<string>"
+                else f"`robojac check {self.file}` lists them"
+            )
+            more = f" (+{n} more: {see})"
         raise URDFError(
             f"{first.where(self.file)}: {first.message}{more}", problems=self.errors, file=self.file
         )
@@ -225,6 +235,20 @@ def _parse_xml(data: bytes, encoding: str | None) -> _Parsed:
         parser.Parse(data, True)
     except xml.parsers.expat.ExpatError as err:
         reason = xml.parsers.expat.ErrorString(err.code)
+        codes = xml.parsers.expat.errors.codes
+        errors = xml.parsers.expat.errors
+        if stack and err.code == codes[errors.XML_ERROR_TAG_MISMATCH]:
+            raise _XMLError(
+                f"invalid XML: {_describe(stack[-1])} is never closed: the end tag on line "
+                f"{err.lineno} (column {err.offset + 1}) does not match it",
+                stack[-1].line,
+            ) from None
+        if stack and err.code == codes[errors.XML_ERROR_NO_ELEMENTS]:
+            raise _XMLError(
+                f"invalid XML: {_describe(stack[-1])} is never closed: the file ends on line "
+                f"{err.lineno} while it is open",
+                stack[-1].line,
+            ) from None
         raise _XMLError(f"invalid XML: {reason} (column {err.offset + 1})", err.lineno) from None
     if undeclared:
         declarations = "".join(f' xmlns:{p}="{_UNDECLARED_URI}{p}"' for p in undeclared).encode(
@@ -272,12 +296,17 @@ class _Checker:
 
     def __init__(self) -> None:
         self.errors: list[Problem] = []
+        # errors that follow from others (tree shape: roots, two parents, cycles), listed
+        # after every cause so that the first error is a cause
+        self.consequences: list[Problem] = []
         self.warnings: list[Problem] = []
         self._suggestions_left = _MAX_SUGGESTIONS
 
-    def error(self, element: str | None, message: str, line: int | None) -> None:
+    def error(
+        self, element: str | None, message: str, line: int | None, *, consequence: bool = False
+    ) -> None:
         text = f"{element}: {message}" if element else message
-        self.errors.append(Problem(text, line, element))
+        (self.consequences if consequence else self.errors).append(Problem(text, line, element))
 
     def warn(
         self, element: str | None, message: str, line: int | None, *, prefix: bool = True
@@ -603,6 +632,7 @@ def _check_tree(
                 f"link {child!r}",
                 f"has {len(via)} parents: {listed}; a URDF must be a tree",
                 via[1].line,
+                consequence=True,
             )
 
     for path, joint in _find_cycles(link_names, children):
@@ -610,6 +640,7 @@ def _check_tree(
             joint.label,
             f"closes a kinematic cycle: {' -> '.join(path)}",
             joint.line,
+            consequence=True,
         )
 
     if not links:
@@ -623,6 +654,7 @@ def _check_tree(
             f"{len(roots)} root links (links no joint points to): {_listed(roots)}; "
             "a URDF has exactly one, connect the others with joints",
             first_extra.line,
+            consequence=True,
         )
 
 
@@ -764,7 +796,7 @@ def check_urdf(
         check_meshes: whether to warn about mesh files that cannot be found.
 
     Returns:
-        The errors and warnings, each in file order. Never raises for a bad file: an
+        The errors (causes first) and warnings, in file order. Never raises for a bad file: an
         unreadable file is an error of the result; call :meth:`CheckResult.raise_for_errors`
         to raise.
     """
@@ -802,4 +834,5 @@ def _check(
         return CheckResult(file, tuple(checker.errors), ()), None
 
     _check_robot(checker, parsed, resolver_path, package_dirs, check_meshes)
-    return CheckResult(file, _by_line(checker.errors), _by_line(checker.warnings)), parsed
+    errors = _by_line(checker.errors) + _by_line(checker.consequences)
+    return CheckResult(file, errors, _by_line(checker.warnings)), parsed

@@ -406,3 +406,14 @@ def test_undeclared_prefix_in_a_string_source_and_a_declared_one():
     assert any("namespace prefix 'gazebo' is not declared" in w for w in robot.warnings)
     declared = f'<robot name="r" xmlns:gazebo="urn:g"><gazebo:plugin/>{base}</robot>'
     assert not any("namespace" in w for w in robojac.load(declared).warnings)
+
+
+def test_load_names_the_cause_first():
+    """issue 12, item 3: `load` (and so `inspect`) reported `link 'fore': 2 root links`."""
+    path = DATA / "bad" / "child_link_typo.urdf"
+    with pytest.raises(URDFError) as info:
+        robojac.load(path)
+    message = str(info.value)
+    assert message.startswith(f"{path}:13: joint 'elbow': child link 'forearm' does not exist")
+    assert message.endswith(f"(+1 more: `robojac check {path}` lists them)")
+    assert [p.element for p in info.value.problems] == ["joint 'elbow'", "link 'fore'"]

@@ -21,7 +21,24 @@ BAD = Path(__file__).parent / "data" / "bad"
 
 # file stem -> (severity, element, line, fragment of the message)
 CASES = {
-    "invalid_xml": ("error", None, 8, "invalid XML: mismatched tag"),
+    "invalid_xml": (
+        "error",
+        None,
+        7,
+        "invalid XML: <child> is never closed: the end tag on line 8",
+    ),
+    "unclosed_link": (
+        "error",
+        None,
+        10,
+        "<link name='tip'> is never closed: the end tag on line 25 (column 3) does not match",
+    ),
+    "child_link_typo": (
+        "error",
+        "joint 'elbow'",
+        13,
+        "child link 'forearm' does not exist (did you mean 'fore'?)",
+    ),
     "not_robot_root": ("error", None, 2, "root element is <model>"),
     "robot_no_name": ("error", "robot", 2, "has no name"),
     "no_links": ("error", "robot 'empty'", 2, "has no links"),
@@ -90,6 +107,34 @@ def test_bad_file_reports_culprit_and_line(stem):
         assert not result.ok
     else:
         assert result.ok, result.errors
+
+
+def test_the_first_error_is_the_cause_and_the_rest_are_listed_by_check():
+    """A misspelt child link makes its link a second root: the missing link (the cause) comes
+    first even though the root's line is earlier, and `(+N more)` says where to see the rest."""
+    path = BAD / "child_link_typo.urdf"
+    result = check_urdf(path)
+    assert [p.element for p in result.errors] == ["joint 'elbow'", "link 'fore'"]
+    assert result.errors[1].line < result.errors[0].line  # file order alone would invert them
+    with pytest.raises(URDFError) as info:
+        result.raise_for_errors()
+    assert str(info.value) == (
+        f"{path}:13: joint 'elbow': child link 'forearm' does not exist (did you mean 'fore'?) "
+        f"(+1 more: `robojac check {path}` lists them)"
+    )
+
+
+def test_truncated_file_names_the_element_left_open():
+    text = (BAD.parent / "continuous_2r.urdf").read_text(encoding="utf-8")
+    cut = text.index("<joint")
+    cut = text.index("<limit", cut)  # inside the first joint
+    result = check_urdf("<string>", text=text[:cut])
+    (error,) = result.errors
+    opened = text[:cut].count("\n") + 1  # the line of the cut
+    joint_line = text[: text.index("<joint")].count("\n") + 1
+    assert error.line == joint_line and error.line < opened
+    assert "is never closed: the file ends on line" in error.message
+    assert error.message.startswith("invalid XML: <joint name=")
 
 
 def test_cycle_names_every_link_and_the_closing_joint():
@@ -280,7 +325,9 @@ def test_raise_for_errors_names_file_line_and_count():
     assert isinstance(info.value, RobojacError)
 
     several = CheckResult("f.urdf", (Problem("a", 3, None), Problem("b", None, None)), ())
-    with pytest.raises(URDFError, match=r"^f\.urdf:3: a \(\+1 more\)$"):
+    with pytest.raises(
+        URDFError, match=r"^f\.urdf:3: a \(\+1 more: `robojac check f\.urdf` lists them\)$"
+    ):
         several.raise_for_errors()
     CheckResult("f.urdf", (), (Problem("w", 1, None),)).raise_for_errors()  # warnings only
 
