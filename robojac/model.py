@@ -749,12 +749,14 @@ def _load_checked(
     def refused(message: str) -> tuple[None, CheckResult]:
         return None, CheckResult(result.file, (Problem(message, None, None),), result.warnings)
 
-    # Namespace-aware readers (ElementTree, lxml, yourdfpy) read robot.urdf: the text with its
-    # undeclared namespace prefixes declared (same lines); Pinocchio ignores them either way.
+    # urdfdom ignores elements and attributes with an undeclared namespace prefix; without
+    # them, namespace-aware readers of robot.urdf (ElementTree, yourdfpy) read what Pinocchio
+    # reads
     if parsed.undeclared:
-        text = parsed.data.decode("utf-8")
+        from robojac.preflight import _without_undeclared
+
         try:
-            ET.fromstring(text)
+            text = _without_undeclared(parsed)
         except ET.ParseError as exc:
             return refused(f"XML that namespace-aware parsers refuse: {exc}")
 

@@ -229,8 +229,17 @@ def _parse_xml(data: bytes, encoding: str | None) -> _Parsed:
         stack.pop()
         scopes.pop()
 
+    def entity(name: str, *_args: object) -> None:
+        # expat would expand it; urdfdom (tinyxml2) does not and reads "&name;" as text
+        raise _XMLError(
+            f"<!ENTITY {name}> declares an XML entity: urdfdom (Pinocchio's parser) does not "
+            f"expand entities, so &{name}; would reach it as text; write the value itself",
+            parser.CurrentLineNumber,
+        )
+
     parser.StartElementHandler = start
     parser.EndElementHandler = end
+    parser.EntityDeclHandler = entity
     try:
         parser.Parse(data, True)
     except xml.parsers.expat.ExpatError as err:
@@ -257,6 +266,26 @@ def _parse_xml(data: bytes, encoding: str | None) -> _Parsed:
         cut = root_tag_end[0]
         data = data[:cut] + declarations + data[cut:]
     return _Parsed(roots[0], xacro[0] if xacro else None, undeclared, data)
+
+
+def _without_undeclared(parsed: _Parsed) -> str:
+    """The document with what urdfdom ignores removed: every element and attribute whose
+    namespace prefix is undeclared. Namespace-aware readers of ``robot.urdf`` (ElementTree,
+    yourdfpy, which refuses unknown tags inside <geometry>) then see what Pinocchio sees.
+
+    Raises:
+        xml.etree.ElementTree.ParseError: a name ElementTree cannot read even so (``a:b:c``).
+    """
+    import xml.etree.ElementTree as ET
+
+    root = ET.fromstring(parsed.data)
+    foreign = "{" + _UNDECLARED_URI
+    for element in root.iter():
+        for key in [k for k in element.attrib if k.startswith(foreign)]:
+            del element.attrib[key]
+        for child in [c for c in element if isinstance(c.tag, str) and c.tag.startswith(foreign)]:
+            element.remove(child)
+    return ET.tostring(root, encoding="unicode")
 
 
 def _python_float(text: str) -> float | None:
@@ -447,10 +476,22 @@ class _Checker:
         self.origin(label, node)
         self.axis(label, kind, node)
         self.limit(label, kind, node)
+        # urdfdom refuses the whole model over these (the fuzz test found each one)
         dynamics = node.find("dynamics")
         if dynamics is not None:
+            if "damping" not in dynamics.attrib and "friction" not in dynamics.attrib:
+                self.error(label, "<dynamics> has neither damping nor friction", dynamics.line)
             self.number(label, dynamics, "damping")
             self.number(label, dynamics, "friction")
+        safety = node.find("safety_controller")
+        if safety is not None:
+            self.number(label, safety, "k_velocity", required=True)
+            for attr in ("k_position", "soft_lower_limit", "soft_upper_limit"):
+                self.number(label, safety, attr)
+        calibration = node.find("calibration")
+        if calibration is not None:
+            self.number(label, calibration, "rising")
+            self.number(label, calibration, "falling")
         mimic_node = node.find("mimic")
         mimic = None
         if mimic_node is not None:

@@ -394,7 +394,7 @@ def test_undeclared_prefixes_load_as_urdfdom_reads_them():
         "head_tilt_joint",
         "head_camera_rgb_optical_joint",
     ]
-    assert robot.urdf.count("\n") == text.count("\n")  # same lines
+    assert "sensor" not in robot.urdf and "foo" not in robot.urdf and "xacro" not in robot.urdf
     assert robojac.audit(robot).ok
 
 

@@ -83,6 +83,9 @@ CASES = {
     "missing_mesh_relative": ("warning", "link 'tip'", 7, "mesh 'meshes/tip.stl' not found"),
     "mesh_no_filename": ("error", "link 'tip'", 7, "<mesh> has no filename"),
     "box_size_wrong_count": ("error", "link 'tip'", 7, "has 2 values, expected 3 numbers"),
+    "doctype_entity": ("error", None, 3, "<!ENTITY arm_length> declares an XML entity"),
+    "safety_no_k_velocity": ("error", "joint 'elbow'", 9, "<safety_controller> has no k_velocity"),
+    "dynamics_empty": ("error", "joint 'elbow'", 9, "<dynamics> has neither damping nor friction"),
     "xacro_unexpanded": ("warning", None, 3, "<xacro:property> is a xacro element"),
 }
 
@@ -135,6 +138,20 @@ def test_truncated_file_names_the_element_left_open():
     assert error.line == joint_line and error.line < opened
     assert "is never closed: the file ends on line" in error.message
     assert error.message.startswith("invalid XML: <joint name=")
+
+
+@pytest.mark.parametrize("stem", ["doctype_entity", "safety_no_k_velocity", "dynamics_empty"])
+def test_what_pinocchio_refuses_or_misreads_is_an_error_with_its_line(stem):
+    """Found by tests/test_fuzz.py: Pinocchio refuses these files (or, for an entity used where
+    urdfdom tolerates text, reads something else than preflight did), so preflight must."""
+    import pinocchio as pin
+
+    from robojac.model import _capture_stderr
+
+    text = (BAD / f"{stem}.urdf").read_text(encoding="utf-8")
+    with _capture_stderr(), pytest.raises((RuntimeError, ValueError)):
+        pin.buildModelFromXML(text)
+    assert not check_urdf(BAD / f"{stem}.urdf").ok
 
 
 def test_cycle_names_every_link_and_the_closing_joint():
