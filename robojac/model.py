@@ -29,6 +29,7 @@ import pinocchio as pin
 
 from robojac.exceptions import (
     FrameNotFound,
+    InvalidArgument,
     InvalidConfiguration,
     JointNotFound,
     RobojacError,
@@ -262,9 +263,9 @@ class Robot:
 
     def joint(self, name: str) -> Joint:
         """The joint called ``name``; :class:`JointNotFound` lists close matches."""
-        joint = self._by_name.get(name)
+        joint = self._by_name.get(name) if isinstance(name, str) else None
         if joint is None:
-            raise JointNotFound(name, self.name, [j.name for j in self.joints])
+            raise JointNotFound(str(name), self.name, [j.name for j in self.joints])
         return joint
 
     def frame_id(self, frame: str | None = None) -> int:
@@ -424,7 +425,12 @@ class Robot:
     def from_pinocchio(self, q_pin: Sequence[float] | np.ndarray) -> np.ndarray:
         """Pinocchio ``q`` (nq,) -> user joint positions (dof,). Mimic followers are dropped
         (their value is implied by the leader)."""
-        qp = np.asarray(q_pin, dtype=float).reshape(-1)
+        try:
+            qp = np.asarray(q_pin, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise InvalidConfiguration(
+                f"Pinocchio q of robot {self.name!r} must be numbers, got {q_pin!r}"
+            ) from None
         if qp.size != self.model.nq:
             raise InvalidConfiguration(
                 f"Pinocchio q of robot {self.name!r} has {self.model.nq} entries, got {qp.size}"
@@ -450,8 +456,21 @@ class Robot:
     def random_configurations(
         self, n: int, rng: np.random.Generator | int | None = None
     ) -> np.ndarray:
-        """(n, dof) random user configurations, see :meth:`random_configuration`."""
-        rng = np.random.default_rng(rng)
+        """(n, dof) random user configurations, see :meth:`random_configuration`.
+
+        Raises:
+            InvalidArgument: ``n`` is not a non-negative integer.
+        """
+        if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 0:
+            raise InvalidArgument(
+                f"the number of configurations must be an integer >= 0, got {n!r}"
+            )
+        try:
+            rng = np.random.default_rng(rng)
+        except (TypeError, ValueError) as exc:
+            raise InvalidArgument(
+                f"rng must be a seed or a numpy Generator, got {rng!r}: {exc}"
+            ) from None
         lo = self._lower.copy()
         hi = self._upper.copy()
         for j in self.joints:
@@ -705,6 +724,8 @@ def load(
         RobotNotFound: unknown name or missing file.
         URDFError: the file fails preflight (names file, line and element) or Pinocchio
             refuses it (with the parser's own reason).
+        InvalidArgument: an argument of the wrong kind (``source`` not a path or a string,
+            ``package_dirs`` not a list of folders, ...).
     """
     robot, result = _load_checked(
         source,
@@ -738,6 +759,9 @@ def _load_checked(
     """
     from robojac.preflight import CheckResult, Problem, _check
 
+    package_dirs = _check_load_arguments(source, floating_base, package_dirs, tool, xacro_args)
+    if isinstance(source, bytes):
+        source = _decoded(source, "<bytes>")
     text, path, label = _read_source(source, xacro_args)
     result, parsed = _check(
         path if path is not None else label, text=text, package_dirs=package_dirs
@@ -804,6 +828,44 @@ def _load_checked(
         package_dirs=roots,
     )
     return robot, result
+
+
+def _check_load_arguments(
+    source: Any, floating_base: Any, package_dirs: Any, tool: Any, xacro_args: Any
+) -> tuple[str | os.PathLike, ...]:
+    """Raises InvalidArgument for arguments of the wrong kind; returns ``package_dirs`` as a
+    tuple."""
+    if not isinstance(source, str | os.PathLike | bytes):
+        raise InvalidArgument(
+            "load() takes a file path, a URDF string or a robot name, "
+            f"got {type(source).__name__} {source!r}"
+        )
+    if not isinstance(floating_base, bool | np.bool_):
+        raise InvalidArgument(f"floating_base must be True or False, got {floating_base!r}")
+    if isinstance(package_dirs, str | os.PathLike) or not isinstance(package_dirs, Sequence):
+        raise InvalidArgument(f"package_dirs must be a list of folders, got {package_dirs!r}")
+    bad = [d for d in package_dirs if not isinstance(d, str | os.PathLike)]
+    if bad:
+        raise InvalidArgument(f"package_dirs must hold folder paths, got {bad[0]!r}")
+    if tool is not None and not isinstance(tool, str):
+        raise InvalidArgument(f"tool must be a frame name, got {tool!r}")
+    if xacro_args is not None:
+        if not isinstance(xacro_args, Mapping):
+            raise InvalidArgument(f"xacro_args must map names to values, got {xacro_args!r}")
+        bad = [k for k, v in xacro_args.items() if not isinstance(k, str) or not isinstance(v, str)]
+        if bad:
+            raise InvalidArgument(
+                f"xacro_args must map names to string values, got {bad[0]!r}: "
+                f"{xacro_args[bad[0]]!r}"
+            )
+    return tuple(package_dirs)
+
+
+def _decoded(data: bytes, label: str) -> str:
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise URDFError(f"{label}: not UTF-8 text ({exc})", file=label) from None
 
 
 def _warning_text(file: str, problem: Any) -> str:

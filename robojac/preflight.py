@@ -19,13 +19,14 @@ from __future__ import annotations
 
 import difflib
 import math
+import os
 import re
 import xml.parsers.expat
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from robojac.exceptions import URDFError
+from robojac.exceptions import InvalidArgument, URDFError
 from robojac.resources import MeshResolver
 
 __all__ = ["JOINT_TYPES", "CheckResult", "Problem", "check_urdf"]
@@ -836,6 +837,9 @@ def check_urdf(
             :class:`robojac.resources.MeshResolver`).
         check_meshes: whether to warn about mesh files that cannot be found.
 
+    Raises:
+        InvalidArgument: ``source`` is not a path or ``text`` not str/bytes.
+
     Returns:
         The errors (causes first) and warnings, in file order. Never raises for a bad file: an
         unreadable file is an error of the result; call :meth:`CheckResult.raise_for_errors`
@@ -853,6 +857,10 @@ def _check(
 ) -> tuple[CheckResult, _Parsed | None]:
     """:func:`check_urdf`, and the parse it made (None when the XML is unreadable), from
     which :func:`robojac.load` builds the robot: one parse, so one verdict."""
+    if not isinstance(source, str | os.PathLike):
+        raise InvalidArgument(f"check_urdf() takes a file path, got {source!r}")
+    if text is not None and not isinstance(text, str | bytes):
+        raise InvalidArgument(f"text must be str or bytes, got {type(text).__name__}")
     file = str(source)
     checker = _Checker()
     resolver_path: Path | None = None if file == "<string>" else Path(source)

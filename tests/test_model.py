@@ -417,3 +417,41 @@ def test_load_names_the_cause_first():
     assert message.startswith(f"{path}:13: joint 'elbow': child link 'forearm' does not exist")
     assert message.endswith(f"(+1 more: `robojac check {path}` lists them)")
     assert [p.element for p in info.value.problems] == ["joint 'elbow'", "link 'fore'"]
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"source": None},
+        {"source": 123},
+        {"source": ["planar_3r"]},
+        {"source": "planar_3r", "package_dirs": "/tmp"},
+        {"source": "planar_3r", "package_dirs": [None]},
+        {"source": "planar_3r", "tool": 5},
+        {"source": "planar_3r", "xacro_args": ["a=1"]},
+        {"source": "planar_3r", "xacro_args": {"a": 1}},
+        {"source": "planar_3r", "floating_base": "yes"},
+    ],
+)
+def test_load_refuses_arguments_of_the_wrong_kind(kwargs):
+    """Found by a sweep of the public functions with bad arguments: each was a TypeError."""
+    with pytest.raises(robojac.InvalidArgument):
+        robojac.load(**kwargs)
+
+
+def test_load_accepts_urdf_bytes_and_refuses_non_utf8():
+    text = (ROBOTS / "planar_3r.urdf").read_bytes()
+    assert robojac.load(text).dof == 3
+    with pytest.raises(URDFError, match="<bytes>: not UTF-8"):
+        robojac.load(b"<robot name='\xff'/>")
+
+
+def test_robot_methods_refuse_bad_arguments():
+    robot = cached_robot("planar_3r")
+    with pytest.raises(robojac.JointNotFound):
+        robot.joint(3)
+    for n in (-1, 1.5, "3", None):
+        with pytest.raises(robojac.InvalidArgument):
+            robot.random_configurations(n)
+    with pytest.raises(InvalidConfiguration):
+        robot.from_pinocchio("0,0,0")

@@ -516,3 +516,11 @@ def test_package_search_roots_order_and_pinocchio_layout(tree):
     assert any((r / "my_robot/meshes/base.stl").is_file() for r in roots)
     # no URDF (a string): no ancestors
     assert not any(root in r.parents or r == root for r in package_search_roots(None, ()))
+
+
+@pytest.mark.parametrize("source, text", [(None, None), (12, None), ("x.urdf", 12)])
+def test_check_urdf_refuses_arguments_of_the_wrong_kind(source, text):
+    from robojac.exceptions import InvalidArgument
+
+    with pytest.raises(InvalidArgument):
+        check_urdf(source, text=text)
