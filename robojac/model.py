@@ -652,20 +652,89 @@ def _first_comment_line(path: Path) -> str:
 
 
 def example_robot_data_robots() -> list[RobotSource]:
-    """The example-robot-data robots that have a URDF on disk."""
+    """The example-robot-data robots that have a URDF on disk, each with the file of the robot
+    it names (see :func:`_erd_sources`); names robojac refuses are left out."""
+    return [source for source, refused in _erd_sources() if not refused]
+
+
+def refused_robots() -> list[tuple[RobotSource, str]]:
+    """Names example-robot-data knows but robojac refuses, each with the reason."""
+    return [(source, refused) for source, refused in _erd_sources() if refused]
+
+
+def _loader_owns(name: str, cls: type, names_of_cls: list[str]) -> bool:
+    """Whether ``name`` is the robot of its example-robot-data loader: the only name of the
+    loader, or the one its class is named for (``ur5`` of ``UR5Loader``, shared with ``ur3``)."""
+    if len(names_of_cls) == 1:
+        return True
+    own = cls.__name__.lower().removesuffix("loader")
+    return name.replace("_", "") == own.replace("_", "")
+
+
+def _builds_model_in_python(cls: type) -> bool:
+    """Whether an example-robot-data loader replaces the model its URDF gives (TalosLegsLoader
+    keeps the leg joints of talos_reduced.urdf), which no URDF file on disk describes."""
+    import inspect
+
+    for klass in cls.__mro__:
+        init = vars(klass).get("__init__")
+        if init is None or klass.__name__ == "RobotLoader":
+            continue
+        try:
+            source = inspect.getsource(init)
+        except (OSError, TypeError):  # pragma: no cover - no source installed
+            continue
+        if re.search(r"self\.robot\.model\s*=", source):
+            return True
+    return False
+
+
+def _erd_sources() -> list[tuple[RobotSource, str]]:
+    """Every example-robot-data name with a URDF file, and why robojac refuses it ("" when it
+    does not).
+
+    example-robot-data's name table is not always the robot the name says: it maps ``ur3`` to
+    the UR5's loader (``ur5_robot.urdf``) while ``ur3_robot.urdf`` is installed beside it. A
+    name whose loader belongs to another name takes the file named for it in the same folder
+    (``<name>_robot.urdf`` or ``<name>.urdf``), or is refused; so is a name whose loader builds
+    its model in Python from another robot's file (``talos_legs``).
+    """
     try:
         from example_robot_data import robots_loader
     except ImportError:  # pragma: no cover - a core dependency
         return []
     share = _erd_share()
+    table = getattr(robots_loader, "ROBOTS", {})
+    names_of: dict[type, list[str]] = {}
+    for name, cls in table.items():
+        names_of.setdefault(cls, []).append(name)
     out = []
-    for name, cls in sorted(getattr(robots_loader, "ROBOTS", {}).items()):
+    for name, cls in sorted(table.items()):
         fname = getattr(cls, "urdf_filename", "")
         if not fname:
             continue
-        path = share / cls.path / cls.urdf_subpath / fname
-        if path.is_file():
-            out.append(RobotSource(name, "example-robot-data", path, f"{cls.path}/{fname}"))
+        folder = share / cls.path / cls.urdf_subpath
+        path = folder / fname
+        if not path.is_file():
+            continue
+        refused = ""
+        if not _loader_owns(name, cls, names_of[cls]):
+            own = [folder / f"{name}_robot.urdf", folder / f"{name}.urdf"]
+            found = next((p for p in own if p.is_file()), None)
+            if found is not None:
+                path, fname = found, found.name
+            else:
+                refused = (
+                    f"example-robot-data maps {name!r} to {cls.__name__}, the loader of "
+                    f"{fname}, and has no URDF file of its own for {name!r}"
+                )
+        if not refused and _builds_model_in_python(cls):
+            refused = (
+                f"example-robot-data builds {name!r} in Python from {fname} ({cls.__name__} "
+                "replaces the model the file gives); no URDF file describes it"
+            )
+        source = RobotSource(name, "example-robot-data", path, f"{cls.path}/{fname}")
+        out.append((source, refused))
     return out
 
 
@@ -689,6 +758,9 @@ def _find_named(name: str) -> RobotSource:
     for p in erd:
         if p.name == name:
             return p
+    for p, reason in refused_robots():
+        if p.name == name:
+            raise RobotNotFound(f"robojac does not load {name!r}: {reason}")
     _, hint = _close_matches(name, [p.name for p in bundled + erd])
     raise RobotNotFound(
         f"{name!r} is not a file, a URDF string, a bundled robot or an example-robot-data "

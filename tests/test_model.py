@@ -455,3 +455,67 @@ def test_robot_methods_refuse_bad_arguments():
             robot.random_configurations(n)
     with pytest.raises(InvalidConfiguration):
         robot.from_pinocchio("0,0,0")
+
+
+# -- names of example-robot-data (issue 12, item 7) --------------------------------------------
+
+
+def _erd_loaders():
+    from example_robot_data import robots_loader
+
+    return robots_loader.ROBOTS
+
+
+def test_ur_names_load_the_ur_they_name():
+    """example-robot-data maps ``ur3`` to its UR5 loader; the UR3's shoulder sits d1 = 0.1519 m
+    above the base, the UR5's 0.089159 m and the UR10's 0.1273 m (Universal Robots' published
+    DH parameters)."""
+    for name, d1 in (("ur3", 0.1519), ("ur5", 0.089159), ("ur10", 0.1273)):
+        robot = robojac.load(name)
+        assert robot.path.name == f"{name}_robot.urdf"
+        shoulder = robot.transform_frame_to_world(robot.neutral(), "shoulder_link")
+        assert shoulder.translation == pytest.approx([0, 0, d1], abs=1e-9), name
+
+
+def test_every_listed_name_loads_its_own_urdf():
+    """Each example-robot-data name `robojac list` shows loads the file its loader reads when
+    the loader is that name's own; when the loader is another name's (ur3 -> UR5Loader), the
+    file named for it in the loader's folder. Either way the model is Pinocchio's of that file."""
+    loaders = _erd_loaders()
+    names_of = {}
+    for name, cls in loaders.items():
+        names_of.setdefault(cls, []).append(name)
+    listed = [r for r in available_robots() if r.origin == "example-robot-data"]
+    assert len(listed) > 50
+    for source in listed:
+        cls = loaders[source.name]
+        shared = len(names_of[cls]) > 1 and cls.__name__.lower() != (
+            source.name.replace("_", "") + "loader"
+        )
+        if shared:
+            assert source.path.stem in (source.name, f"{source.name}_robot"), source
+            assert source.path.parent.name == cls.urdf_subpath
+        else:
+            assert source.path.name == cls.urdf_filename, source
+        try:
+            robot = robojac.load(source.name)
+        except URDFError as exc:  # a broken file (alex_psyonic_hands' mimics): refused by name
+            assert str(source.path) in str(exc)
+            continue
+        reference = pin.buildModelFromUrdf(str(source.path))
+        assert list(robot.model.names) == list(reference.names), source.name
+
+
+def test_a_name_built_in_python_is_refused_with_the_reason(capsys):
+    """example-robot-data's talos_legs keeps the leg joints of talos_reduced.urdf in Python: no
+    file on disk is that robot, so robojac refuses the name instead of loading the whole Talos."""
+    if "talos_legs" not in _erd_loaders():
+        pytest.skip("this example-robot-data has no talos_legs")
+    with pytest.raises(RobotNotFound, match="builds 'talos_legs' in Python from talos_reduced"):
+        robojac.load("talos_legs")
+    from robojac.cli import main
+
+    assert main(["list", "--json"]) == 0
+    entries = {e["name"]: e for e in __import__("json").loads(capsys.readouterr().out)}
+    assert "in Python" in entries["talos_legs"]["refused"]
+    assert entries["ur3"]["refused"] is None and entries["ur3"]["path"].endswith("ur3_robot.urdf")

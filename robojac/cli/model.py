@@ -30,14 +30,17 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_list(args: argparse.Namespace) -> int:
-    from robojac.model import available_robots
+    from robojac.model import available_robots, refused_robots
 
-    robots = available_robots()
+    robots = [(r, None) for r in available_robots()] + refused_robots()
     if args.json:
-        print_json([r.to_dict() for r in robots])
+        print_json([{**r.to_dict(), "refused": reason} for r, reason in robots])
         return 0
-    rows = [(r.name, r.origin, r.description) for r in robots]
+    rows = [(r.name, r.origin, r.description) for r, reason in robots if reason is None]
     print(format_table(rows, ["name", "origin", "description"]))
+    for r, reason in robots:
+        if reason is not None:
+            print(f"not loaded: {r.name}: {reason}")
     return 0
 
 
