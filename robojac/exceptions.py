@@ -10,10 +10,18 @@ import difflib
 from collections.abc import Iterable, Sequence
 
 
-def _close_matches(name: str, valid: list[str]) -> tuple[tuple[str, ...], str]:
-    """Up to five names close to ``name`` and the " Did you mean: ...?" hint (or "")."""
+def _close_matches(
+    name: str, valid: list[str], *, listed: bool = False
+) -> tuple[tuple[str, ...], str]:
+    """Up to five names close to ``name`` and the " Did you mean: ...?" hint (or "").
+
+    With ``listed`` (the message lists every valid name anyway) the hint is left out when it
+    would name every valid name again ("Did you mean: j3, j2, j1? Valid: j1, j2, j3").
+    """
     close = tuple(difflib.get_close_matches(name, valid, n=5, cutoff=0.5))
-    return close, (f" Did you mean: {', '.join(close)}?" if close else "")
+    if not close or (listed and set(close) >= set(valid)):
+        return close, ""
+    return close, f" Did you mean: {', '.join(close)}?"
 
 
 class RobojacError(Exception):
@@ -58,7 +66,7 @@ class JointNotFound(RobojacError):
     def __init__(self, name: str, robot: str, valid: Iterable[str]):
         valid = list(valid)
         self.name = name
-        self.close_matches, hint = _close_matches(name, valid)
+        self.close_matches, hint = _close_matches(name, valid, listed=True)
         super().__init__(
             f"robot {robot!r} has no joint {name!r} with a degree of freedom.{hint} "
             f"Valid: {', '.join(valid)}"

@@ -12,7 +12,6 @@ Data flows one way: source -> preflight -> Robot -> analyses.
 from __future__ import annotations
 
 import contextlib
-import difflib
 import math
 import os
 import re
@@ -381,8 +380,7 @@ class Robot:
                             f"joint {key!r} of robot {self.name!r} is a mimic joint following "
                             f"{self._by_name[key].mimic.leader!r}; set its leader instead"
                         )
-                    close = difflib.get_close_matches(str(key), list(index), n=3, cutoff=0.5)
-                    hint = f" Did you mean: {', '.join(close)}?" if close else ""
+                    _, hint = _close_matches(str(key), list(index), listed=True)
                     raise InvalidConfiguration(
                         f"robot {self.name!r} has no joint {key!r}.{hint} "
                         f"Valid: {', '.join(self._dof_names)}"

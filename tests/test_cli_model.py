@@ -161,3 +161,58 @@ def robojac_load(path):
     import robojac
 
     return robojac.load(path)
+
+
+def test_check_counts_are_singular_for_one(capsys, tmp_path):
+    urdf = tmp_path / "one.urdf"
+    # one error (a zero axis) and one warning (a link without <inertial>)
+    urdf.write_text(
+        '<robot name="r"><link name="a"/><link name="b"><inertial><mass value="1"/>'
+        '<inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>'
+        '<joint name="j" type="continuous"><parent link="a"/><child link="b"/>'
+        '<axis xyz="0 0 0"/></joint></robot>'
+    )
+    code, out, _ = run(capsys, "check", str(urdf))
+    assert code == 1 and f"{urdf}: FAILED (1 error, 1 warning)" in out
+    code, out, _ = run(capsys, "check", str(ROBOTS / "planar_3r.urdf"))
+    assert code == 0 and "ok (0 errors, 0 warnings)" in out
+
+
+def test_did_you_mean_does_not_repeat_the_valid_names(capsys):
+    """`Did you mean: j3, j2, j1? Valid: j1, j2, j3` said the same twice."""
+    code, _, err = run(capsys, "jacobian", "planar_3r", "--q", "j4=1")
+    assert code == 1 and "Valid: j1, j2, j3" in err and "Did you mean" not in err
+    import robojac
+
+    with pytest.raises(robojac.JointNotFound) as info:
+        cached_load("planar_3r").joint("j4")
+    assert "Did you mean" not in str(info.value) and "Valid: j1, j2, j3" in str(info.value)
+    with pytest.raises(robojac.JointNotFound) as info:  # a hint that narrows the list stays
+        cached_load("ur5").joint("elbow")
+    assert "Did you mean: elbow_joint?" in str(info.value)
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["jacobian", "ur5"],
+        ["singularity", "ur5"],
+        ["errors", "ur5", "--joint-error", "1e-3"],
+        ["ik", "ur5", "--position", "0.3,0.2,0.4"],
+        ["sweep", "ur5", "--samples", "20", "--no-progress"],
+    ],
+)
+def test_inertial_warnings_only_in_check_and_inspect(capsys, argv):
+    """Kinematic commands do not print the UR5's mass and inertia warnings; `inspect` and
+    `check` do."""
+    code, _, err = run(capsys, *argv)
+    assert code == 0, err
+    assert "mass" not in err and "inertia" not in err.lower()
+    _, _, err = run(capsys, "inspect", "ur5")
+    assert "mass is zero" in err
+
+
+def cached_load(name):
+    from conftest import cached_robot
+
+    return cached_robot(name)

@@ -44,6 +44,11 @@ def cmd_list(args: argparse.Namespace) -> int:
     return 0
 
 
+def _count(n: int, noun: str) -> str:
+    """``1 error``, ``2 errors``, ``0 warnings``."""
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
+
+
 def _limits(j) -> str:
     if j.type in ("revolute", "prismatic"):
         return f"[{format_number(j.lower[0], 3)}, {format_number(j.upper[0], 3)}]"
@@ -127,7 +132,8 @@ def cmd_check(args: argparse.Namespace) -> int:
     else:
         for r in results:
             status = "ok" if r.ok else "FAILED"
-            print(f"{r.file}: {status} ({len(r.errors)} errors, {len(r.warnings)} warnings)")
+            counts = f"{_count(len(r.errors), 'error')}, {_count(len(r.warnings), 'warning')}"
+            print(f"{r.file}: {status} ({counts})")
             for kind, problems in (("error", r.errors), ("warning", r.warnings)):
                 for pr in problems:
                     print(f"  {pr.where(r.file)}: {kind}: {pr.message}")
