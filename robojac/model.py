@@ -12,7 +12,6 @@ Data flows one way: source -> preflight -> Robot -> analyses.
 from __future__ import annotations
 
 import contextlib
-import difflib
 import math
 import os
 import re
@@ -22,13 +21,14 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 
 from robojac.exceptions import (
     FrameNotFound,
+    InvalidArgument,
     InvalidConfiguration,
     JointNotFound,
     RobojacError,
@@ -36,6 +36,9 @@ from robojac.exceptions import (
     URDFError,
     _close_matches,
 )
+
+if TYPE_CHECKING:
+    from robojac.preflight import _Element
 
 ROBOTS_DIR = Path(__file__).resolve().parent / "robots"  # in an installed wheel (setup.py)
 if not ROBOTS_DIR.is_dir():  # the source tree (a checkout, an editable install)
@@ -259,9 +262,9 @@ class Robot:
 
     def joint(self, name: str) -> Joint:
         """The joint called ``name``; :class:`JointNotFound` lists close matches."""
-        joint = self._by_name.get(name)
+        joint = self._by_name.get(name) if isinstance(name, str) else None
         if joint is None:
-            raise JointNotFound(name, self.name, [j.name for j in self.joints])
+            raise JointNotFound(str(name), self.name, [j.name for j in self.joints])
         return joint
 
     def frame_id(self, frame: str | None = None) -> int:
@@ -377,8 +380,7 @@ class Robot:
                             f"joint {key!r} of robot {self.name!r} is a mimic joint following "
                             f"{self._by_name[key].mimic.leader!r}; set its leader instead"
                         )
-                    close = difflib.get_close_matches(str(key), list(index), n=3, cutoff=0.5)
-                    hint = f" Did you mean: {', '.join(close)}?" if close else ""
+                    _, hint = _close_matches(str(key), list(index), listed=True)
                     raise InvalidConfiguration(
                         f"robot {self.name!r} has no joint {key!r}.{hint} "
                         f"Valid: {', '.join(self._dof_names)}"
@@ -421,7 +423,12 @@ class Robot:
     def from_pinocchio(self, q_pin: Sequence[float] | np.ndarray) -> np.ndarray:
         """Pinocchio ``q`` (nq,) -> user joint positions (dof,). Mimic followers are dropped
         (their value is implied by the leader)."""
-        qp = np.asarray(q_pin, dtype=float).reshape(-1)
+        try:
+            qp = np.asarray(q_pin, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise InvalidConfiguration(
+                f"Pinocchio q of robot {self.name!r} must be numbers, got {q_pin!r}"
+            ) from None
         if qp.size != self.model.nq:
             raise InvalidConfiguration(
                 f"Pinocchio q of robot {self.name!r} has {self.model.nq} entries, got {qp.size}"
@@ -447,8 +454,21 @@ class Robot:
     def random_configurations(
         self, n: int, rng: np.random.Generator | int | None = None
     ) -> np.ndarray:
-        """(n, dof) random user configurations, see :meth:`random_configuration`."""
-        rng = np.random.default_rng(rng)
+        """(n, dof) random user configurations, see :meth:`random_configuration`.
+
+        Raises:
+            InvalidArgument: ``n`` is not a non-negative integer.
+        """
+        if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 0:
+            raise InvalidArgument(
+                f"the number of configurations must be an integer >= 0, got {n!r}"
+            )
+        try:
+            rng = np.random.default_rng(rng)
+        except (TypeError, ValueError) as exc:
+            raise InvalidArgument(
+                f"rng must be a seed or a numpy Generator, got {rng!r}: {exc}"
+            ) from None
         lo = self._lower.copy()
         hi = self._upper.copy()
         for j in self.joints:
@@ -630,20 +650,89 @@ def _first_comment_line(path: Path) -> str:
 
 
 def example_robot_data_robots() -> list[RobotSource]:
-    """The example-robot-data robots that have a URDF on disk."""
+    """The example-robot-data robots that have a URDF on disk, each with the file of the robot
+    it names (see :func:`_erd_sources`); names robojac refuses are left out."""
+    return [source for source, refused in _erd_sources() if not refused]
+
+
+def refused_robots() -> list[tuple[RobotSource, str]]:
+    """Names example-robot-data knows but robojac refuses, each with the reason."""
+    return [(source, refused) for source, refused in _erd_sources() if refused]
+
+
+def _loader_owns(name: str, cls: type, names_of_cls: list[str]) -> bool:
+    """Whether ``name`` is the robot of its example-robot-data loader: the only name of the
+    loader, or the one its class is named for (``ur5`` of ``UR5Loader``, shared with ``ur3``)."""
+    if len(names_of_cls) == 1:
+        return True
+    own = cls.__name__.lower().removesuffix("loader")
+    return name.replace("_", "") == own.replace("_", "")
+
+
+def _builds_model_in_python(cls: type) -> bool:
+    """Whether an example-robot-data loader replaces the model its URDF gives (TalosLegsLoader
+    keeps the leg joints of talos_reduced.urdf), which no URDF file on disk describes."""
+    import inspect
+
+    for klass in cls.__mro__:
+        init = vars(klass).get("__init__")
+        if init is None or klass.__name__ == "RobotLoader":
+            continue
+        try:
+            source = inspect.getsource(init)
+        except (OSError, TypeError):  # pragma: no cover - no source installed
+            continue
+        if re.search(r"self\.robot\.model\s*=", source):
+            return True
+    return False
+
+
+def _erd_sources() -> list[tuple[RobotSource, str]]:
+    """Every example-robot-data name with a URDF file, and why robojac refuses it ("" when it
+    does not).
+
+    example-robot-data's name table is not always the robot the name says: it maps ``ur3`` to
+    the UR5's loader (``ur5_robot.urdf``) while ``ur3_robot.urdf`` is installed beside it. A
+    name whose loader belongs to another name takes the file named for it in the same folder
+    (``<name>_robot.urdf`` or ``<name>.urdf``), or is refused; so is a name whose loader builds
+    its model in Python from another robot's file (``talos_legs``).
+    """
     try:
         from example_robot_data import robots_loader
     except ImportError:  # pragma: no cover - a core dependency
         return []
     share = _erd_share()
+    table = getattr(robots_loader, "ROBOTS", {})
+    names_of: dict[type, list[str]] = {}
+    for name, cls in table.items():
+        names_of.setdefault(cls, []).append(name)
     out = []
-    for name, cls in sorted(getattr(robots_loader, "ROBOTS", {}).items()):
+    for name, cls in sorted(table.items()):
         fname = getattr(cls, "urdf_filename", "")
         if not fname:
             continue
-        path = share / cls.path / cls.urdf_subpath / fname
-        if path.is_file():
-            out.append(RobotSource(name, "example-robot-data", path, f"{cls.path}/{fname}"))
+        folder = share / cls.path / cls.urdf_subpath
+        path = folder / fname
+        if not path.is_file():
+            continue
+        refused = ""
+        if not _loader_owns(name, cls, names_of[cls]):
+            own = [folder / f"{name}_robot.urdf", folder / f"{name}.urdf"]
+            found = next((p for p in own if p.is_file()), None)
+            if found is not None:
+                path, fname = found, found.name
+            else:
+                refused = (
+                    f"example-robot-data maps {name!r} to {cls.__name__}, the loader of "
+                    f"{fname}, and has no URDF file of its own for {name!r}"
+                )
+        if not refused and _builds_model_in_python(cls):
+            refused = (
+                f"example-robot-data builds {name!r} in Python from {fname} ({cls.__name__} "
+                "replaces the model the file gives); no URDF file describes it"
+            )
+        source = RobotSource(name, "example-robot-data", path, f"{cls.path}/{fname}")
+        out.append((source, refused))
     return out
 
 
@@ -667,6 +756,9 @@ def _find_named(name: str) -> RobotSource:
     for p in erd:
         if p.name == name:
             return p
+    for p, reason in refused_robots():
+        if p.name == name:
+            raise RobotNotFound(f"robojac does not load {name!r}: {reason}")
     _, hint = _close_matches(name, [p.name for p in bundled + erd])
     raise RobotNotFound(
         f"{name!r} is not a file, a URDF string, a bundled robot or an example-robot-data "
@@ -702,13 +794,65 @@ def load(
         RobotNotFound: unknown name or missing file.
         URDFError: the file fails preflight (names file, line and element) or Pinocchio
             refuses it (with the parser's own reason).
+        InvalidArgument: an argument of the wrong kind (``source`` not a path or a string,
+            ``package_dirs`` not a list of folders, ...).
     """
-    text, path, label = _read_source(source, xacro_args)
-    from robojac.preflight import check_urdf
-
-    result = check_urdf(path if path is not None else label, text=text, package_dirs=package_dirs)
+    robot, result = _load_checked(
+        source,
+        floating_base=floating_base,
+        package_dirs=package_dirs,
+        tool=tool,
+        xacro_args=xacro_args,
+    )
     result.raise_for_errors()
+    assert robot is not None  # no error, so a robot
+    return robot
+
+
+def _load_checked(
+    source: str | os.PathLike,
+    *,
+    floating_base: bool = False,
+    package_dirs: Sequence[str | os.PathLike] = (),
+    tool: str | None = None,
+    xacro_args: Mapping[str, str] | None = None,
+) -> tuple[Robot | None, Any]:
+    """:func:`load` without raising for a bad file: the robot (None when the file is unusable)
+    and the :class:`robojac.preflight.CheckResult` whose errors include what Pinocchio refused.
+    ``robojac check`` reports this result, so that it says ``ok`` exactly when :func:`load`
+    succeeds.
+
+    Raises:
+        RobotNotFound: unknown name or missing file.
+        URDFError: the source cannot be read as text or its xacro expansion fails.
+        FrameNotFound: ``tool`` is not a frame of the robot.
+    """
+    from robojac.preflight import CheckResult, Problem, _check
+
+    package_dirs = _check_load_arguments(source, floating_base, package_dirs, tool, xacro_args)
+    if isinstance(source, bytes):
+        source = _decoded(source, "<bytes>")
+    text, path, label = _read_source(source, xacro_args)
+    result, parsed = _check(
+        path if path is not None else label, text=text, package_dirs=package_dirs
+    )
+    if not result.ok or parsed is None:
+        return None, result
     warnings = [_warning_text(result.file, w) for w in result.warnings]
+
+    def refused(message: str) -> tuple[None, CheckResult]:
+        return None, CheckResult(result.file, (Problem(message, None, None),), result.warnings)
+
+    # urdfdom ignores elements and attributes with an undeclared namespace prefix; without
+    # them, namespace-aware readers of robot.urdf (ElementTree, yourdfpy) read what Pinocchio
+    # reads
+    if parsed.undeclared:
+        from robojac.preflight import _without_undeclared
+
+        try:
+            text = _without_undeclared(parsed)
+        except ET.ParseError as exc:
+            return refused(f"XML that namespace-aware parsers refuse: {exc}")
 
     from robojac.resources import package_search_roots
 
@@ -721,14 +865,16 @@ def load(
                 model = pin.buildModelFromXML(text)
     except Exception as exc:  # Pinocchio raises RuntimeError/ValueError with little context
         reason = err.text().strip()
-        raise URDFError(
-            f"{label}: Pinocchio could not build the model: {exc}"
-            + (f" (parser said: {reason})" if reason else ""),
-            file=label,
-        ) from None
+        return refused(
+            f"Pinocchio could not build the model: {exc}"
+            + (f" (parser said: {reason})" if reason else "")
+        )
 
-    root = ET.fromstring(text)
-    joints = _joint_table(model, root, floating_base)
+    root = parsed.root
+    try:
+        joints = _joint_table(model, root, floating_base)
+    except URDFError as exc:
+        return refused(str(exc))
     robot_name = root.get("name") or Path(label).stem
     names = {f.name for f in model.frames}
     if tool is not None:
@@ -739,7 +885,7 @@ def load(
         tool_frame = "tool"
     else:
         tool_frame = _default_tool(root, names)
-    return Robot(
+    robot = Robot(
         name=robot_name,
         source=label,
         path=path,
@@ -751,6 +897,45 @@ def load(
         warnings=tuple(warnings),
         package_dirs=roots,
     )
+    return robot, result
+
+
+def _check_load_arguments(
+    source: Any, floating_base: Any, package_dirs: Any, tool: Any, xacro_args: Any
+) -> tuple[str | os.PathLike, ...]:
+    """Raises InvalidArgument for arguments of the wrong kind; returns ``package_dirs`` as a
+    tuple."""
+    if not isinstance(source, str | os.PathLike | bytes):
+        raise InvalidArgument(
+            "load() takes a file path, a URDF string or a robot name, "
+            f"got {type(source).__name__} {source!r}"
+        )
+    if not isinstance(floating_base, bool | np.bool_):
+        raise InvalidArgument(f"floating_base must be True or False, got {floating_base!r}")
+    if isinstance(package_dirs, str | os.PathLike) or not isinstance(package_dirs, Sequence):
+        raise InvalidArgument(f"package_dirs must be a list of folders, got {package_dirs!r}")
+    bad = [d for d in package_dirs if not isinstance(d, str | os.PathLike)]
+    if bad:
+        raise InvalidArgument(f"package_dirs must hold folder paths, got {bad[0]!r}")
+    if tool is not None and not isinstance(tool, str):
+        raise InvalidArgument(f"tool must be a frame name, got {tool!r}")
+    if xacro_args is not None:
+        if not isinstance(xacro_args, Mapping):
+            raise InvalidArgument(f"xacro_args must map names to values, got {xacro_args!r}")
+        bad = [k for k, v in xacro_args.items() if not isinstance(k, str) or not isinstance(v, str)]
+        if bad:
+            raise InvalidArgument(
+                f"xacro_args must map names to string values, got {bad[0]!r}: "
+                f"{xacro_args[bad[0]]!r}"
+            )
+    return tuple(package_dirs)
+
+
+def _decoded(data: bytes, label: str) -> str:
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise URDFError(f"{label}: not UTF-8 text ({exc})", file=label) from None
 
 
 def _warning_text(file: str, problem: Any) -> str:
@@ -835,11 +1020,11 @@ def _capture_stderr():
 # Joint table and the default tool frame
 
 
-def _urdf_joints(root: ET.Element) -> dict[str, ET.Element]:
+def _urdf_joints(root: _Element) -> dict[str, _Element]:
     return {j.get("name", ""): j for j in root.findall("joint")}
 
 
-def _joint_table(model: pin.Model, root: ET.Element, floating_base: bool) -> tuple[Joint, ...]:
+def _joint_table(model: pin.Model, root: _Element, floating_base: bool) -> tuple[Joint, ...]:
     xml_joints = _urdf_joints(root)
     out: list[Joint] = []
     dof = 0
@@ -916,7 +1101,7 @@ def _joint_table(model: pin.Model, root: ET.Element, floating_base: bool) -> tup
     return tuple(out)
 
 
-def _root_link(root: ET.Element) -> str:
+def _root_link(root: _Element) -> str:
     children = {j.find("child").get("link") for j in root.findall("joint")}
     for link in root.findall("link"):
         if link.get("name") not in children:
@@ -930,7 +1115,7 @@ _GRIPPER_JOINT = re.compile(
 )
 
 
-def _default_tool(root: ET.Element, frame_names: set[str]) -> str:
+def _default_tool(root: _Element, frame_names: set[str]) -> str:
     """End of the longest chain. Follow the deepest subtree of moving joints from the root
     (gripper and finger joints do not extend the arm; ties go to the first in the file), then
     prefer a fixed-attached descendant named like a tool (``tcp``, ``tool0``, ``ee_link``),

@@ -19,13 +19,14 @@ from __future__ import annotations
 
 import difflib
 import math
+import os
 import re
 import xml.parsers.expat
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from robojac.exceptions import URDFError
+from robojac.exceptions import InvalidArgument, URDFError
 from robojac.resources import MeshResolver
 
 __all__ = ["JOINT_TYPES", "CheckResult", "Problem", "check_urdf"]
@@ -76,7 +77,9 @@ class CheckResult:
 
     Attributes:
         file: the checked path, or ``"<string>"``.
-        errors: problems that make the file unusable or silently wrong, in file order.
+        errors: problems that make the file unusable or silently wrong: the causes in file
+            order, then what follows from them (the tree's shape: several roots, a link with
+            two parents, a cycle) in file order.
         warnings: problems Pinocchio accepts but that are probably unintended, in file order.
     """
 
@@ -102,20 +105,32 @@ class CheckResult:
         """Raises when there is an error.
 
         Raises:
-            URDFError: message ``"<file>:<line>: <first error> (+N more)"``, with every error in
-                ``problems``.
+            URDFError: message ``"<file>:<line>: <first error> (+N more: robojac check
+                <file> lists them)"``, with every error in ``problems``.
         """
         if not self.errors:
             return
         first = self.errors[0]
-        more = f" (+{len(self.errors) - 1} more)" if len(self.errors) > 1 else ""
+        more = ""
+        if len(self.errors) > 1:
+            n = len(self.errors) - 1
+            see = (
+                "URDFError.problems lists them"
+                if self.file == "<string>"
+                else f"`robojac check {self.file}` lists them"
+            )
+            more = f" (+{n} more: {see})"
         raise URDFError(
             f"{first.where(self.file)}: {first.message}{more}", problems=self.errors, file=self.file
         )
 
 
 class _Element:
-    """An XML element and the line its start tag is on."""
+    """An XML element and the line its start tag is on.
+
+    It answers the few ElementTree calls the loader makes (``find``, ``findall``, ``get``), so
+    that :func:`robojac.load` builds its joint table from this very parse.
+    """
 
     __slots__ = ("attrib", "children", "line", "tag")
 
@@ -131,38 +146,147 @@ class _Element:
                 return child
         return None
 
-    def findall(self, tag: str) -> Iterator[_Element]:
-        return (child for child in self.children if child.tag == tag)
+    def findall(self, tag: str) -> list[_Element]:
+        return [child for child in self.children if child.tag == tag]
+
+    def get(self, key: str, default: str | None = None) -> str | None:
+        return self.attrib.get(key, default)
 
 
-def _parse_xml(data: bytes, encoding: str | None) -> tuple[_Element, _Element | None]:
-    """Parses XML into :class:`_Element` nodes.
+# Prefixes every XML document has; "xmlns" itself declares the others.
+_BUILTIN_PREFIXES = frozenset({"xml", "xmlns"})
+_UNDECLARED_URI = "urn:robojac:undeclared-prefix:"
 
-    Returns:
-        The root element, and the first ``xacro:`` element (None when there is none).
+
+@dataclass
+class _Parsed:
+    """The result of :func:`_parse_xml`.
+
+    Attributes:
+        root: the root element.
+        xacro: the first ``xacro:`` element, or None.
+        undeclared: prefix -> (line, ``<tag>`` or ``attr=``) of its first use, for every
+            namespace prefix used without an ``xmlns:`` declaration in scope, in order of use.
+        data: the document with a declaration of each undeclared prefix added to the root's
+            start tag (on the root's own line, so line numbers do not move), which namespace
+            aware parsers (ElementTree, lxml) read; the input itself when nothing was added.
+    """
+
+    root: _Element
+    xacro: _Element | None
+    undeclared: dict[str, tuple[int, str]]
+    data: bytes
+
+
+class _XMLError(Exception):
+    """Not well-formed XML: ``message`` (what and where it opened) at ``line``."""
+
+    def __init__(self, message: str, line: int | None):
+        super().__init__(message)
+        self.message = message
+        self.line = line
+
+
+def _describe(element: _Element) -> str:
+    name = element.attrib.get("name")
+    return f"<{element.tag} name={name!r}>" if name is not None else f"<{element.tag}>"
+
+
+def _parse_xml(data: bytes, encoding: str | None) -> _Parsed:
+    """Parses XML into :class:`_Element` nodes, as urdfdom reads it: a namespace prefix
+    without a declaration is no error (its elements and attributes match no URDF tag), it is
+    recorded in :attr:`_Parsed.undeclared`.
 
     Raises:
-        xml.parsers.expat.ExpatError: the XML is not well formed.
+        _XMLError: the XML is not well formed; for a tag left open, the message names the
+            element and the line it opened on.
     """
     parser = xml.parsers.expat.ParserCreate(encoding)
     stack: list[_Element] = []
+    scopes: list[frozenset[str]] = [_BUILTIN_PREFIXES]
     roots: list[_Element] = []
     xacro: list[_Element] = []
+    undeclared: dict[str, tuple[int, str]] = {}
+    root_tag_end: list[int] = []  # byte offset just after the root's tag name
 
     def start(tag: str, attrib: dict[str, str]) -> None:
-        element = _Element(tag, attrib, parser.CurrentLineNumber)
+        line = parser.CurrentLineNumber
+        element = _Element(tag, attrib, line)
+        if not stack and not roots:
+            root_tag_end.append(parser.CurrentByteIndex + 1 + len(tag.encode("utf-8")))
         (stack[-1].children if stack else roots).append(element)
         stack.append(element)
+        declared = [a[6:] for a in attrib if a.startswith("xmlns:")]
+        scope = scopes[-1] | frozenset(declared) if declared else scopes[-1]
+        scopes.append(scope)
+        for name, what in ((tag, f"<{tag}>"), *((a, f"attribute {a}") for a in attrib)):
+            prefix, colon, _ = name.partition(":")
+            if colon and prefix not in scope and prefix not in undeclared:
+                undeclared[prefix] = (line, what)
         if not xacro and tag.startswith("xacro:"):
             xacro.append(element)
 
     def end(_tag: str) -> None:
         stack.pop()
+        scopes.pop()
+
+    def entity(name: str, *_args: object) -> None:
+        # expat would expand it; urdfdom (tinyxml2) does not and reads "&name;" as text
+        raise _XMLError(
+            f"<!ENTITY {name}> declares an XML entity: urdfdom (Pinocchio's parser) does not "
+            f"expand entities, so &{name}; would reach it as text; write the value itself",
+            parser.CurrentLineNumber,
+        )
 
     parser.StartElementHandler = start
     parser.EndElementHandler = end
-    parser.Parse(data, True)
-    return roots[0], (xacro[0] if xacro else None)
+    parser.EntityDeclHandler = entity
+    try:
+        parser.Parse(data, True)
+    except xml.parsers.expat.ExpatError as err:
+        reason = xml.parsers.expat.ErrorString(err.code)
+        codes = xml.parsers.expat.errors.codes
+        errors = xml.parsers.expat.errors
+        if stack and err.code == codes[errors.XML_ERROR_TAG_MISMATCH]:
+            raise _XMLError(
+                f"invalid XML: {_describe(stack[-1])} is never closed: the end tag on line "
+                f"{err.lineno} (column {err.offset + 1}) does not match it",
+                stack[-1].line,
+            ) from None
+        if stack and err.code == codes[errors.XML_ERROR_NO_ELEMENTS]:
+            raise _XMLError(
+                f"invalid XML: {_describe(stack[-1])} is never closed: the file ends on line "
+                f"{err.lineno} while it is open",
+                stack[-1].line,
+            ) from None
+        raise _XMLError(f"invalid XML: {reason} (column {err.offset + 1})", err.lineno) from None
+    if undeclared:
+        declarations = "".join(f' xmlns:{p}="{_UNDECLARED_URI}{p}"' for p in undeclared).encode(
+            "utf-8"
+        )
+        cut = root_tag_end[0]
+        data = data[:cut] + declarations + data[cut:]
+    return _Parsed(roots[0], xacro[0] if xacro else None, undeclared, data)
+
+
+def _without_undeclared(parsed: _Parsed) -> str:
+    """The document with what urdfdom ignores removed: every element and attribute whose
+    namespace prefix is undeclared. Namespace-aware readers of ``robot.urdf`` (ElementTree,
+    yourdfpy, which refuses unknown tags inside <geometry>) then see what Pinocchio sees.
+
+    Raises:
+        xml.etree.ElementTree.ParseError: a name ElementTree cannot read even so (``a:b:c``).
+    """
+    import xml.etree.ElementTree as ET
+
+    root = ET.fromstring(parsed.data)
+    foreign = "{" + _UNDECLARED_URI
+    for element in root.iter():
+        for key in [k for k in element.attrib if k.startswith(foreign)]:
+            del element.attrib[key]
+        for child in [c for c in element if isinstance(c.tag, str) and c.tag.startswith(foreign)]:
+            element.remove(child)
+    return ET.tostring(root, encoding="unicode")
 
 
 def _python_float(text: str) -> float | None:
@@ -202,12 +326,17 @@ class _Checker:
 
     def __init__(self) -> None:
         self.errors: list[Problem] = []
+        # errors that follow from others (tree shape: roots, two parents, cycles), listed
+        # after every cause so that the first error is a cause
+        self.consequences: list[Problem] = []
         self.warnings: list[Problem] = []
         self._suggestions_left = _MAX_SUGGESTIONS
 
-    def error(self, element: str | None, message: str, line: int | None) -> None:
+    def error(
+        self, element: str | None, message: str, line: int | None, *, consequence: bool = False
+    ) -> None:
         text = f"{element}: {message}" if element else message
-        self.errors.append(Problem(text, line, element))
+        (self.consequences if consequence else self.errors).append(Problem(text, line, element))
 
     def warn(
         self, element: str | None, message: str, line: int | None, *, prefix: bool = True
@@ -348,10 +477,22 @@ class _Checker:
         self.origin(label, node)
         self.axis(label, kind, node)
         self.limit(label, kind, node)
+        # urdfdom refuses the whole model over these (the fuzz test found each one)
         dynamics = node.find("dynamics")
         if dynamics is not None:
+            if "damping" not in dynamics.attrib and "friction" not in dynamics.attrib:
+                self.error(label, "<dynamics> has neither damping nor friction", dynamics.line)
             self.number(label, dynamics, "damping")
             self.number(label, dynamics, "friction")
+        safety = node.find("safety_controller")
+        if safety is not None:
+            self.number(label, safety, "k_velocity", required=True)
+            for attr in ("k_position", "soft_lower_limit", "soft_upper_limit"):
+                self.number(label, safety, attr)
+        calibration = node.find("calibration")
+        if calibration is not None:
+            self.number(label, calibration, "rising")
+            self.number(label, calibration, "falling")
         mimic_node = node.find("mimic")
         mimic = None
         if mimic_node is not None:
@@ -533,6 +674,7 @@ def _check_tree(
                 f"link {child!r}",
                 f"has {len(via)} parents: {listed}; a URDF must be a tree",
                 via[1].line,
+                consequence=True,
             )
 
     for path, joint in _find_cycles(link_names, children):
@@ -540,6 +682,7 @@ def _check_tree(
             joint.label,
             f"closes a kinematic cycle: {' -> '.join(path)}",
             joint.line,
+            consequence=True,
         )
 
     if not links:
@@ -553,6 +696,7 @@ def _check_tree(
             f"{len(roots)} root links (links no joint points to): {_listed(roots)}; "
             "a URDF has exactly one, connect the others with joints",
             first_extra.line,
+            consequence=True,
         )
 
 
@@ -582,12 +726,21 @@ def _check_mimics(checker: _Checker, joints: dict[str, _Joint]) -> None:
 
 def _check_robot(
     checker: _Checker,
-    root: _Element,
-    xacro: _Element | None,
+    parsed: _Parsed,
     resolver_path: Path | None,
     package_dirs: Sequence,
     check_meshes: bool,
 ) -> None:
+    root, xacro = parsed.root, parsed.xacro
+    for prefix, (line, what) in parsed.undeclared.items():
+        if prefix == "xacro" and xacro is not None:
+            continue  # the xacro warning below says it
+        checker.warn(
+            None,
+            f"namespace prefix {prefix!r} is not declared (first used in {what}); its elements "
+            "and attributes are ignored, as urdfdom ignores them",
+            line,
+        )
     if root.tag != "robot":
         checker.error(None, f"the root element is <{root.tag}>, not <robot>", root.line)
         return
@@ -597,8 +750,12 @@ def _check_robot(
         checker.error("robot", "has no name", root.line)
 
     if xacro is not None:
+        undeclared = " (its prefix is not declared)" if "xacro" in parsed.undeclared else ""
         checker.warn(
-            None, f"<{xacro.tag}> is a xacro element: expand the file with xacro first", xacro.line
+            None,
+            f"<{xacro.tag}> is a xacro element{undeclared}: expand the file with xacro first; "
+            "urdfdom ignores it",
+            xacro.line,
         )
 
     links: dict[str, _Element] = {}
@@ -680,11 +837,30 @@ def check_urdf(
             :class:`robojac.resources.MeshResolver`).
         check_meshes: whether to warn about mesh files that cannot be found.
 
+    Raises:
+        InvalidArgument: ``source`` is not a path or ``text`` not str/bytes.
+
     Returns:
-        The errors and warnings, each in file order. Never raises for a bad file: an
+        The errors (causes first) and warnings, in file order. Never raises for a bad file: an
         unreadable file is an error of the result; call :meth:`CheckResult.raise_for_errors`
         to raise.
     """
+    return _check(source, text=text, package_dirs=package_dirs, check_meshes=check_meshes)[0]
+
+
+def _check(
+    source: str | Path,
+    *,
+    text: str | bytes | None = None,
+    package_dirs: Sequence[str | Path] = (),
+    check_meshes: bool = True,
+) -> tuple[CheckResult, _Parsed | None]:
+    """:func:`check_urdf`, and the parse it made (None when the XML is unreadable), from
+    which :func:`robojac.load` builds the robot: one parse, so one verdict."""
+    if not isinstance(source, str | os.PathLike):
+        raise InvalidArgument(f"check_urdf() takes a file path, got {source!r}")
+    if text is not None and not isinstance(text, str | bytes):
+        raise InvalidArgument(f"text must be str or bytes, got {type(text).__name__}")
     file = str(source)
     checker = _Checker()
     resolver_path: Path | None = None if file == "<string>" else Path(source)
@@ -694,18 +870,18 @@ def check_urdf(
             data = Path(source).read_bytes()
         except OSError as err:
             checker.error(None, f"cannot read {file}: {err.strerror or err}", None)
-            return CheckResult(file, tuple(checker.errors), ())
+            return CheckResult(file, tuple(checker.errors), ()), None
     elif isinstance(text, str):
         data, encoding = text.encode("utf-8"), "utf-8"  # overrides the XML declaration
     else:
         data = text
 
     try:
-        root, xacro = _parse_xml(data, encoding)
-    except xml.parsers.expat.ExpatError as err:
-        reason = xml.parsers.expat.ErrorString(err.code)
-        checker.error(None, f"invalid XML: {reason} (column {err.offset + 1})", err.lineno)
-        return CheckResult(file, tuple(checker.errors), ())
+        parsed = _parse_xml(data, encoding)
+    except _XMLError as err:
+        checker.error(None, err.message, err.line)
+        return CheckResult(file, tuple(checker.errors), ()), None
 
-    _check_robot(checker, root, xacro, resolver_path, package_dirs, check_meshes)
-    return CheckResult(file, _by_line(checker.errors), _by_line(checker.warnings))
+    _check_robot(checker, parsed, resolver_path, package_dirs, check_meshes)
+    errors = _by_line(checker.errors) + _by_line(checker.consequences)
+    return CheckResult(file, errors, _by_line(checker.warnings)), parsed

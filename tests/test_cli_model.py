@@ -121,3 +121,98 @@ def test_output_path_errors_name_the_path(capsys, tmp_path):
 def test_check_refuses_folders_and_devices(capsys, tmp_path):
     code, out, _ = run(capsys, "check", str(tmp_path), "/dev/null")
     assert code == 1 and "a folder" in out and "a device or pipe" in out
+
+
+def test_check_and_inspect_agree_on_undeclared_prefixes(capsys):
+    """`check` and `inspect` (that is, `load`) run one parse: a file with undeclared namespace
+    prefixes is ok for both, with the same warnings, and never a traceback."""
+    path = DATA / "undeclared_prefixes.urdf"
+    code, out, _ = run(capsys, "check", str(path), "--json")
+    (result,) = json.loads(out)
+    assert code == 0 and result["ok"]
+    prefixes = [w for w in result["warnings"] if "namespace prefix" in w["message"]]
+    assert {w["line"] for w in prefixes} == {13, 46}
+    code, out, err = run(capsys, "inspect", str(path))
+    assert code == 0 and "Traceback" not in err and "head_tilt_joint" in out
+    for w in prefixes:
+        assert f"{path}:{w['line']}: {w['message']}" in err
+
+
+def test_check_reports_what_pinocchio_refuses(capsys, tmp_path):
+    """A file preflight passes but Pinocchio refuses fails `check` as it fails `load`."""
+    from robojac.exceptions import URDFError
+
+    urdf = tmp_path / "r.urdf"
+    # a mimic whose leader is fixed: Pinocchio builds it, robojac's joint table refuses it
+    urdf.write_text(
+        '<robot name="r"><link name="a"/><link name="b"/><link name="c"/>'
+        '<joint name="lead" type="fixed"><parent link="a"/><child link="b"/></joint>'
+        '<joint name="f" type="revolute"><parent link="b"/><child link="c"/>'
+        '<limit lower="-1" upper="1" effort="1" velocity="1"/><mimic joint="lead"/></joint>'
+        "</robot>"
+    )
+    with pytest.raises(URDFError) as info:
+        robojac_load(urdf)
+    code, out, _ = run(capsys, "check", str(urdf))
+    assert code == 1 and "FAILED" in out and str(info.value).split(": ", 1)[1] in out
+
+
+def robojac_load(path):
+    import robojac
+
+    return robojac.load(path)
+
+
+def test_check_counts_are_singular_for_one(capsys, tmp_path):
+    urdf = tmp_path / "one.urdf"
+    # one error (a zero axis) and one warning (a link without <inertial>)
+    urdf.write_text(
+        '<robot name="r"><link name="a"/><link name="b"><inertial><mass value="1"/>'
+        '<inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>'
+        '<joint name="j" type="continuous"><parent link="a"/><child link="b"/>'
+        '<axis xyz="0 0 0"/></joint></robot>'
+    )
+    code, out, _ = run(capsys, "check", str(urdf))
+    assert code == 1 and f"{urdf}: FAILED (1 error, 1 warning)" in out
+    code, out, _ = run(capsys, "check", str(ROBOTS / "planar_3r.urdf"))
+    assert code == 0 and "ok (0 errors, 0 warnings)" in out
+
+
+def test_did_you_mean_does_not_repeat_the_valid_names(capsys):
+    """`Did you mean: j3, j2, j1? Valid: j1, j2, j3` said the same twice."""
+    code, _, err = run(capsys, "jacobian", "planar_3r", "--q", "j4=1")
+    assert code == 1 and "Valid: j1, j2, j3" in err and "Did you mean" not in err
+    import robojac
+
+    with pytest.raises(robojac.JointNotFound) as info:
+        cached_load("planar_3r").joint("j4")
+    assert "Did you mean" not in str(info.value) and "Valid: j1, j2, j3" in str(info.value)
+    with pytest.raises(robojac.JointNotFound) as info:  # a hint that narrows the list stays
+        cached_load("ur5").joint("elbow")
+    assert "Did you mean: elbow_joint?" in str(info.value)
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["jacobian", "ur5"],
+        ["singularity", "ur5"],
+        ["errors", "ur5", "--joint-error", "1e-3"],
+        ["ik", "ur5", "--position", "0.3,0.2,0.4"],
+        ["sweep", "ur5", "--samples", "20", "--no-progress"],
+    ],
+)
+def test_inertial_warnings_only_in_check_and_inspect(capsys, argv):
+    """Kinematic commands do not print the UR5's mass and inertia warnings; `inspect` and
+    `check` do."""
+    code, _, err = run(capsys, *argv)
+    assert code == 0, err
+    assert "mass" not in err and "inertia" not in err.lower()
+    _, _, err = run(capsys, "inspect", "ur5")
+    assert "mass is zero" in err
+
+
+def cached_load(name):
+    from conftest import cached_robot
+
+    return cached_robot(name)

@@ -343,3 +343,180 @@ def test_with_tool_keeps_the_warnings_once():
     notes = [w for w in robot.warnings if "j2" in w]
     assert len(notes) == 1
     assert robot.with_tool("b").with_tool("c").warnings == robot.warnings
+
+
+# -- undeclared namespace prefixes (issue 12, item 1) ----------------------------------------
+
+UNDECLARED = DATA / "undeclared_prefixes.urdf"
+
+
+def _strip_prefixed(text: str) -> str:
+    """The file without what urdfdom ignores, written independently of robojac: every
+    element whose tag has a prefix (with its content) and every prefixed attribute, removed
+    from the text with regular expressions (the test file has no nested same-name tags)."""
+    import re
+
+    text = re.sub(r"<(\w+):(\w+)\b[^>]*/>", "", text)
+    text = re.sub(r"<(\w+):(\w+)\b[^>]*>.*?</\1:\2>", "", text, flags=re.S)
+    return re.sub(r'\s\w+:\w+="[^"]*"', "", text)
+
+
+def test_undeclared_prefixes_load_as_urdfdom_reads_them():
+    """A Fetch-like file with Gazebo and xacro leftovers (<sensor:camera>, <xacro:property>,
+    foo:bar="1") and no xmlns: robojac loads it, with the same model Pinocchio builds from the
+    file stripped of the prefixed content, and one warning per prefix with its first line."""
+    text = UNDECLARED.read_text(encoding="utf-8")
+    stripped = _strip_prefixed(text)
+    assert "sensor:" not in stripped and "xacro:" not in stripped and "foo:" not in stripped
+    reference = pin.buildModelFromXML(stripped)
+    robot = robojac.load(UNDECLARED)
+    assert list(robot.model.names) == list(reference.names)
+    q = np.array([0.4, -0.3])
+    data = reference.createData()
+    pin.framesForwardKinematics(reference, data, q)
+    tool = reference.getFrameId(robot.tool_frame)
+    assert robot.transform_frame_to_world(q).isApprox(data.oMf[tool], 1e-12)
+    lines = text.splitlines()
+    warned = {}
+    for prefix in ("sensor", "foo", "xacro"):
+        hits = [w for w in robot.warnings if f"'{prefix}'" in w or f"<{prefix}:" in w]
+        assert len(hits) == 1, (prefix, robot.warnings)
+        line = int(hits[0].split(":")[1])
+        assert f"{prefix}:" in lines[line - 1]  # the first line that uses it
+        assert all(f"{prefix}:" not in earlier for earlier in lines[: line - 1])
+        warned[prefix] = hits[0]
+    assert "not declared" in warned["sensor"] and "<sensor:camera>" in warned["sensor"]
+    assert "attribute foo:bar" in warned["foo"]
+    # robot.urdf stays readable by namespace-aware parsers (the viewer's, yourdfpy's)
+    import xml.etree.ElementTree as ET
+
+    assert [j.get("name") for j in ET.fromstring(robot.urdf).findall("joint")] == [
+        "head_pan_joint",
+        "head_tilt_joint",
+        "head_camera_rgb_optical_joint",
+    ]
+    assert "sensor" not in robot.urdf and "foo" not in robot.urdf and "xacro" not in robot.urdf
+    assert robojac.audit(robot).ok
+
+
+def test_undeclared_prefix_in_a_string_source_and_a_declared_one():
+    base = '<link name="a"/><link name="b"/><joint name="j" type="continuous">'
+    base += '<parent link="a"/><child link="b"/></joint>'
+    robot = robojac.load(f'<robot name="r"><gazebo:plugin x="1"/>{base}</robot>')
+    assert robot.dof == 1
+    assert any("namespace prefix 'gazebo' is not declared" in w for w in robot.warnings)
+    declared = f'<robot name="r" xmlns:gazebo="urn:g"><gazebo:plugin/>{base}</robot>'
+    assert not any("namespace" in w for w in robojac.load(declared).warnings)
+
+
+def test_load_names_the_cause_first():
+    """issue 12, item 3: `load` (and so `inspect`) reported `link 'fore': 2 root links`."""
+    path = DATA / "bad" / "child_link_typo.urdf"
+    with pytest.raises(URDFError) as info:
+        robojac.load(path)
+    message = str(info.value)
+    assert message.startswith(f"{path}:13: joint 'elbow': child link 'forearm' does not exist")
+    assert message.endswith(f"(+1 more: `robojac check {path}` lists them)")
+    assert [p.element for p in info.value.problems] == ["joint 'elbow'", "link 'fore'"]
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"source": None},
+        {"source": 123},
+        {"source": ["planar_3r"]},
+        {"source": "planar_3r", "package_dirs": "/tmp"},
+        {"source": "planar_3r", "package_dirs": [None]},
+        {"source": "planar_3r", "tool": 5},
+        {"source": "planar_3r", "xacro_args": ["a=1"]},
+        {"source": "planar_3r", "xacro_args": {"a": 1}},
+        {"source": "planar_3r", "floating_base": "yes"},
+    ],
+)
+def test_load_refuses_arguments_of_the_wrong_kind(kwargs):
+    """Found by a sweep of the public functions with bad arguments: each was a TypeError."""
+    with pytest.raises(robojac.InvalidArgument):
+        robojac.load(**kwargs)
+
+
+def test_load_accepts_urdf_bytes_and_refuses_non_utf8():
+    text = (ROBOTS / "planar_3r.urdf").read_bytes()
+    assert robojac.load(text).dof == 3
+    with pytest.raises(URDFError, match="<bytes>: not UTF-8"):
+        robojac.load(b"<robot name='\xff'/>")
+
+
+def test_robot_methods_refuse_bad_arguments():
+    robot = cached_robot("planar_3r")
+    with pytest.raises(robojac.JointNotFound):
+        robot.joint(3)
+    for n in (-1, 1.5, "3", None):
+        with pytest.raises(robojac.InvalidArgument):
+            robot.random_configurations(n)
+    with pytest.raises(InvalidConfiguration):
+        robot.from_pinocchio("0,0,0")
+
+
+# -- names of example-robot-data (issue 12, item 7) --------------------------------------------
+
+
+def _erd_loaders():
+    from example_robot_data import robots_loader
+
+    return robots_loader.ROBOTS
+
+
+def test_ur_names_load_the_ur_they_name():
+    """example-robot-data maps ``ur3`` to its UR5 loader; the UR3's shoulder sits d1 = 0.1519 m
+    above the base, the UR5's 0.089159 m and the UR10's 0.1273 m (Universal Robots' published
+    DH parameters)."""
+    for name, d1 in (("ur3", 0.1519), ("ur5", 0.089159), ("ur10", 0.1273)):
+        robot = robojac.load(name)
+        assert robot.path.name == f"{name}_robot.urdf"
+        shoulder = robot.transform_frame_to_world(robot.neutral(), "shoulder_link")
+        assert shoulder.translation == pytest.approx([0, 0, d1], abs=1e-9), name
+
+
+def test_every_listed_name_loads_its_own_urdf():
+    """Each example-robot-data name `robojac list` shows loads the file its loader reads when
+    the loader is that name's own; when the loader is another name's (ur3 -> UR5Loader), the
+    file named for it in the loader's folder. Either way the model is Pinocchio's of that file."""
+    loaders = _erd_loaders()
+    names_of = {}
+    for name, cls in loaders.items():
+        names_of.setdefault(cls, []).append(name)
+    listed = [r for r in available_robots() if r.origin == "example-robot-data"]
+    assert len(listed) > 50
+    for source in listed:
+        cls = loaders[source.name]
+        shared = len(names_of[cls]) > 1 and cls.__name__.lower() != (
+            source.name.replace("_", "") + "loader"
+        )
+        if shared:
+            assert source.path.stem in (source.name, f"{source.name}_robot"), source
+            assert source.path.parent.name == cls.urdf_subpath
+        else:
+            assert source.path.name == cls.urdf_filename, source
+        try:
+            robot = robojac.load(source.name)
+        except URDFError as exc:  # a broken file (alex_psyonic_hands' mimics): refused by name
+            assert str(source.path) in str(exc)
+            continue
+        reference = pin.buildModelFromUrdf(str(source.path))
+        assert list(robot.model.names) == list(reference.names), source.name
+
+
+def test_a_name_built_in_python_is_refused_with_the_reason(capsys):
+    """example-robot-data's talos_legs keeps the leg joints of talos_reduced.urdf in Python: no
+    file on disk is that robot, so robojac refuses the name instead of loading the whole Talos."""
+    if "talos_legs" not in _erd_loaders():
+        pytest.skip("this example-robot-data has no talos_legs")
+    with pytest.raises(RobotNotFound, match="builds 'talos_legs' in Python from talos_reduced"):
+        robojac.load("talos_legs")
+    from robojac.cli import main
+
+    assert main(["list", "--json"]) == 0
+    entries = {e["name"]: e for e in __import__("json").loads(capsys.readouterr().out)}
+    assert "in Python" in entries["talos_legs"]["refused"]
+    assert entries["ur3"]["refused"] is None and entries["ur3"]["path"].endswith("ur3_robot.urdf")

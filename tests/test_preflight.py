@@ -21,7 +21,24 @@ BAD = Path(__file__).parent / "data" / "bad"
 
 # file stem -> (severity, element, line, fragment of the message)
 CASES = {
-    "invalid_xml": ("error", None, 8, "invalid XML: mismatched tag"),
+    "invalid_xml": (
+        "error",
+        None,
+        7,
+        "invalid XML: <child> is never closed: the end tag on line 8",
+    ),
+    "unclosed_link": (
+        "error",
+        None,
+        10,
+        "<link name='tip'> is never closed: the end tag on line 25 (column 3) does not match",
+    ),
+    "child_link_typo": (
+        "error",
+        "joint 'elbow'",
+        13,
+        "child link 'forearm' does not exist (did you mean 'fore'?)",
+    ),
     "not_robot_root": ("error", None, 2, "root element is <model>"),
     "robot_no_name": ("error", "robot", 2, "has no name"),
     "no_links": ("error", "robot 'empty'", 2, "has no links"),
@@ -66,6 +83,9 @@ CASES = {
     "missing_mesh_relative": ("warning", "link 'tip'", 7, "mesh 'meshes/tip.stl' not found"),
     "mesh_no_filename": ("error", "link 'tip'", 7, "<mesh> has no filename"),
     "box_size_wrong_count": ("error", "link 'tip'", 7, "has 2 values, expected 3 numbers"),
+    "doctype_entity": ("error", None, 3, "<!ENTITY arm_length> declares an XML entity"),
+    "safety_no_k_velocity": ("error", "joint 'elbow'", 9, "<safety_controller> has no k_velocity"),
+    "dynamics_empty": ("error", "joint 'elbow'", 9, "<dynamics> has neither damping nor friction"),
     "xacro_unexpanded": ("warning", None, 3, "<xacro:property> is a xacro element"),
 }
 
@@ -90,6 +110,48 @@ def test_bad_file_reports_culprit_and_line(stem):
         assert not result.ok
     else:
         assert result.ok, result.errors
+
+
+def test_the_first_error_is_the_cause_and_the_rest_are_listed_by_check():
+    """A misspelt child link makes its link a second root: the missing link (the cause) comes
+    first even though the root's line is earlier, and `(+N more)` says where to see the rest."""
+    path = BAD / "child_link_typo.urdf"
+    result = check_urdf(path)
+    assert [p.element for p in result.errors] == ["joint 'elbow'", "link 'fore'"]
+    assert result.errors[1].line < result.errors[0].line  # file order alone would invert them
+    with pytest.raises(URDFError) as info:
+        result.raise_for_errors()
+    assert str(info.value) == (
+        f"{path}:13: joint 'elbow': child link 'forearm' does not exist (did you mean 'fore'?) "
+        f"(+1 more: `robojac check {path}` lists them)"
+    )
+
+
+def test_truncated_file_names_the_element_left_open():
+    text = (BAD.parent / "continuous_2r.urdf").read_text(encoding="utf-8")
+    cut = text.index("<joint")
+    cut = text.index("<limit", cut)  # inside the first joint
+    result = check_urdf("<string>", text=text[:cut])
+    (error,) = result.errors
+    opened = text[:cut].count("\n") + 1  # the line of the cut
+    joint_line = text[: text.index("<joint")].count("\n") + 1
+    assert error.line == joint_line and error.line < opened
+    assert "is never closed: the file ends on line" in error.message
+    assert error.message.startswith("invalid XML: <joint name=")
+
+
+@pytest.mark.parametrize("stem", ["doctype_entity", "safety_no_k_velocity", "dynamics_empty"])
+def test_what_pinocchio_refuses_or_misreads_is_an_error_with_its_line(stem):
+    """Found by tests/test_fuzz.py: Pinocchio refuses these files (or, for an entity used where
+    urdfdom tolerates text, reads something else than preflight did), so preflight must."""
+    import pinocchio as pin
+
+    from robojac.model import _capture_stderr
+
+    text = (BAD / f"{stem}.urdf").read_text(encoding="utf-8")
+    with _capture_stderr(), pytest.raises((RuntimeError, ValueError)):
+        pin.buildModelFromXML(text)
+    assert not check_urdf(BAD / f"{stem}.urdf").ok
 
 
 def test_cycle_names_every_link_and_the_closing_joint():
@@ -282,7 +344,9 @@ def test_raise_for_errors_names_file_line_and_count():
     assert isinstance(info.value, RobojacError)
 
     several = CheckResult("f.urdf", (Problem("a", 3, None), Problem("b", None, None)), ())
-    with pytest.raises(URDFError, match=r"^f\.urdf:3: a \(\+1 more\)$"):
+    with pytest.raises(
+        URDFError, match=r"^f\.urdf:3: a \(\+1 more: `robojac check f\.urdf` lists them\)$"
+    ):
         several.raise_for_errors()
     CheckResult("f.urdf", (), (Problem("w", 1, None),)).raise_for_errors()  # warnings only
 
@@ -454,3 +518,11 @@ def test_package_search_roots_order_and_pinocchio_layout(tree):
     assert any((r / "my_robot/meshes/base.stl").is_file() for r in roots)
     # no URDF (a string): no ancestors
     assert not any(root in r.parents or r == root for r in package_search_roots(None, ()))
+
+
+@pytest.mark.parametrize("source, text", [(None, None), (12, None), ("x.urdf", 12)])
+def test_check_urdf_refuses_arguments_of_the_wrong_kind(source, text):
+    from robojac.exceptions import InvalidArgument
+
+    with pytest.raises(InvalidArgument):
+        check_urdf(source, text=text)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 from pathlib import Path
 
 from robojac._io import format_number, format_table
@@ -29,15 +30,23 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_list(args: argparse.Namespace) -> int:
-    from robojac.model import available_robots
+    from robojac.model import available_robots, refused_robots
 
-    robots = available_robots()
+    robots = [(r, None) for r in available_robots()] + refused_robots()
     if args.json:
-        print_json([r.to_dict() for r in robots])
+        print_json([{**r.to_dict(), "refused": reason} for r, reason in robots])
         return 0
-    rows = [(r.name, r.origin, r.description) for r in robots]
+    rows = [(r.name, r.origin, r.description) for r, reason in robots if reason is None]
     print(format_table(rows, ["name", "origin", "description"]))
+    for r, reason in robots:
+        if reason is not None:
+            print(f"not loaded: {r.name}: {reason}")
     return 0
+
+
+def _count(n: int, noun: str) -> str:
+    """``1 error``, ``2 errors``, ``0 warnings``."""
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
 
 
 def _limits(j) -> str:
@@ -93,7 +102,9 @@ def cmd_inspect(args: argparse.Namespace) -> int:
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    from robojac.preflight import CheckResult, Problem, check_urdf
+    from robojac.exceptions import RobojacError
+    from robojac.model import _load_checked
+    from robojac.preflight import CheckResult, Problem
 
     def failed(f: str, message: str) -> CheckResult:
         return CheckResult(file=f, errors=(Problem(message, None, None),), warnings=())
@@ -108,23 +119,21 @@ def cmd_check(args: argparse.Namespace) -> int:
         if not path.is_file():
             results.append(failed(f, f"{f}: no such file"))
             continue
-        text = None
-        if path.suffix == ".xacro":
-            from robojac.exceptions import URDFError
-            from robojac.model import _expand_xacro
-
-            try:
-                text = _expand_xacro(path.resolve(), None)
-            except URDFError as exc:
-                results.append(failed(f, str(exc)))
-                continue
-        results.append(check_urdf(path, text=text, package_dirs=args.package_dir))
+        # the very load() runs (preflight, then Pinocchio): `check` says ok exactly when
+        # `load` succeeds
+        try:
+            _, result = _load_checked(path, package_dirs=args.package_dir)
+        except RobojacError as exc:  # unreadable text, a failed xacro expansion
+            results.append(failed(f, str(exc)))
+            continue
+        results.append(dataclasses.replace(result, file=f))
     if args.json:
         print_json([r.to_dict() for r in results])
     else:
         for r in results:
             status = "ok" if r.ok else "FAILED"
-            print(f"{r.file}: {status} ({len(r.errors)} errors, {len(r.warnings)} warnings)")
+            counts = f"{_count(len(r.errors), 'error')}, {_count(len(r.warnings), 'warning')}"
+            print(f"{r.file}: {status} ({counts})")
             for kind, problems in (("error", r.errors), ("warning", r.warnings)):
                 for pr in problems:
                     print(f"  {pr.where(r.file)}: {kind}: {pr.message}")
