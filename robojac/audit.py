@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from robojac._ties import first_max_index
 from robojac.exceptions import InvalidArgument
 from robojac.jacobian import (
     REFERENCES,
@@ -244,7 +245,7 @@ def diagnose(
     diff = np.abs(actual - expected)
     err = float(diff.max()) if diff.size else 0.0
     col_err = diff.max(axis=0) if diff.size else np.zeros(0)
-    worst = names[int(np.argmax(col_err))] if col_err.size and err > 0 else None
+    worst = names[first_max_index(col_err)] if col_err.size and err > 0 else None
     bad = tuple(names[k] for k in np.flatnonzero(col_err > tol))
     if not bad:
         return Diagnosis(
@@ -622,7 +623,7 @@ def audit(
     dof_names = robot.dof_names
     for pair, (e, frame, ref, c, exp, act) in best.items():
         col = np.abs(act - exp).max(axis=0) if exp.size else np.zeros(0)
-        joint = dof_names[int(np.argmax(col))] if col.size and e > 0 else None
+        joint = dof_names[first_max_index(col)] if col.size and e > 0 else None
         diag = None
         if e > tols[pair]:
             diag = diagnose(exp, act, robot, configs[c], frame, reference=ref, tol=tols[pair])

@@ -45,6 +45,7 @@ from typing import Literal
 import numpy as np
 import pinocchio as pin
 
+from robojac._ties import canonical_sign, first_max_index, order_descending
 from robojac.exceptions import InvalidArgument
 from robojac.jacobian import jacobian
 from robojac.model import JointPositions, Robot
@@ -528,8 +529,8 @@ def propagate_errors(
         ellipsoid_position=ellipsoid_p,
         ellipsoid_orientation=ellipsoid_r,
         sensitivity=sensitivity,
-        most_influential_position=names[int(np.argmax(col_p))] if names else "",
-        most_influential_orientation=names[int(np.argmax(col_r))] if names else "",
+        most_influential_position=names[first_max_index(col_p)] if names else "",
+        most_influential_orientation=names[first_max_index(col_r)] if names else "",
         monte_carlo=mc,
     )
 
@@ -553,7 +554,7 @@ def _box_maximum(A: np.ndarray, bounds: np.ndarray) -> tuple[float, np.ndarray |
     signs = np.hstack([np.ones((signs.shape[0], 1)), signs])
     X = signs * bounds[active]  # (V, k)
     norms = np.linalg.norm(X @ A[:, active].T, axis=1)
-    best = int(np.argmax(norms))
+    best = first_max_index(norms)
     vertex = np.zeros_like(bounds)
     vertex[active] = X[best]
     return float(norms[best]), vertex, True
@@ -561,13 +562,11 @@ def _box_maximum(A: np.ndarray, bounds: np.ndarray) -> tuple[float, np.ndarray |
 
 def _ellipsoid(C: np.ndarray) -> ErrorEllipsoid:
     w, V = np.linalg.eigh(C)
-    order = np.argsort(w)[::-1]
+    order = order_descending(w)
     w = np.clip(w[order], 0.0, None)
     V = V[:, order]
-    for i in range(3):  # a deterministic sign: largest component positive
-        j = int(np.argmax(np.abs(V[:, i])))
-        if V[j, i] < 0:
-            V[:, i] = -V[:, i]
+    for i in range(V.shape[1]):  # a deterministic sign: largest component positive
+        V[:, i] = canonical_sign(V[:, i])
     return ErrorEllipsoid(semi_axes=np.sqrt(w), axes=V + 0.0)
 
 

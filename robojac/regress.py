@@ -44,6 +44,7 @@ import numpy as np
 import pinocchio as pin
 
 from robojac._io import atomic_write_text, format_table
+from robojac._ties import first_max_index
 from robojac.exceptions import InvalidArgument, SnapshotError
 from robojac.model import Mimic, Robot, load
 
@@ -768,7 +769,12 @@ def compare(
             continue
         dp = np.linalg.norm(new.poses[:, j, :3] - old.poses[:, i, :3], axis=1)  # (n,) [m]
         dr = _quaternion_angle(old.poses[:, i, 3:], new.poses[:, j, 3:])  # (n,) [rad]
-        worst = int(np.argmax(dp)) if dp.max() > tol.position else int(np.argmax(dr))
+        # samples whose changes differ by less than the tolerances are tied: the first wins
+        worst = (
+            first_max_index(dp, rtol=0.0, atol=tol.position)
+            if dp.max() > tol.position
+            else first_max_index(dr, rtol=0.0, atol=tol.rotation)
+        )
         frames.append(FrameChange(name, float(dp.max()), float(dr.max()), worst))
     old_set = set(old.frames)
     frames_added = tuple(f for f in new.frames if f not in old_set)
@@ -792,7 +798,7 @@ def compare(
         )  # (n, 6, k)
         per_sample = dJ.reshape(dJ.shape[0], -1).max(axis=1) if dJ.size else np.zeros(len(dJ))
         jac = float(per_sample.max())
-        jac_sample = int(np.argmax(per_sample))
+        jac_sample = first_max_index(per_sample, rtol=0.0, atol=tol.jacobian)
         if old.singular_values.shape == new.singular_values.shape:
             sv = float(np.abs(new.singular_values - old.singular_values).max(initial=0.0))
     elif tool_missing:

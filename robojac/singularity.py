@@ -87,6 +87,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from robojac._ties import canonical_sign, first_min_index, order_descending
 from robojac.exceptions import InvalidArgument
 from robojac.jacobian import ROW_LABELS, Reference, check_reference, jacobian
 from robojac.model import JointPositions, Robot
@@ -479,7 +480,7 @@ def analyse_jacobian(
     )
     null = []
     for i in range(rank, n):
-        vec = _canonical_sign(Vt[i])
+        vec = canonical_sign(Vt[i])
         top = np.max(np.abs(vec))
         dominant = tuple(nm for nm, v in zip(joint_names, vec) if abs(v) >= 0.1 * top)
         sv = float(s[i]) if i < k else 0.0
@@ -533,15 +534,8 @@ def _lost_directions(
     return [N @ Up[:, i] for i in range(lost)]
 
 
-def _canonical_sign(vec: np.ndarray) -> np.ndarray:
-    vec = np.asarray(vec, dtype=float)
-    i = int(np.argmax(np.abs(vec)))
-    out = vec if vec[i] >= 0 else -vec
-    return out + 0.0  # no -0.0 in the output
-
-
 def _lost(vec: np.ndarray, labels: tuple[str, ...], sv: float) -> LostDirection:
-    vec = _canonical_sign(vec / np.linalg.norm(vec))
+    vec = canonical_sign(vec / np.linalg.norm(vec))
     return LostDirection(vec, labels, sv, direction_words(vec, labels))
 
 
@@ -554,7 +548,7 @@ def direction_words(vec: np.ndarray, labels: Sequence[str]) -> str:
     (components of at least 0.05, largest first).
     """
     vec = np.asarray(vec, dtype=float)
-    order = np.argsort(-np.abs(vec), kind="stable")
+    order = order_descending(np.abs(vec))
     top = int(order[0])
     axis = labels[top][1:]
     if abs(vec[top]) >= _WORD_SINGLE:
@@ -834,7 +828,7 @@ def classify(
         ("elbow", d_elbow, "m", abs(d_elbow) / scale, elbow_joints, elbow_text),
         ("shoulder", d_shoulder, "m", abs(d_shoulder) / scale, shoulder_joints, shoulder_text),
     )
-    nearest = min(raw, key=lambda r: r[3])[0]
+    nearest = raw[first_min_index([r[3] for r in raw])][0]
     holds = [r[0] for r in raw if r[3] <= geometry_tol] if singular else []
     if singular and not holds:
         holds = [nearest]

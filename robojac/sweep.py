@@ -40,6 +40,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from robojac._ties import order_ascending
 from robojac.exceptions import InvalidArgument, InvalidConfiguration, RobojacError
 from robojac.jacobian import _PIN_REFERENCE, check_reference
 from robojac.model import Robot
@@ -264,7 +265,7 @@ class SweepResult:
         """The ``n`` configurations with the smallest ``sigma_min / sigma_max``."""
         inv = self.inverse_condition
         n = max(0, min(int(n), self.samples))
-        idx = np.argsort(inv, kind="stable")[:n]
+        idx = order_ascending(inv)[:n]
         return tuple(
             SingularSample(
                 index=int(i),

@@ -68,6 +68,7 @@ import numpy as np
 import pinocchio as pin
 
 from robojac._io import atomic_write_text
+from robojac._ties import canonical_sign
 from robojac.exceptions import InvalidArgument, RobojacError
 from robojac.model import JointPositions, Robot, _capture_stderr
 
@@ -1421,8 +1422,7 @@ class Viewer:
             Ub, _, _ = np.linalg.svd(B.T @ J)  # (r, r): J at q inside that range
             directions = (B @ Ub[:, rank:generic]).T  # (k, 6)
             for k in range(directions.shape[0]):  # deterministic signs
-                i = int(np.argmax(np.abs(directions[k])))
-                directions[k] *= np.sign(directions[k, i])
+                directions[k] = canonical_sign(directions[k])
         self._back_to_shown()
         return LostDirections(self.frame, directions, S, rank, max(generic, rank))
 
