@@ -195,11 +195,41 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
         raise
 
 
-def format_number(x: float, digits: int = 4) -> str:
-    """A number for tables: fixed point, ``-0`` shown as ``0``, huge/tiny in scientific."""
+ZERO_RTOL = 1e-12
+"""A value whose magnitude is at most this fraction of the scale it is compared with is zero to
+rounding (double precision carries 16 digits; sums of products lose a few) [-]."""
+
+
+def zero_to_rounding(x: float, scale: float | None, rtol: float = ZERO_RTOL) -> float:
+    """``x``, or 0.0 when ``|x| <= rtol * |scale|``: zero to rounding relative to ``scale``.
+
+    Human output only: ``cos(pi/2) = 6.1e-17`` next to entries of size 1, a singular value of
+    7.6e-19 next to a largest one of 1.8. ``--json`` keeps the raw numbers. ``scale`` None (or
+    not finite) leaves ``x`` alone.
+    """
+    x = float(x)
+    if scale is None or not math.isfinite(x):
+        return x
+    s = abs(float(scale))
+    return 0.0 if math.isfinite(s) and abs(x) <= rtol * s else x
+
+
+def infinite_to_rounding(x: float, scale: float = 1.0, rtol: float = ZERO_RTOL) -> float:
+    """``x``, or inf when ``scale / x`` is zero to rounding: a condition number
+    ``sigma_max / sigma_min`` above ``1 / rtol`` comes from a sigma_min that is 0 to rounding."""
+    x = float(x)
+    return math.inf if math.isfinite(x) and abs(x) * rtol >= abs(scale) > 0 else x
+
+
+def format_number(x: float, digits: int = 4, *, scale: float | None = None) -> str:
+    """A number for tables: fixed point, ``-0`` shown as ``0``, huge/tiny in scientific.
+
+    With ``scale``, a value that is zero to rounding relative to it (:func:`zero_to_rounding`)
+    is shown as 0.
+    """
     if x is None:
         return "-"
-    x = float(x)
+    x = zero_to_rounding(x, scale)
     if math.isnan(x):
         return "nan"
     if math.isinf(x):
@@ -212,20 +242,45 @@ def format_number(x: float, digits: int = 4) -> str:
     return s
 
 
-def format_vector(values: Iterable[float], digits: int = 4) -> str:
+def format_vector(values: Iterable[float], digits: int = 4, *, scale: float | None = None) -> str:
     """Joint positions (or any vector) as ``(0.1000, 0, -1.571)``-style text: each entry by
-    :func:`format_number` (``-0`` as ``0``, huge/tiny in scientific), in parentheses."""
-    return "(" + ", ".join(format_number(v, digits) for v in values) + ")"
+    :func:`format_number` (``-0`` as ``0``, huge/tiny in scientific, zero to rounding relative
+    to ``scale`` as 0), in parentheses."""
+    return "(" + ", ".join(format_number(v, digits, scale=scale) for v in values) + ")"
+
+
+def largest_magnitude(values: Iterable[float]) -> float:
+    """The largest finite ``|value|`` (0.0 if none): the scale of a table or a vector."""
+    finite = [abs(float(v)) for v in values if v is not None and math.isfinite(float(v))]
+    return max(finite, default=0.0)
 
 
 def format_table(
-    rows: Iterable[Sequence[Any]], header: Sequence[str] | None = None, *, digits: int = 4
+    rows: Iterable[Sequence[Any]],
+    header: Sequence[str] | None = None,
+    *,
+    digits: int = 4,
+    scales: float | Sequence[float | None] | None = None,
 ) -> str:
-    """Plain-text table with aligned columns; numbers right-aligned, text left-aligned."""
+    """Plain-text table with aligned columns; numbers right-aligned, text left-aligned.
+
+    ``scales``: one scale for every number, or one per column (None: that column has none);
+    a number that is zero to rounding relative to its scale is shown as 0.
+    """
     cells: list[list[str]] = []
     numeric: list[list[bool]] = []
     for row in rows:
-        cells.append([format_number(v, digits) if _is_number(v) else str(v) for v in row])
+        out = []
+        for i, v in enumerate(row):
+            if _is_number(v):
+                if scales is None or isinstance(scales, (int, float)):
+                    scale = scales
+                else:
+                    scale = scales[i] if i < len(scales) else None
+                out.append(format_number(v, digits, scale=scale))
+            else:
+                out.append(str(v))
+        cells.append(out)
         numeric.append([_is_number(v) for v in row])
     all_rows = ([list(header)] if header else []) + cells
     if not all_rows:

@@ -38,7 +38,10 @@ from robojac._io import (
     dumps_json,
     format_number,
     format_vector,
+    infinite_to_rounding,
+    largest_magnitude,
     to_jsonable,
+    zero_to_rounding,
 )
 from robojac.exceptions import InvalidArgument
 from robojac.model import JointPositions, Robot
@@ -268,13 +271,21 @@ def _e(x: Any) -> str:
     return html.escape(str(x), quote=True)
 
 
-def _table(header: Sequence[str], rows: Sequence[Sequence[Any]], digits: int = 4) -> str:
+def _table(
+    header: Sequence[str],
+    rows: Sequence[Sequence[Any]],
+    digits: int = 4,
+    scales: Sequence[float | None] | None = None,
+) -> str:
+    """An HTML table; ``scales`` (one per column, as for ``robojac._io.format_table``) shows
+    numbers that are zero to rounding relative to their column's scale as 0."""
     out = ["<table>", "<tr>" + "".join(f"<th>{_e(h)}</th>" for h in header) + "</tr>"]
     for row in rows:
         cells = []
-        for v in row:
+        for i, v in enumerate(row):
             if _is_number(v):
-                cells.append(f'<td class="num">{format_number(v, digits)}</td>')
+                scale = scales[i] if scales is not None and i < len(scales) else None
+                cells.append(f'<td class="num">{format_number(v, digits, scale=scale)}</td>')
             elif isinstance(v, _Raw):
                 cells.append(f"<td>{v.html}</td>")
             else:
@@ -418,6 +429,8 @@ def _render(robot, content, audit_result, configs, sing, errs, summary, plots) -
 
 
 def _config_section(robot: Robot, c: _Configuration, r, e) -> str:
+    from robojac.singularity import for_display
+
     parts = ['<div class="config">', f"<h3>{_e(c.label)}: q = {_e(format_vector(c.q))}</h3>"]
     state = "SINGULAR" if r.singular else "regular"
     parts.append(
@@ -425,20 +438,24 @@ def _config_section(robot: Robot, c: _Configuration, r, e) -> str:
         f'<span class="{"bad" if r.singular else "ok"}">{state}</span> '
         f"(relative tolerance {r.rtol:g})</p>"
     )
+    shown = for_display(r)  # zero to rounding as 0; report.json keeps the raw numbers
     parts.append(
         _table(
             ["quantity", "value"],
             [
-                ("singular values", " ".join(format_number(v, 5) for v in r.singular_values)),
-                ("manipulability", r.manipulability),
-                ("manipulability (translation)", r.manipulability_translation),
-                ("manipulability (rotation)", r.manipulability_rotation),
+                (
+                    "singular values",
+                    " ".join(format_number(v, 5) for v in shown["singular_values"]),
+                ),
+                ("manipulability", shown["manipulability"]),
+                ("manipulability (translation)", shown["manipulability_translation"]),
+                ("manipulability (rotation)", shown["manipulability_rotation"]),
                 (
                     "condition number",
-                    "inf" if math.isinf(r.condition_number) else r.condition_number,
+                    "inf" if math.isinf(shown["condition_number"]) else shown["condition_number"],
                 ),
-                ("distance to singularity (sigma_min)", r.distance_to_singularity),
-                *([("det J", r.determinant)] if r.determinant is not None else []),
+                ("distance to singularity (sigma_min)", shown["distance_to_singularity"]),
+                *([("det J", shown["determinant"])] if r.determinant is not None else []),
             ],
             digits=5,
         )
@@ -463,7 +480,7 @@ def _config_section(robot: Robot, c: _Configuration, r, e) -> str:
                 [
                     (
                         d.kind,
-                        d.measure,
+                        shown["classification"][d.kind],
                         d.unit,
                         "yes" if d.singular else "no",
                         ", ".join(d.joints),
@@ -473,16 +490,26 @@ def _config_section(robot: Robot, c: _Configuration, r, e) -> str:
                 ],
             )
         )
+    stack_p = sum(s.position for s in e.sensitivity)  # what the error totals are compared with
+    stack_r = math.degrees(sum(s.orientation for s in e.sensitivity))
+    sens = [
+        (s.joint, s.error, s.position, s.orientation, s.position_share, s.orientation_share)
+        for s in e.sensitivity
+    ]
     parts.append(
         f"<p>error propagation (bound {e.joint_errors[0]:g} per joint): worst-case position "
-        f"error <b>{_e(format_number(e.position_error * 1e3, 4))} mm</b>, orientation error "
-        f"<b>{_e(format_number(math.degrees(e.orientation_error), 4))}°</b>; most influential "
+        f"error <b>{_e(format_number(e.position_error * 1e3, 4, scale=stack_p * 1e3))} mm</b>, "
+        "orientation error "
+        f"<b>{_e(format_number(math.degrees(e.orientation_error), 4, scale=stack_r))}°</b>; "
+        "most influential "
         f"joint for position <code>{_e(e.most_influential_position)}</code>, for orientation "
         f"<code>{_e(e.most_influential_orientation)}</code>.</p>"
     )
     labels = ("dx [m]", "dy [m]", "dz [m]", "drx [rad]", "dry [rad]", "drz [rad]")
+    wc = e.worst_case
+    block = [largest_magnitude(wc[:3])] * 3 + [largest_magnitude(wc[3:])] * 3
     parts.append(
-        _table(["per axis (sum_j |J_ij| e_j)", *labels], [("worst case", *e.worst_case)], 3)
+        _table(["per axis (sum_j |J_ij| e_j)", *labels], [("worst case", *wc)], 3, [None, *block])
     )
     parts.append(
         _table(
@@ -494,11 +521,9 @@ def _config_section(robot: Robot, c: _Configuration, r, e) -> str:
                 "position share",
                 "orientation share",
             ],
-            [
-                (s.joint, s.error, s.position, s.orientation, s.position_share, s.orientation_share)
-                for s in e.sensitivity
-            ],
+            sens,
             digits=4,
+            scales=[None] + [largest_magnitude(row[i] for row in sens) for i in range(1, 6)],
         )
     )
     mc = e.monte_carlo
@@ -506,8 +531,9 @@ def _config_section(robot: Robot, c: _Configuration, r, e) -> str:
         parts.append(
             f"<p>Monte Carlo ({mc.samples} samples through the true forward kinematics): "
             f"largest deviation of the true error from first order "
-            f"{_e(format_number(mc.max_position_deviation, 3))} m / "
-            f"{_e(format_number(mc.max_orientation_deviation, 3))} rad, "
+            f"{_e(format_number(mc.max_position_deviation, 3, scale=mc.position_error))} m / "
+            f"{_e(format_number(mc.max_orientation_deviation, 3, scale=mc.orientation_error))} "
+            "rad, "
             f"{_e(format_number(100 * mc.relative_deviation, 3))}% of the error itself.</p>"
         )
     parts.append("</div>")
@@ -524,17 +550,25 @@ def _sweep_section(summary, robot: Robot) -> str:
         f"({_e(format_number(100 * summary.near_singular_fraction, 2))}%).</p>"
     ]
     dists = (
-        ("manipulability", summary.manipulability),
-        ("condition number", summary.condition_number),
-        ("sigma_min", summary.sigma_min),
-        ("sigma_max", summary.sigma_max),
+        ("manipulability", "manipulability", summary.manipulability),
+        ("condition number", "", summary.condition_number),
+        ("sigma_min", "sigma_min", summary.sigma_min),
+        ("sigma_max", "sigma_max", summary.sigma_max),
     )
+    scales = summary.display_scales
     parts.append(
         _table(
             ["quantity", "min", "p5", "p25", "median", "p75", "p95", "max", "mean"],
             [
-                (name, d.min, d.p5, d.p25, d.median, d.p75, d.p95, d.max, d.mean)
-                for name, d in dists
+                (
+                    name,
+                    *(
+                        zero_to_rounding(v, scales[key]) if key else infinite_to_rounding(v)
+                        for v in values
+                    ),
+                )
+                for name, key, d in dists
+                for values in [(d.min, d.p5, d.p25, d.median, d.p75, d.p95, d.max, d.mean)]
             ],
         )
     )
@@ -542,7 +576,8 @@ def _sweep_section(summary, robot: Robot) -> str:
     parts.append(
         "<p>workspace box: "
         + ", ".join(
-            f"{a} [{format_number(lo[i], 3)}, {format_number(hi[i], 3)}] m"
+            f"{a} [{format_number(lo[i], 3, scale=scales['position'])}, "
+            f"{format_number(hi[i], 3, scale=scales['position'])}] m"
             for i, a in enumerate("xyz")
         )
         + "</p>"
@@ -564,12 +599,18 @@ def _sweep_section(summary, robot: Robot) -> str:
                     s.inverse_condition,
                     s.sigma_min,
                     s.manipulability,
-                    format_vector(s.position),
+                    format_vector(s.position, scale=scales["position"]),
                     format_vector(s.q),
                 )
                 for s in summary.most_singular
             ],
             digits=5,
+            scales=[
+                None,
+                scales["inverse_condition"],
+                scales["sigma_min"],
+                scales["manipulability"],
+            ],
         )
     )
     return "\n".join(parts)

@@ -87,6 +87,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from robojac._io import zero_to_rounding
 from robojac._ties import canonical_sign, first_min_index, order_descending
 from robojac.exceptions import InvalidArgument
 from robojac.jacobian import ROW_LABELS, Reference, check_reference, jacobian
@@ -101,6 +102,7 @@ __all__ = [
     "SingularityReport",
     "analyse_jacobian",
     "classify",
+    "for_display",
     "rank_threshold",
     "singularity",
     "task_rows",
@@ -352,6 +354,53 @@ class SingularityReport:
             "null_space": [m.to_dict() for m in self.null_space],
             "classification": self.classification.to_dict() if self.classification else None,
         }
+
+
+def for_display(report: SingularityReport) -> dict:
+    """The report's numbers for people: each value that is zero to rounding relative to what
+    it is compared with (``robojac._io.zero_to_rounding``) becomes 0.
+
+    Singular values and sigma_min are compared with sigma_max; the manipulabilities and det J
+    (products of singular values) with the same product with the smallest singular value
+    replaced by sigma_max; the inverse condition with 1 (and the condition number is then
+    infinite); the classification's distances with the arm's length scale. ``to_dict()`` (and
+    so ``--json``) keeps the raw numbers.
+
+    Returns:
+        A dict with the keys of :meth:`SingularityReport.to_dict` for those numbers, plus
+        ``sigma_max`` and ``classification``: ``{kind: measure}``.
+    """
+    s = report.singular_values
+    sigma_max = float(s[0]) if s.size else 0.0
+    J = report.jacobian
+    lin = [i for i, lab in enumerate(report.labels) if _is_linear(lab)]
+    ang = [i for i, lab in enumerate(report.labels) if not _is_linear(lab)]
+
+    def product(value: float | None, rows: list[int] | None = None) -> float | None:
+        if value is None:
+            return None
+        sv = s if rows is None else np.linalg.svd(J[rows], compute_uv=False)
+        scale = float(sv[0] * np.prod(sv[:-1])) if sv.size else None
+        return zero_to_rounding(value, scale)
+
+    inverse = zero_to_rounding(report.inverse_condition, 1.0)
+    classes = {}
+    if report.classification is not None:
+        c = report.classification
+        for d in c.details:
+            classes[d.kind] = zero_to_rounding(d.measure, c.length_scale if d.unit == "m" else 1)
+    return {
+        "singular_values": np.array([zero_to_rounding(v, sigma_max) for v in s]),
+        "sigma_max": sigma_max,
+        "manipulability": product(report.manipulability),
+        "manipulability_translation": product(report.manipulability_translation, lin),
+        "manipulability_rotation": product(report.manipulability_rotation, ang),
+        "condition_number": report.condition_number if inverse > 0 else math.inf,
+        "inverse_condition": inverse,
+        "distance_to_singularity": zero_to_rounding(report.distance_to_singularity, sigma_max),
+        "determinant": product(report.determinant),
+        "classification": classes,
+    }
 
 
 def _float_or_none(x: float | None) -> float | None:

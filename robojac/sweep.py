@@ -176,6 +176,21 @@ class SweepSummary:
     seconds: float
     workers: int = 1
 
+    @property
+    def display_scales(self) -> dict[str, float]:
+        """What each quantity is compared with to decide that a value is zero to rounding
+        (``robojac._io.zero_to_rounding``) in human output: singular values with the largest
+        sigma_max of the sweep, manipulabilities with the largest manipulability, position
+        coordinates with the largest coordinate, ``sigma_min / sigma_max`` with 1."""
+        pos = np.concatenate([self.position_min, self.position_max])
+        return {
+            "manipulability": float(self.manipulability.max),
+            "sigma_min": float(self.sigma_max.max),
+            "sigma_max": float(self.sigma_max.max),
+            "inverse_condition": 1.0,
+            "position": float(np.max(np.abs(pos))) if np.all(np.isfinite(pos)) else 0.0,
+        }
+
     def to_dict(self) -> dict:
         return {
             "robot": self.robot,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import subprocess
 import sys
 
@@ -207,3 +208,47 @@ def test_singularity_as_a_process():
         check=True,
     ).stdout
     assert json.loads(out)["classification"]["kinds"] == ["wrist"]
+
+
+# --------------------------------------------------------------------------------------------
+# numbers that are zero to rounding (issue 12, item 9)
+
+TINY = re.compile(r"\de-(1[3-9]|[2-9]\d)\b")  # 1e-13 and below in scientific notation
+
+
+def test_singularity_shows_rounding_zeros_as_zero_and_json_keeps_them(capsys):
+    code, out, _ = run(capsys, "singularity", "puma560", "--q", "0,0,0,0,0,0")
+    assert code == 0 and not TINY.search(out), out
+    table = dict(
+        line.rsplit(None, 1) for line in out.splitlines() if line.startswith("distance to")
+    )
+    assert table["distance to singularity (sigma_min)"] == "0.000000"
+    assert "condition number                          inf" in out
+    assert "(sigma = 0.000)" in out
+    _, out_json, _ = run(capsys, "singularity", "puma560", "--q", "0,0,0,0,0,0", "--json")
+    d = json.loads(out_json)
+    from conftest import cached_robot
+
+    from robojac.singularity import singularity
+
+    raw = singularity(cached_robot("puma560"), [0] * 6)
+    assert d["singular_values"] == raw.singular_values.tolist()  # raw, unrounded
+    assert d["distance_to_singularity"] == raw.distance_to_singularity
+    assert raw.singular_values[-1] < 1e-12 * raw.singular_values[0]
+
+
+def test_errors_and_jacobian_show_rounding_zeros_as_zero(capsys):
+    code, out, _ = run(capsys, "errors", "planar_3r", "--joint-sigma", "0.01")
+    assert code == 0 and not TINY.search(out), out
+    code, out, _ = run(capsys, "jacobian", "planar_3r", "--q", "pi/2,0,0")
+    assert code == 0 and not TINY.search(out), out
+    _, out_json, _ = run(capsys, "jacobian", "planar_3r", "--q", "pi/2,0,0", "--json")
+    J = json.loads(out_json)["jacobian"]
+    assert any(0 < abs(v) < 1e-13 for row in J for v in row)  # the JSON keeps the rounding
+
+
+def test_sweep_shows_rounding_zeros_as_zero(capsys):
+    # planar_3r's z coordinate is 0 up to rounding in every sample, and its full six-row
+    # Jacobian has a zero singular value at every configuration
+    code, out, _ = run(capsys, "sweep", "planar_3r", "--samples", "200", "--axes", "x,y,z,rx,ry,rz")
+    assert code == 0 and not TINY.search(out), out

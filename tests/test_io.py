@@ -131,3 +131,36 @@ def test_atomic_write_refuses_folders_and_devices(tmp_path):
     with pytest.raises(OSError, match="not a regular file"):
         atomic_write_text("/dev/null", "x")
     assert Path("/dev/null").is_char_device()
+
+
+# --------------------------------------------------------------------------------------------
+# zero to rounding (issue 12, item 9)
+
+
+def test_zero_to_rounding_is_relative_to_the_scale():
+    from robojac._io import ZERO_RTOL, zero_to_rounding
+
+    c = math.cos(math.pi / 2)  # 6.123e-17, not 0
+    assert c != 0 and zero_to_rounding(c, 1.0) == 0.0
+    assert zero_to_rounding(c, 1e-16) == c  # next to numbers of its own size it is a value
+    assert zero_to_rounding(-7.6e-19, 1.83) == 0.0
+    assert zero_to_rounding(1e-11, 1.0) == 1e-11  # a rounded pi/2 in a URDF is a real value
+    assert zero_to_rounding(ZERO_RTOL * 2.0, 2.0) == 0.0
+    assert zero_to_rounding(ZERO_RTOL * 2.0 * (1 + 1e-9), 2.0) != 0.0
+    assert zero_to_rounding(c, None) == c and zero_to_rounding(math.inf, 1.0) == math.inf
+    assert zero_to_rounding(c, math.nan) == c
+
+
+def test_format_number_table_and_vector_with_scales():
+    from robojac._io import format_table
+
+    c = math.cos(math.pi / 2)
+    assert format_number(c) == "6.123e-17"  # no scale: the raw number
+    assert format_number(c, scale=1.0) == "0.0000"
+    assert format_number(-c, 6, scale=1.0) == "0.000000"
+    assert format_vector([c, 1.0, -2.776e-20], scale=1.0) == "(0.0000, 1.0000, 0.0000)"
+    table = format_table([("a", c, c), ("b", 1.0, 2e-17)], ["", "x", "y"], scales=[None, 1.0, None])
+    assert "6.123e-17" not in table.splitlines()[2].split()[1]
+    assert table.splitlines()[2].split() == ["a", "0.0000", "6.123e-17"]
+    assert table.splitlines()[3].split() == ["b", "1.0000", "2.000e-17"]
+    assert format_table([(c, 3.0)], scales=3.0).split() == ["0.0000", "3.0000"]

@@ -7,6 +7,7 @@ from __future__ import annotations
 import io
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -348,3 +349,19 @@ def test_errors_name_the_culprit():
         sweep(robot, configurations=[[0, 0, np.nan, 0, 0, 0]])
     with pytest.raises(InvalidArgument, match="axis"):
         sweep(robot, samples=10, axes="x,q")
+
+
+def test_summary_text_shows_rounding_zeros_as_zero():
+    # the Puma at zero is exactly wrist singular: its sigma_min is ~1e-18 (rounding), so the
+    # text shows 0 (and an infinite condition number) while the JSON keeps the raw numbers
+    from robojac.cli.sweep import format_summary
+
+    robot = cached_robot("puma560")
+    Q = np.vstack([np.zeros(6), robot.random_configurations(20, 0)])
+    summary = sweep(robot, configurations=Q, progress=False).summary()
+    assert 0 <= summary.sigma_min.min < 1e-12 * summary.sigma_max.max
+    text = format_summary(summary)
+    assert not re.search(r"\de-(1[3-9]|[2-9]\d)\b", text), text
+    cond = next(line for line in text.splitlines() if line.startswith("condition number"))
+    assert cond.split()[-2] == "inf"  # the max
+    assert summary.to_dict()["sigma_min"]["min"] == summary.sigma_min.min

@@ -8,7 +8,14 @@ from __future__ import annotations
 
 import argparse
 
-from robojac._io import format_number, format_table, format_vector, parse_joint_values
+from robojac._io import (
+    format_number,
+    format_table,
+    format_vector,
+    largest_magnitude,
+    parse_joint_values,
+    zero_to_rounding,
+)
 from robojac.cli._common import (
     add_json_arg,
     add_q_arg,
@@ -90,7 +97,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_singularity(args: argparse.Namespace) -> int:
-    from robojac.singularity import singularity
+    from robojac.singularity import for_display, singularity
 
     robot = load_robot(args)
     q = joint_positions(robot, args.q)
@@ -108,25 +115,28 @@ def cmd_singularity(args: argparse.Namespace) -> int:
     state = "SINGULAR" if report.singular else "regular"
     print(f"rank {report.rank} of {k}: {state} (rtol {report.rtol:g})")
     print()
-    rows = [(str(i + 1), float(s)) for i, s in enumerate(report.singular_values)]
+    shown = for_display(report)  # zero to rounding shown as 0; --json keeps raw numbers
+    rows = [(str(i + 1), float(v)) for i, v in enumerate(shown["singular_values"])]
     print(format_table(rows, ["#", "singular value"], digits=6))
     print()
     metrics = [
-        ("manipulability", report.manipulability),
-        ("manipulability (translation)", report.manipulability_translation),
-        ("manipulability (rotation)", report.manipulability_rotation),
-        ("condition number", report.condition_number),
-        ("inverse condition", report.inverse_condition),
-        ("distance to singularity (sigma_min)", report.distance_to_singularity),
+        ("manipulability", "manipulability"),
+        ("manipulability (translation)", "manipulability_translation"),
+        ("manipulability (rotation)", "manipulability_rotation"),
+        ("condition number", "condition_number"),
+        ("inverse condition", "inverse_condition"),
+        ("distance to singularity (sigma_min)", "distance_to_singularity"),
     ]
     if report.determinant is not None:
-        metrics.append(("det J", report.determinant))
-    print(format_table([(n, "-" if v is None else v) for n, v in metrics], digits=6))
+        metrics.append(("det J", "determinant"))
+    rows = [(n, "-" if shown[k] is None else shown[k]) for n, k in metrics]
+    print(format_table(rows, digits=6))
     print()
     if report.lost_directions:
         print("lost directions:")
         for d in report.lost_directions:
-            print(f"  - {d.text}  (sigma = {format_number(d.singular_value, 3)})")
+            sigma = format_number(d.singular_value, 3, scale=shown["sigma_max"])
+            print(f"  - {d.text}  (sigma = {sigma})")
     else:
         print("lost directions: none")
     if report.null_space:
@@ -145,7 +155,13 @@ def cmd_singularity(args: argparse.Namespace) -> int:
                 if d.singular:
                     print(f"  {d.description}; dependent joints {', '.join(d.joints)}")
             rows = [
-                (d.kind, d.measure, d.unit, d.normalised, "yes" if d.singular else "no")
+                (
+                    d.kind,
+                    shown["classification"][d.kind],
+                    d.unit,
+                    zero_to_rounding(d.normalised, 1.0),
+                    "yes" if d.singular else "no",
+                )
                 for d in c.details
             ]
             print(format_table(rows, ["kind", "measure", "unit", "normalised", "singular"]))
@@ -154,11 +170,6 @@ def cmd_singularity(args: argparse.Namespace) -> int:
 
 # --------------------------------------------------------------------------------------------
 # errors
-
-
-def _clean(x: float) -> float:
-    """Round-off (|x| < 1e-9 in a unit vector) shown as 0."""
-    return 0.0 if abs(x) < 1e-9 else float(x)
 
 
 def cmd_errors(args: argparse.Namespace) -> int:
@@ -176,6 +187,9 @@ def cmd_errors(args: argparse.Namespace) -> int:
         print_json(report.to_dict())
         return 0
     what = "error bounds" if kind == "bound" else "standard deviations"
+    # the error totals are compared with the stack-up of the joints' own effects
+    stack_p = sum(s.position for s in report.sensitivity)
+    stack_r = sum(s.orientation for s in report.sensitivity)
     print(f"errors of {report.robot} at q = {format_vector(report.q)}, frame {report.frame}")
     print(
         f"joint {what} [rad or m]: "
@@ -188,17 +202,19 @@ def cmd_errors(args: argparse.Namespace) -> int:
         how = "" if report.exact else " (stack-up bound)"
         print(
             f"first order, worst case over the box{how}: |dp| <= "
-            f"{format_number(report.position_error, 6)} m, |dr| <= "
-            f"{format_number(report.orientation_error, 6)} rad"
+            f"{format_number(report.position_error, 6, scale=stack_p)} m, |dr| <= "
+            f"{format_number(report.orientation_error, 6, scale=stack_r)} rad"
         )
     else:
         print(
-            f"first order, RMS: |dp| = {format_number(report.position_error, 6)} m, "
-            f"|dr| = {format_number(report.orientation_error, 6)} rad"
+            f"first order, RMS: |dp| = {format_number(report.position_error, 6, scale=stack_p)} m, "
+            f"|dr| = {format_number(report.orientation_error, 6, scale=stack_r)} rad"
         )
     print()
     print("per-axis worst case sum_j |J_ij| e_j (m, rad):")
-    print(format_table([[float(v) for v in report.worst_case]], list(LABELS), digits=6))
+    wc = report.worst_case
+    block = [largest_magnitude(wc[:3])] * 3 + [largest_magnitude(wc[3:])] * 3
+    print(format_table([[float(v) for v in wc]], list(LABELS), digits=6, scales=block))
     if report.ellipsoid_position is not None and report.ellipsoid_orientation is not None:
         print()
         print("1-sigma error ellipsoids (x 2.7955 for 95 %):")
@@ -207,9 +223,11 @@ def cmd_errors(args: argparse.Namespace) -> int:
             ("position", report.ellipsoid_position, "m"),
             ("orientation", report.ellipsoid_orientation, "rad"),
         ):
+            top = largest_magnitude(ell.semi_axes)
             for i in range(3):
-                axis = format_vector((_clean(a) for a in ell.axes[:, i]), 3)
-                rows.append((name if i == 0 else "", float(ell.semi_axes[i]), unit, axis))
+                axis = format_vector(ell.axes[:, i], 3, scale=1.0)
+                semi = zero_to_rounding(ell.semi_axes[i], top)
+                rows.append((name if i == 0 else "", semi, unit, axis))
         print(format_table(rows, ["block", "semi-axis", "unit", "direction"], digits=6))
     print()
     share = "variance share" if kind == "sigma" else "share"
@@ -217,11 +235,13 @@ def cmd_errors(args: argparse.Namespace) -> int:
         (s.joint, s.error, s.position, s.position_share, s.orientation, s.orientation_share)
         for s in report.sensitivity
     ]
+    scales = [None] + [largest_magnitude(r[i] for r in rows) for i in range(1, 6)]
     print(
         format_table(
             rows,
             ["joint", "error", "position [m]", share, "orientation [rad]", share],
             digits=6,
+            scales=scales,
         )
     )
     print(
@@ -249,6 +269,10 @@ def cmd_errors(args: argparse.Namespace) -> int:
                 mc.first_order_orientation_error,
                 mc.max_orientation_deviation,
             ),
+        ]
+        # each row is compared with its own error (not the other row's units)
+        rows = [
+            (r[0], *(zero_to_rounding(v, largest_magnitude(r[1:])) for v in r[1:])) for r in rows
         ]
         print(
             format_table(

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from robojac._io import format_number, format_table, format_vector
+from robojac._io import format_number, format_table, format_vector, largest_magnitude
 from robojac.cli._common import (
     add_json_arg,
     add_q_arg,
@@ -99,7 +99,9 @@ def cmd_jacobian(args: argparse.Namespace) -> int:
     print(f"robot {robot.name}, frame {frame}, reference {reference}")
     print(f"q: {qtext}" if qtext else "q: (no degrees of freedom)")
     print()
-    print(format_table([[r, *J[i]] for i, r in enumerate(rows)], ["", *columns]))
+    # entries that are zero to rounding next to the largest entry print as 0 (JSON: raw)
+    scale = largest_magnitude(J.ravel())
+    print(format_table([[r, *J[i]] for i, r in enumerate(rows)], ["", *columns], scales=scale))
     return 0
 
 

@@ -10,7 +10,14 @@ import argparse
 import shlex
 import sys
 
-from robojac._io import format_number, format_table, format_vector, parse_joint_values
+from robojac._io import (
+    format_number,
+    format_table,
+    format_vector,
+    infinite_to_rounding,
+    parse_joint_values,
+    zero_to_rounding,
+)
 from robojac.cli._common import (
     add_json_arg,
     add_reference_arg,
@@ -155,13 +162,18 @@ def format_summary(summary) -> str:
     ]
     header = ["", "min", "p5", "p25", "median", "p75", "p95", "max", "mean"]
     rows = []
-    for name, d in (
-        ("manipulability", summary.manipulability),
-        ("condition number", summary.condition_number),
-        ("sigma_min", summary.sigma_min),
-        ("sigma_max", summary.sigma_max),
+    scales = summary.display_scales
+    for name, key, d in (
+        ("manipulability", "manipulability", summary.manipulability),
+        ("condition number", None, summary.condition_number),
+        ("sigma_min", "sigma_min", summary.sigma_min),
+        ("sigma_max", "sigma_max", summary.sigma_max),
     ):
-        rows.append((name, d.min, d.p5, d.p25, d.median, d.p75, d.p95, d.max, d.mean))
+        values = (d.min, d.p5, d.p25, d.median, d.p75, d.p95, d.max, d.mean)
+        if key is None:  # a condition number beyond 1e12 has a sigma_min that is 0 to rounding
+            rows.append((name, *(infinite_to_rounding(v) for v in values)))
+        else:
+            rows.append((name, *(zero_to_rounding(v, scales[key]) for v in values)))
     lines.append(format_table(rows, header))
     lines.append("")
     lines.append(
@@ -173,7 +185,8 @@ def format_summary(summary) -> str:
     lines.append(
         "workspace box [m]: "
         + ", ".join(
-            f"{a} [{format_number(lo[i], 3)}, {format_number(hi[i], 3)}]"
+            f"{a} [{format_number(lo[i], 3, scale=scales['position'])}, "
+            f"{format_number(hi[i], 3, scale=scales['position'])}]"
             for i, a in enumerate("xyz")
         )
     )
@@ -194,6 +207,12 @@ def format_summary(summary) -> str:
                 ],
                 ["sample", "sigma_min/sigma_max", "sigma_min", "manipulability", "q"],
                 digits=4,
+                scales=[
+                    None,
+                    scales["inverse_condition"],
+                    scales["sigma_min"],
+                    scales["manipulability"],
+                ],
             )
         )
     return "\n".join(lines)
