@@ -728,6 +728,7 @@ def load(
         ) from None
 
     root = ET.fromstring(text)
+    _orient_planar_joints(model, root, label)
     joints = _joint_table(model, root, floating_base)
     robot_name = root.get("name") or Path(label).stem
     names = {f.name for f in model.frames}
@@ -751,6 +752,43 @@ def load(
         warnings=tuple(warnings),
         package_dirs=roots,
     )
+
+
+def _orient_planar_joints(model: pin.Model, root: ET.Element, label: str) -> None:
+    """Make each URDF ``planar`` joint move in the plane normal to its ``<axis>`` (the URDF
+    specification; Pinocchio 4.1 always uses its joint frame's xy plane): the joint frame is
+    turned onto the plane axes of :func:`robojac.screws.planar_joint_rotation`, and what the
+    joint carries (frames, inertia, child joints) is turned back, so every link frame stays
+    where the URDF puts it. Axis ``0 0 1`` changes nothing."""
+    from robojac.screws import planar_joint_rotation
+
+    for el in root.findall("joint"):
+        if el.get("type") != "planar":
+            continue
+        axis_el = el.find("axis")
+        xyz = (axis_el.get("xyz") if axis_el is not None else None) or "1 0 0"
+        try:
+            E = planar_joint_rotation(np.array([float(v) for v in xyz.split()]))
+        except (URDFError, ValueError):
+            raise URDFError(
+                f"{label}: planar joint {el.get('name')!r} has axis {xyz!r}: it needs three "
+                "numbers, not all zero (the plane it moves in is normal to its axis)",
+                file=label,
+            ) from None
+        if np.array_equal(E, np.eye(3)):
+            continue
+        jid = model.getJointId(el.get("name", ""))
+        turn = pin.SE3(E, np.zeros(3))
+        back = turn.inverse()
+        model.jointPlacements[jid] = model.jointPlacements[jid] * turn
+        model.inertias[jid] = back.act(model.inertias[jid])
+        for k in range(jid + 1, model.njoints):
+            if model.parents[k] == jid:
+                model.jointPlacements[k] = back * model.jointPlacements[k]
+        for i, frame in enumerate(model.frames):
+            if frame.parentJoint == jid:
+                frame.placement = back * frame.placement
+                model.frames[i] = frame
 
 
 def _warning_text(file: str, problem: Any) -> str:

@@ -23,9 +23,15 @@ positions) and the angular form of section 6.5 (columns = joint axes).
 Multi-DoF joints follow Pinocchio's tangent convention so that the matrices are comparable: a
 free-flyer (``load(..., floating_base=True)`` or a URDF ``floating`` joint) contributes six
 columns, the body twist ``(v; omega)`` of its child link mapped to the world by the adjoint of
-exercise 6.6; a URDF ``planar`` joint contributes ``(vx, vy, wz)`` of its child link. Pinocchio
-4.1 moves a planar joint in the xy plane of its joint frame whatever the ``<axis>`` says, and so
-does this module, so a planar axis other than z is not audited.
+exercise 6.6; a URDF ``planar`` joint contributes three columns of its child link: the
+translations along the plane axes ``e1``, ``e2`` and the rotation about the plane normal ``n``.
+
+A URDF ``planar`` joint moves in the plane normal to its ``<axis>`` (the URDF specification;
+the axis defaults to ``1 0 0`` like every joint's). :func:`planar_joint_rotation` names the
+plane's axes ``(e1, e2, n)`` in the joint frame. Pinocchio 4.1 ignores the axis (its planar
+joint always moves in its frame's xy plane), so :func:`robojac.load` rotates that joint's frame
+by the same rotation; the construction here follows the specification and does not look at
+Pinocchio's model, so the audit compares the two.
 """
 
 from __future__ import annotations
@@ -47,6 +53,7 @@ __all__ = [
     "joint_screws",
     "link_transforms",
     "planar_jacobian",
+    "planar_joint_rotation",
     "rotation_about_axis",
     "screw_jacobian",
     "skew",
@@ -86,6 +93,39 @@ def rotation_about_axis(axis: np.ndarray, angle: float) -> np.ndarray:
     """
     K = skew(axis)
     return np.eye(3) + math.sin(angle) * K + (1.0 - math.cos(angle)) * (K @ K)
+
+
+def planar_joint_rotation(axis: np.ndarray) -> np.ndarray:
+    """The axes of a URDF planar joint's plane, in the joint frame.
+
+    The plane is normal to the joint's axis ``n`` (URDF specification). Its first axis ``e1``
+    is the projection onto the plane of the joint-frame axis that follows the one ``n`` is
+    closest to (x -> y -> z -> x, ties to the first): axis ``z`` gives ``e1 = x``, axis ``x``
+    gives ``e1 = y``, axis ``y`` gives ``e1 = z``; ``e2 = n x e1``. The joint's coordinates
+    ``(x, y, theta)`` are the translations along ``e1``, ``e2`` and the rotation about ``n``.
+
+    Args:
+        axis: (3,) the joint's ``<axis>`` (any non-zero length).
+
+    Returns:
+        (3, 3) rotation ``[e1 e2 n]`` (columns); the identity for axis ``0 0 1``, the plane
+        Pinocchio's planar joint moves in.
+
+    Raises:
+        URDFError: zero axis.
+    """
+    from robojac._ties import first_max_index
+
+    a = np.asarray(axis, dtype=float).reshape(3)
+    norm = float(np.linalg.norm(a))
+    if not norm > 0 or not math.isfinite(norm):
+        raise URDFError(f"a planar joint needs a non-zero axis, got {a.tolist()}")
+    n = a / norm
+    ref = np.eye(3)[(first_max_index(np.abs(n)) + 1) % 3]
+    e1 = ref - (ref @ n) * n
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(n, e1)
+    return np.column_stack([e1, e2, n])
 
 
 def _exp_rotation_vector(r: np.ndarray) -> np.ndarray:
@@ -255,24 +295,28 @@ def _motion(kind: str, axis: np.ndarray, x: np.ndarray) -> np.ndarray:
         T = _rotation(_exp_rotation_vector(x[3:6]))
         T[:3, 3] = x[:3]
         return T
-    if kind == "planar":  # (x, y, theta) in the joint frame's xy plane, as Pinocchio does
-        T = _rotation(rotation_about_axis(np.array([0.0, 0.0, 1.0]), float(x[2])))
-        T[:2, 3] = x[:2]
+    if kind == "planar":  # (x, y, theta): along e1, e2 and about the axis n (URDF)
+        E = planar_joint_rotation(axis)
+        T = _rotation(rotation_about_axis(E[:, 2], float(x[2])))
+        T[:3, 3] = E[:, 0] * float(x[0]) + E[:, 1] * float(x[1])
         return T
     raise URDFError(f"unknown joint type {kind!r}")
 
 
-def _local_basis(kind: str) -> np.ndarray:
+def _local_basis(kind: str, axis: np.ndarray | None = None) -> np.ndarray:
     """(6, n) tangent basis of a multi-DoF joint as screws (omega; s) in its child frame."""
     if kind == "floating":  # Pinocchio's free-flyer velocity: (v_local, omega_local)
         B = np.zeros((6, 6))
         B[3:, :3] = np.eye(3)
         B[:3, 3:] = np.eye(3)
         return B
-    B = np.zeros((6, 3))  # planar: (vx, vy, wz)
-    B[3, 0] = 1.0
-    B[4, 1] = 1.0
-    B[2, 2] = 1.0
+    # planar: translations along e1, e2 and the rotation about n, all fixed in the child frame
+    # (the joint's motion turns about n and keeps the plane)
+    E = planar_joint_rotation(axis)
+    B = np.zeros((6, 3))
+    B[3:, 0] = E[:, 0]
+    B[3:, 1] = E[:, 1]
+    B[:3, 2] = E[:, 2]
     return B
 
 
@@ -305,7 +349,7 @@ def _state(robot: Robot, q: JointPositions) -> _State:
                 col = np.concatenate([v, np.cross(u, v)])  # pitch 0
             columns[name] = col.reshape(6, 1)
         else:
-            columns[name] = adjoint_screw(T_child) @ _local_basis(j.type)
+            columns[name] = adjoint_screw(T_child) @ _local_basis(j.type, j.axis)
     return _State(T_world, columns, target)
 
 

@@ -316,3 +316,18 @@ def test_diagnose_mimic_follower_missing_or_unscaled():
     unscaled[:, 0] += 0.5 * follower  # counted with multiplier 1
     d = diagnose(S, unscaled, robot, q, reference="screw")
     assert "mimic multiplier 0.5 of joint j3 is not applied" in d.text
+
+
+def test_audit_passes_on_a_planar_joint_with_axis_x(tmp_path):
+    # issue 12, item 6: the joint moves in its frame's y-z plane (URDF); the screw construction
+    # follows the specification and the Pinocchio model is built to match, so the audit passes
+    # (before, both used the xy plane and the audit could not see the difference)
+    from test_screws import planar_joint_urdf
+
+    from robojac.cli import main
+
+    path = tmp_path / "planar_x.urdf"
+    path.write_text(planar_joint_urdf("1 0 0"))
+    result = audit(str(path), "all", samples=3)
+    assert result.ok, result.max_error
+    assert main(["audit", str(path), "--all-frames", "--samples", "2"]) == 0

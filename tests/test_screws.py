@@ -25,6 +25,7 @@ from robojac.screws import (
     joint_screws,
     link_transforms,
     planar_jacobian,
+    planar_joint_rotation,
     rotation_about_axis,
     screw_jacobian,
     skew,
@@ -510,3 +511,90 @@ def test_joint_screws_s_is_tdot_minus_omega_x_t_on_ur5():
             np.testing.assert_allclose(
                 js.screw[3:], tdot - np.cross(omega, t), atol=1e-8, err_msg=js.name
             )
+
+
+# -- a URDF planar joint moves in the plane normal to its <axis> (issue 12, item 6) ----------
+
+
+def planar_joint_urdf(axis: str | None, rpy: str = "0.3 -0.2 0.5") -> str:
+    axis_el = f'<axis xyz="{axis}"/>' if axis is not None else ""
+    return PLANAR_JOINT_URDF.replace('<axis xyz="0 0 1"/></joint>', f"{axis_el}</joint>").replace(
+        'rpy="0.3 -0.2 0.5"', f'rpy="{rpy}"'
+    )
+
+
+def pin_child_pose(robot, x):
+    """Pinocchio's pose of link ``cart`` in the joint frame, at planar coordinates x."""
+    data = robot.model.createData()
+    q = np.concatenate([x, [0.0]])  # the elbow at 0
+    pin.framesForwardKinematics(robot.model, data, robot.to_pinocchio(q))
+    origin = pin.SE3(pin.rpy.rpyToMatrix(0.3, -0.2, 0.5), np.array([0.1, 0.2, 0.3]))
+    return origin.inverse() * data.oMf[robot.frame_id("cart")]
+
+
+@pytest.mark.parametrize(
+    "axis, normal",
+    [("1 0 0", [1, 0, 0]), ("0 1 0", [0, 1, 0]), ("0 0 -2", [0, 0, -1]), (None, [1, 0, 0])],
+)
+def test_planar_joint_moves_in_the_plane_normal_to_its_axis(axis, normal):
+    # finite differences of Pinocchio's forward kinematics, in the joint frame: every planar
+    # coordinate moves the child link within the plane normal to the axis (the URDF default
+    # axis is 1 0 0), and the rotation turns about that normal
+    robot = robojac.load(planar_joint_urdf(axis))
+    n = np.array(normal, dtype=float)
+    h = 1e-6
+    rng = np.random.default_rng(0)
+    for x in [np.zeros(3), rng.uniform(-1, 1, 3)]:
+        T0 = pin_child_pose(robot, x)
+        for k in range(3):
+            dx = np.zeros(3)
+            dx[k] = h
+            Tp, Tm = pin_child_pose(robot, x + dx), pin_child_pose(robot, x - dx)
+            velocity = (Tp.translation - Tm.translation) / (2 * h)
+            omega = pin.log3(Tp.rotation @ Tm.rotation.T) / (2 * h)
+            assert abs(velocity @ n) < 1e-8, (k, velocity)
+            assert np.linalg.norm(np.cross(omega, n)) < 1e-8, (k, omega)
+            if k < 2:  # translations: unit speed in the plane, no rotation
+                assert np.linalg.norm(velocity) == pytest.approx(1.0, abs=1e-8)
+                assert np.linalg.norm(omega) < 1e-8
+            else:  # the rotation coordinate: unit rate about the normal
+                assert omega @ n == pytest.approx(1.0, abs=1e-8)
+        assert abs(T0.translation @ n) < 1e-12  # the child origin stays in the plane
+
+
+def test_planar_joint_with_axis_z_is_pinocchios_own():
+    # axis 0 0 1: the model is exactly what Pinocchio builds (nothing turned)
+    robot = robojac.load(PLANAR_JOINT_URDF)
+    plain = pin.buildModelFromXML(PLANAR_JOINT_URDF)
+    for a, b in zip(robot.model.jointPlacements, plain.jointPlacements):
+        assert a == b
+    np.testing.assert_array_equal(planar_joint_rotation([0, 0, 1]), np.eye(3))
+
+
+@pytest.mark.parametrize("axis", ["1 0 0", "0 1 0", "0.3 -0.4 0.5", None])
+def test_planar_joint_screws_match_pinocchio_for_any_axis(axis):
+    robot = robojac.load(planar_joint_urdf(axis))
+    for q in robot.random_configurations(4, 3):
+        for frame in ("cart", "arm"):
+            np.testing.assert_allclose(
+                screw_jacobian(robot, q, frame), pin_screw(robot, q, frame), atol=1e-12
+            )
+            np.testing.assert_allclose(
+                transform_frame_to_world(robot, q, frame),
+                robot.transform_frame_to_world(q, frame).homogeneous,
+                atol=1e-12,
+            )
+
+
+def test_planar_joint_rotation_is_a_rotation_onto_the_axis():
+    for axis in ([1, 0, 0], [0, 1, 0], [0, 0, -1], [1, 1, 0], [0.3, -0.4, 0.5]):
+        E = planar_joint_rotation(axis)
+        np.testing.assert_allclose(E.T @ E, np.eye(3), atol=1e-15)
+        assert np.linalg.det(E) == pytest.approx(1.0)
+        np.testing.assert_allclose(E[:, 2], np.array(axis) / np.linalg.norm(axis))
+    np.testing.assert_allclose(planar_joint_rotation([1, 0, 0])[:, :2], [[0, 0], [1, 0], [0, 1]])
+
+
+def test_planar_joint_with_a_zero_axis_is_refused():
+    with pytest.raises(robojac.URDFError, match="planar joint 'slide' has axis '0 0 0'"):
+        robojac.load(planar_joint_urdf("0 0 0"))
