@@ -87,6 +87,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from robojac._io import zero_to_rounding
+from robojac._ties import canonical_sign, first_min_index, order_descending
 from robojac.exceptions import InvalidArgument
 from robojac.jacobian import ROW_LABELS, Reference, check_reference, jacobian
 from robojac.model import JointPositions, Robot
@@ -100,6 +102,7 @@ __all__ = [
     "SingularityReport",
     "analyse_jacobian",
     "classify",
+    "for_display",
     "rank_threshold",
     "singularity",
     "task_rows",
@@ -353,6 +356,53 @@ class SingularityReport:
         }
 
 
+def for_display(report: SingularityReport) -> dict:
+    """The report's numbers for people: each value that is zero to rounding relative to what
+    it is compared with (``robojac._io.zero_to_rounding``) becomes 0.
+
+    Singular values and sigma_min are compared with sigma_max; the manipulabilities and det J
+    (products of singular values) with the same product with the smallest singular value
+    replaced by sigma_max; the inverse condition with 1 (and the condition number is then
+    infinite); the classification's distances with the arm's length scale. ``to_dict()`` (and
+    so ``--json``) keeps the raw numbers.
+
+    Returns:
+        A dict with the keys of :meth:`SingularityReport.to_dict` for those numbers, plus
+        ``sigma_max`` and ``classification``: ``{kind: measure}``.
+    """
+    s = report.singular_values
+    sigma_max = float(s[0]) if s.size else 0.0
+    J = report.jacobian
+    lin = [i for i, lab in enumerate(report.labels) if _is_linear(lab)]
+    ang = [i for i, lab in enumerate(report.labels) if not _is_linear(lab)]
+
+    def product(value: float | None, rows: list[int] | None = None) -> float | None:
+        if value is None:
+            return None
+        sv = s if rows is None else np.linalg.svd(J[rows], compute_uv=False)
+        scale = float(sv[0] * np.prod(sv[:-1])) if sv.size else None
+        return zero_to_rounding(value, scale)
+
+    inverse = zero_to_rounding(report.inverse_condition, 1.0)
+    classes = {}
+    if report.classification is not None:
+        c = report.classification
+        for d in c.details:
+            classes[d.kind] = zero_to_rounding(d.measure, c.length_scale if d.unit == "m" else 1)
+    return {
+        "singular_values": np.array([zero_to_rounding(v, sigma_max) for v in s]),
+        "sigma_max": sigma_max,
+        "manipulability": product(report.manipulability),
+        "manipulability_translation": product(report.manipulability_translation, lin),
+        "manipulability_rotation": product(report.manipulability_rotation, ang),
+        "condition_number": report.condition_number if inverse > 0 else math.inf,
+        "inverse_condition": inverse,
+        "distance_to_singularity": zero_to_rounding(report.distance_to_singularity, sigma_max),
+        "determinant": product(report.determinant),
+        "classification": classes,
+    }
+
+
 def _float_or_none(x: float | None) -> float | None:
     return None if x is None else float(x)
 
@@ -479,7 +529,7 @@ def analyse_jacobian(
     )
     null = []
     for i in range(rank, n):
-        vec = _canonical_sign(Vt[i])
+        vec = canonical_sign(Vt[i])
         top = np.max(np.abs(vec))
         dominant = tuple(nm for nm, v in zip(joint_names, vec) if abs(v) >= 0.1 * top)
         sv = float(s[i]) if i < k else 0.0
@@ -533,15 +583,8 @@ def _lost_directions(
     return [N @ Up[:, i] for i in range(lost)]
 
 
-def _canonical_sign(vec: np.ndarray) -> np.ndarray:
-    vec = np.asarray(vec, dtype=float)
-    i = int(np.argmax(np.abs(vec)))
-    out = vec if vec[i] >= 0 else -vec
-    return out + 0.0  # no -0.0 in the output
-
-
 def _lost(vec: np.ndarray, labels: tuple[str, ...], sv: float) -> LostDirection:
-    vec = _canonical_sign(vec / np.linalg.norm(vec))
+    vec = canonical_sign(vec / np.linalg.norm(vec))
     return LostDirection(vec, labels, sv, direction_words(vec, labels))
 
 
@@ -554,7 +597,7 @@ def direction_words(vec: np.ndarray, labels: Sequence[str]) -> str:
     (components of at least 0.05, largest first).
     """
     vec = np.asarray(vec, dtype=float)
-    order = np.argsort(-np.abs(vec), kind="stable")
+    order = order_descending(np.abs(vec))
     top = int(order[0])
     axis = labels[top][1:]
     if abs(vec[top]) >= _WORD_SINGLE:
@@ -834,7 +877,7 @@ def classify(
         ("elbow", d_elbow, "m", abs(d_elbow) / scale, elbow_joints, elbow_text),
         ("shoulder", d_shoulder, "m", abs(d_shoulder) / scale, shoulder_joints, shoulder_text),
     )
-    nearest = min(raw, key=lambda r: r[3])[0]
+    nearest = raw[first_min_index([r[3] for r in raw])][0]
     holds = [r[0] for r in raw if r[3] <= geometry_tol] if singular else []
     if singular and not holds:
         holds = [nearest]

@@ -40,6 +40,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from robojac._ties import order_ascending
 from robojac.exceptions import InvalidArgument, InvalidConfiguration, RobojacError
 from robojac.jacobian import _PIN_REFERENCE, check_reference
 from robojac.model import Robot
@@ -175,6 +176,21 @@ class SweepSummary:
     seconds: float
     workers: int = 1
 
+    @property
+    def display_scales(self) -> dict[str, float]:
+        """What each quantity is compared with to decide that a value is zero to rounding
+        (``robojac._io.zero_to_rounding``) in human output: singular values with the largest
+        sigma_max of the sweep, manipulabilities with the largest manipulability, position
+        coordinates with the largest coordinate, ``sigma_min / sigma_max`` with 1."""
+        pos = np.concatenate([self.position_min, self.position_max])
+        return {
+            "manipulability": float(self.manipulability.max),
+            "sigma_min": float(self.sigma_max.max),
+            "sigma_max": float(self.sigma_max.max),
+            "inverse_condition": 1.0,
+            "position": float(np.max(np.abs(pos))) if np.all(np.isfinite(pos)) else 0.0,
+        }
+
     def to_dict(self) -> dict:
         return {
             "robot": self.robot,
@@ -264,7 +280,7 @@ class SweepResult:
         """The ``n`` configurations with the smallest ``sigma_min / sigma_max``."""
         inv = self.inverse_condition
         n = max(0, min(int(n), self.samples))
-        idx = np.argsort(inv, kind="stable")[:n]
+        idx = order_ascending(inv)[:n]
         return tuple(
             SingularSample(
                 index=int(i),
