@@ -1,9 +1,9 @@
 """The compiled kernel of :mod:`robojac.ik`: lm / dls for serial chains, in numba.
 
-Imported only when numba is installed (``robojac.ik`` falls back to its Pinocchio loop
-otherwise). Every function works in user joint positions theta (dof,) and reproduces, operation
-for operation (products and sums may fuse into multiply-adds), ``robojac.ik._descend`` with the
-residual and Jacobian of ``_Problem.evaluate``:
+Imported by ``robojac.ik`` on first use of the compiled path (numba is a dependency; its import
+and machine code cost ~0.75 s a process, see :func:`load`). Every function works in user joint
+positions theta (dof,) and reproduces, operation for operation (products and sums may fuse into
+multiply-adds), ``robojac.ik._descend`` with the residual and Jacobian of ``_Problem.evaluate``:
 
 * the forward kinematics and the ``local_world_aligned`` Jacobian of one frame are built from
   Pinocchio's own joint placements and axes (:func:`pack_chain`), revolute (and continuous)
@@ -15,8 +15,10 @@ residual and Jacobian of ``_Problem.evaluate``:
   out here, the step ``h = J^T y``, the joint-limit freeze and clip, the gain ratio, the plateau
   and stall rules.
 
-Functions are compiled on first use with ``cache=True`` (numba writes the machine code next to
-this file, or in ``NUMBA_CACHE_DIR``), so a machine pays the compilation once.
+Functions are compiled with ``cache=True`` (numba writes the machine code next to this file in
+``__pycache__``, or where ``NUMBA_CACHE_DIR`` says), so a machine pays the compilation once;
+:func:`load` loads all of it at once (``python -m robojac._ik_numba``: what ``scripts/run`` and
+``scripts/test`` run once after installing), saying so on stderr when that takes over a second.
 
 Reason codes returned: 0 converged, 1 stalled, 2 iteration budget spent.
 """
@@ -24,6 +26,9 @@ Reason codes returned: 0 converged, 1 stalled, 2 iteration budget spent.
 from __future__ import annotations
 
 import math
+import sys
+import threading
+import time
 
 import numba
 import numpy as np
@@ -973,3 +978,68 @@ def solve_many(
             starts, pool, targets, its, n_restarts, best_theta, best_err, best_code, status,
             budget, cap, restarts, cfg, mf, seeds, poses_T, w, K, support,
         )  # fmt: skip
+
+
+# --------------------------------------------------------------------------------------------
+# Loading: once per process, compiled once per machine
+
+
+_LOADED = False
+_SLOW = 1.0  # [s] loading that takes longer says so on stderr, in one line
+
+
+def _exercise() -> None:
+    """Call every entry point ``robojac.ik`` uses, once, on a one-joint chain, with the argument
+    types of its real calls (``tests/test_ik.py`` checks that solves add no other signature):
+    numba loads each function's cached machine code on its first call, or compiles it."""
+    steps = [("R", np.array([0.0, 0.0, 1.0]), "Z", None, None, np.eye(3), np.zeros(3), 0, 1.0, 0.0)]
+    limits = np.array([[-1.0], [1.0], [-1.0], [1.0]])
+    mf = pack_model(steps, np.eye(3), np.array([1.0, 0.0, 0.0]), limits, True,
+                    (1e-2, 1e10, 5, 0.5, 0.1))  # fmt: skip
+    cfg = np.array([1e-10, 1e-8, 1.0, 0.0, 1.0, 0.0])  # lm, x only
+    ws = np.empty(workspace_shape(1, 1, 6, 5))
+    target = np.zeros(12)
+    kvec = np.concatenate([target, cfg])
+    descend(np.zeros(1), kvec, mf, ws, 3, 3, True)
+    nearest_seeds(np.zeros((12, 4)), np.ones(12), target, 3)
+    descend_many(np.zeros((2, 1)), np.zeros((2, 12)), np.full(2, 3, dtype=np.int64), cfg, mf, False)
+    i64 = np.zeros(2, dtype=np.int64)
+    solve_many(
+        np.zeros((2, 1)), np.zeros((2, 1, 1)), np.zeros((2, 12)), i64.copy(), i64.copy(),
+        np.zeros((2, 1)), np.full(2, np.inf), i64.copy(), i64.copy(), 3, 3, 1, cfg, mf,
+        np.zeros((4, 1)), np.zeros((12, 4)), np.ones(12), 3, np.ones(1),
+    )  # fmt: skip
+
+
+def load() -> float:
+    """Load the kernel's machine code into this process (numba's cache on disk; on a machine's
+    first use, or after this file changed, numba compiles it first, ~40 s, and caches it).
+    Prints one line on stderr when it takes longer than a second. Returns the time it took [s]
+    (0 when already loaded)."""
+    global _LOADED
+    if _LOADED:
+        return 0.0
+    t0 = time.perf_counter()
+    timer = threading.Timer(_SLOW, _say_slow)
+    timer.daemon = True
+    timer.start()
+    try:
+        _exercise()
+    finally:
+        timer.cancel()
+    _LOADED = True
+    return time.perf_counter() - t0
+
+
+def _say_slow() -> None:
+    print(
+        "robojac: loading the compiled IK solver (numba; on a machine's first use, or after an "
+        "upgrade, it compiles first: ~40 s, once) ...",
+        file=sys.stderr,
+        flush=True,
+    )
+
+
+if __name__ == "__main__":  # python -m robojac._ik_numba: scripts/run and scripts/test warm-up
+    took = load()
+    print(f"robojac: the compiled IK solver is ready ({took:.1f} s)", file=sys.stderr)

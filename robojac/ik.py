@@ -50,13 +50,14 @@ and no longer converging quadratically (a singular root) counts as converged.
 ``solve_ik_batch`` runs the same lm/dls for many targets at once (see its docstring).
 
 Where to compute (``kinematics=``): lm and dls run either as a Python loop over Pinocchio's
-``computeFrameJacobian`` (~20 us an iteration) or, with numba installed, compiled whole
-(:mod:`robojac._ik_numba`, ~0.5 us a UR5 iteration): the same loop, operation for operation, on a
+``computeFrameJacobian`` (~20 us an iteration) or compiled whole by numba (a dependency;
+:mod:`robojac._ik_numba`, ~0.5 us a UR5 iteration): the same method, step for step, on a
 forward kinematics of the frame's chain built from Pinocchio's joint placements and axes (tested
 against Pinocchio to 1e-12). ``"auto"`` picks the compiled loop once a process has asked for
-100 targets, so a single ``robojac ik`` command does not pay numba's ~0.5 s import; the first
-compilation on a machine takes ~15 s and is cached (``cache=True``). A trace always comes from
-the Python loop.
+100 targets, or has it loaded already, so a single ``robojac ik`` command does not pay the
+~0.75 s of loading numba and the machine code; the first compilation on a machine takes ~40 s,
+is cached on disk (``cache=True``) and says so on stderr (``scripts/run`` and ``scripts/test``
+pay it after installing). A trace always comes from the Python loop.
 
 Success is never the solver's word: the returned ``q`` is evaluated again by a separate
 Pinocchio forward kinematics pass (``forwardKinematics`` and ``updateFramePlacement`` in a
@@ -71,7 +72,6 @@ from __future__ import annotations
 
 import math
 import operator
-import os
 import time
 import weakref
 from collections.abc import Sequence
@@ -603,12 +603,11 @@ class _Static:
         return q
 
     def kernel(self) -> _Kernel | None:
-        """The compiled lm/dls for this chain (None without numba or for a chain it does not
-        model), built on first use."""
+        """The compiled lm/dls for this chain (None for a chain it does not model), built on
+        first use."""
         if self._kernel is False:
-            mod = _numba_module()
-            chain = _ChainKinematics.build(self) if mod is not None else None
-            self._kernel = None if chain is None else _Kernel(self, mod, chain)
+            chain = _ChainKinematics.build(self)
+            self._kernel = None if chain is None else _Kernel(self, _numba_module(), chain)
         return self._kernel  # type: ignore[return-value]
 
     def seed_table(self) -> tuple[np.ndarray, np.ndarray]:
@@ -895,10 +894,12 @@ class _Problem:
 # The compiled kernel (numba), when installed
 
 
-_NUMBA: Any = None  # robojac._ik_numba once imported, False when numba is missing or disabled
+_NUMBA: Any = None  # robojac._ik_numba once imported (numba is a dependency; imported late)
 # kinematics="auto" loads the kernel once the process has asked for this many targets: loading
-# numba and the cached machine code takes ~0.5 s (a first compilation on a machine ~15 s), the
-# price of ~1000 solves in the Pinocchio loop, too much for one `robojac ik` command
+# numba and the cached machine code takes ~0.75 s (numba's import ~0.4 s, its registries ~0.3 s;
+# a first compilation on a machine ~40 s, paid once: see _ik_numba.warm), the price of ~2000
+# solves in the Pinocchio loop, too much for one `robojac ik` command. Both loops run the same
+# method (the same iterates, tested), so the switch changes the time only.
 _AUTO_AFTER = 100
 _auto_targets = 0
 
@@ -914,18 +915,14 @@ def _auto_kernel(st: _Static, targets: int) -> _Kernel | None:
 
 
 def _numba_module() -> Any:
-    """robojac._ik_numba, or None when numba is not importable or ``ROBOJAC_NUMBA=0``."""
+    """robojac._ik_numba (imported, and its machine code loaded, on first use)."""
     global _NUMBA
     if _NUMBA is None:
-        _NUMBA = False
-        if os.environ.get("ROBOJAC_NUMBA", "1") != "0":
-            try:
-                from robojac import _ik_numba
+        from robojac import _ik_numba
 
-                _NUMBA = _ik_numba
-            except ImportError:
-                pass
-    return _NUMBA or None
+        _ik_numba.load()
+        _NUMBA = _ik_numba
+    return _NUMBA
 
 
 class _Kernel:
@@ -1302,9 +1299,9 @@ def solve_ik(
             start compiled by numba (``robojac._ik_numba``; the frame's chain built from
             Pinocchio's joint placements; ``max_time`` is then checked between starts);
             ``"pinocchio"``: a Python loop over Pinocchio's ``computeFrameJacobian``; ``"auto"``
-            (default): numba when it is installed, the chain is modelled, no ``trace`` is
-            asked for and the process has asked for 100 targets (loading numba costs ~0.5 s,
-            which a single solve should not pay), else Pinocchio. newton always runs the
+            (default): numba when the chain is modelled, no ``trace`` is asked for and the
+            process has asked for 100 targets or loaded the kernel already (loading it costs
+            ~0.75 s, which a single solve should not pay), else Pinocchio. newton always runs the
             Python loop. Either way the answer is checked by Pinocchio.
 
     Returns:
@@ -1389,11 +1386,6 @@ def _single_kernel(st: _Static, kinematics: str, method: str, trace: bool) -> _K
             raise InvalidArgument(
                 "kinematics='numba' runs lm and dls without a trace; newton and trace=True use "
                 "the Python loop (kinematics='auto' or 'pinocchio')"
-            )
-        if _numba_module() is None:
-            raise InvalidArgument(
-                "kinematics='numba' needs numba (pip install numba); 'auto' falls back to "
-                "Pinocchio without it"
             )
         if st.kernel() is None:
             raise InvalidArgument(
@@ -2012,11 +2004,6 @@ def solve_ik_batch(
         )
     kernel = None
     if kinematics in ("auto", "numba"):
-        if kinematics == "numba" and _numba_module() is None:
-            raise InvalidArgument(
-                "kinematics='numba' needs numba (pip install numba); 'auto' falls back to "
-                "numpy without it"
-            )
         kernel = st.kernel() if kinematics == "numba" else _auto_kernel(st, N)
         if kernel is None and kinematics == "numba":
             raise InvalidArgument(

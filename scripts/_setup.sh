@@ -16,3 +16,10 @@ if [ ! -f "$stamp" ] || [ "$ROOT/pyproject.toml" -nt "$stamp" ]; then
   "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check -e "$ROOT[$EXTRAS]" >&2
   touch "$stamp"
 fi
+# numba compiles robojac's IK kernel once per machine (~40 s) and caches it on disk: do it now,
+# once after installing and again when the kernel's source changed, rather than in a first solve
+warm="$VENV/.robojac-ik-compiled"
+kernel="$ROOT/robojac/_ik_numba.py"
+if [ ! -f "$warm" ] || [ "$kernel" -nt "$warm" ] || [ "$stamp" -nt "$warm" ]; then
+  "$VENV/bin/python" -m robojac._ik_numba >&2 && touch "$warm"
+fi

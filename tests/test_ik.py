@@ -25,11 +25,7 @@ import robojac
 from robojac.exceptions import InvalidArgument, InvalidConfiguration, RobojacError
 from robojac.ik import IKResult, parse_axes, solve_ik, solve_ik_batch, target_pose
 
-# the compiled kernel is optional (numba installed, ROBOJAC_NUMBA not 0): without it its tests
-# skip and everything else runs the Python loop
-HAVE_NUMBA = robojac.ik._numba_module() is not None
-needs_numba = pytest.mark.skipif(not HAVE_NUMBA, reason="numba is not installed or disabled")
-NUMBA = pytest.param("numba", marks=needs_numba)
+NUMBA = "numba"
 KINEMATICS = ["pinocchio", NUMBA]  # the two loops of solve_ik's lm / dls
 
 # -- the chapter's planar 3R (l1 = 2, l2 = 1, l3 = 1), in numpy --------------------------------
@@ -365,7 +361,7 @@ def test_lm_from_the_puma_wrist_singularity():
 @pytest.mark.parametrize(
     ("method", "kinematics"),
     [("lm", "pinocchio"), ("dls", "pinocchio"), ("newton", "auto")]
-    + [pytest.param(m, "numba", marks=needs_numba) for m in ("lm", "dls")],
+    + [(m, "numba") for m in ("lm", "dls")],
 )
 def test_unreachable_target_gives_best_effort_without_exception(method, kinematics):
     robot = cached_robot("planar_3r")
@@ -515,7 +511,7 @@ ONE_JOINT_GOAL = (0.6, 0.8)  # a point of the unit circle: q = atan2(0.8, 0.6)
     ("method", "axes", "kinematics"),
     [("lm", None, "pinocchio"), ("dls", None, "pinocchio"), ("lm", "x,y", "pinocchio")]
     + [("dls", "y", "pinocchio"), ("newton", "rz", "pinocchio"), ("newton", "y", "pinocchio")]
-    + [pytest.param(m, None, "numba", marks=needs_numba) for m in ("lm", "dls")],
+    + [(m, None, "numba") for m in ("lm", "dls")],
 )
 def test_one_joint_robot_solves_to_atan2(one_joint, method, axes, kinematics):
     """Pinocchio returns (6,) Jacobians when nv == 1 (and eigenpy a (1, 1) matrix for a
@@ -583,7 +579,6 @@ def test_limits_are_never_violated(seed, reachable, name):  # fmt: skip
         assert np.linalg.norm(pin.log3(T.rotation @ target.rotation.T)) <= 1e-6
 
 
-@needs_numba
 @settings(max_examples=30, deadline=None)
 @given(
     seed=st.integers(0, 2**31 - 1),
@@ -671,8 +666,7 @@ def follower_j3(q):
 
 @pytest.mark.parametrize(
     ("method", "kinematics"),
-    [("lm", "pinocchio"), ("dls", "pinocchio")]
-    + [pytest.param(m, "numba", marks=needs_numba) for m in ("lm", "dls")],
+    [("lm", "pinocchio"), ("dls", "pinocchio")] + [(m, "numba") for m in ("lm", "dls")],
 )
 def test_mimic_follower_limits_bound_the_answer(mimic_tight, method, kinematics):
     """The tool's orientation is Rz(j1) Ry(j2 + j3): a full pose fixes j1 to 2.0 or 2.0 - pi,
@@ -712,7 +706,7 @@ def test_restarts_leave_the_joints_off_the_frames_chain_alone():
     assert {row.q[finger] for row in result.trace} == {0.03}
     arm = [row.q[:finger] for row in result.trace]
     assert len({tuple(np.round(q, 6)) for q in arm}) > 5  # the arm did move about
-    for kinematics in ("numpy", "pinocchio") + (("numba",) if HAVE_NUMBA else ()):
+    for kinematics in ("numpy", "pinocchio", "numba"):
         batch = solve_ik_batch(robot, [far] * 20, q0=q0, restarts=4, kinematics=kinematics)
         assert batch.restarts.min() == 4
         assert np.all(batch.q[:, finger] == 0.03), kinematics
@@ -764,8 +758,7 @@ def test_nearest_seeds_by_a_brute_force_distance(name, axes):
         vec = np.concatenate([T.translation, T.rotation.T.reshape(9)])
         expected = _brute_force_nearest(robot, seeds, T.translation, T.rotation, task["axes"])
         assert list(st.nearest_seeds(task, vec)[0]) == expected
-        if HAVE_NUMBA:
-            assert list(st.nearest_seeds(task, vec, st.kernel())[0]) == expected
+        assert list(st.nearest_seeds(task, vec, st.kernel())[0]) == expected
 
 
 def test_a_task_without_a_measured_row_restarts_at_random():
@@ -828,7 +821,7 @@ def test_every_path_spends_exactly_the_restarts_allowed(seeded, monkeypatch):
         monkeypatch.setattr(robojac.ik._Static, "seed_weights", lambda self, task: None)
     robot = cached_robot("panda")
     far = [target_pose([1.5 + 0.2 * k, 0.0, 0.5]) for k in range(3)]
-    kinds = ["pinocchio", "numba"] if HAVE_NUMBA else ["pinocchio"]
+    kinds = ["pinocchio", "numba"]
     for restarts in (2, 5, 12):
         for kin in kinds:
             one = solve_ik(robot, far[0], restarts=restarts, kinematics=kin)
@@ -845,17 +838,16 @@ def test_a_target_beyond_floating_point_reach_ends_unreachable():
     robot = cached_robot("ur5")
     for axes in ("x,y", "x,y,z"):
         target = [5.0, 0.2, 1e200]
-        for kin in ["pinocchio", "numba"] if HAVE_NUMBA else ["pinocchio"]:
+        for kin in ["pinocchio", "numba"]:
             assert not solve_ik(robot, target, axes=axes, restarts=4, kinematics=kin).success
-        for kin in ["numpy", "numba"] if HAVE_NUMBA else ["numpy"]:
+        for kin in ["numpy", "numba"]:
             batch = solve_ik_batch(robot, [target] * 2, axes=axes, restarts=4, kinematics=kin)
             assert not batch.success.any() and list(batch.restarts) == [4, 4]
     st = robojac.ik._static(robot, None)
     task = st.task(parse_axes("x,y"))
     vec = np.array([5.0, 0.2, 1e200, *np.eye(3).reshape(9)])
     assert set(st.nearest_seeds(task, vec)[0]) <= set(range(512))
-    if HAVE_NUMBA:
-        assert set(st.nearest_seeds(task, vec, st.kernel())[0]) <= set(range(512))
+    assert set(st.nearest_seeds(task, vec, st.kernel())[0]) <= set(range(512))
 
 
 @pytest.mark.parametrize("kinematics", KINEMATICS)
@@ -1169,7 +1161,6 @@ def kernel_of(robot, frame=None):
     return kernel
 
 
-@needs_numba
 @pytest.mark.parametrize("name", FIXTURES)
 def test_kernel_kinematics_equals_pinocchio(name):
     robot = cached_robot(name)
@@ -1184,7 +1175,6 @@ def test_kernel_kinematics_equals_pinocchio(name):
         np.testing.assert_allclose(J, robojac.jacobian(robot, q), atol=1e-12)
 
 
-@needs_numba
 def test_kernel_kinematics_of_another_frame():
     robot = cached_robot("puma560")
     kernel = kernel_of(robot, "wrist_centre")
@@ -1195,7 +1185,6 @@ def test_kernel_kinematics_of_another_frame():
         np.testing.assert_allclose(J, expected, atol=1e-12)
 
 
-@needs_numba
 @pytest.mark.parametrize(
     ("name", "axes"),
     [("ur5", AXES_ALL := ("x", "y", "z", "rx", "ry", "rz")), ("panda", ("x", "y", "z", "rz")),
@@ -1217,7 +1206,6 @@ def test_kernel_residual_and_jacobian_equal_the_python_loop(name, axes):
         np.testing.assert_allclose(J, J_py, atol=1e-10)
 
 
-@needs_numba
 @pytest.mark.parametrize("dof", [6, 7, 9])
 def test_kernel_unrolled_solve_equals_the_loop_and_numpy(dof):
     """_damped_solve6 (generated, scripts/gen_ik_solve6.py) is the loop version written out:
@@ -1257,7 +1245,6 @@ def test_generated_solve_is_up_to_date():
     assert run.returncode == 0, run.stderr
 
 
-@needs_numba
 @pytest.mark.parametrize(
     "angle",
     [0.0, 1e-7, 1e-4 - 1e-12, 1e-4 + 1e-12, 0.5, math.pi / 2 - 1e-9, math.pi / 2 + 1e-9, 2.5,
@@ -1287,7 +1274,6 @@ def test_kernel_rotation_rows_across_its_branches(angle):
         np.testing.assert_allclose(J, J_py, atol=1e-9 if angle > 3 else 1e-11)
 
 
-@needs_numba
 def test_kernel_sincos_equals_the_library():
     """The kinematics' own sine and cosine against math.sin and math.cos: within 3e-16 over
     many turns (joint angles of continuous joints wander), exact at 0, NaN for NaN and inf,
@@ -1307,7 +1293,6 @@ def test_kernel_sincos_equals_the_library():
         assert sincos(big) == (math.sin(big), math.cos(big))
 
 
-@needs_numba
 def test_kernel_log3_equals_pinocchio():
     from robojac import _ik_numba
 
@@ -1321,7 +1306,6 @@ def test_kernel_log3_equals_pinocchio():
         np.testing.assert_allclose(_ik_numba.log3(R), pin.log3(R), atol=1e-10)
 
 
-@needs_numba
 @pytest.mark.parametrize("name", ["ur5", "panda", "puma560", MIMIC])
 def test_compiled_and_python_loops_take_the_same_steps(name):
     """Operation for operation the same algorithm: on seeded targets both loops end at the same
@@ -1345,7 +1329,6 @@ def test_compiled_and_python_loops_take_the_same_steps(name):
     assert same >= n - 2, same
 
 
-@needs_numba
 def test_compiled_batch_equals_single_solves():
     robot = cached_robot("panda")
     rng = np.random.default_rng(31)
@@ -1390,7 +1373,6 @@ def test_batch_clips_q0_as_solve_ik_does(kinematics):
     assert same >= compared - 3, (same, compared)  # 2 of 36 when the batch did not clip
 
 
-@needs_numba
 def test_compiled_all_solutions_count_the_postures():
     robot = cached_robot("torus_3r_short")
     result = solve_ik(
@@ -1405,34 +1387,13 @@ def test_kinematics_argument_is_validated():
         solve_ik(robot, [1.0, 1.0, 0.0], axes="x,y", kinematics="cuda")
     with pytest.raises(InvalidArgument, match="kinematics"):
         solve_ik_batch(robot, [[1.0, 1.0, 0.0]], kinematics="cuda")
-    if HAVE_NUMBA:
-        with pytest.raises(InvalidArgument, match="trace"):
-            solve_ik(robot, [1.0, 1.0, 0.0], axes="x,y", trace=True, kinematics="numba")
-        target = target_pose([2.5, 1.5, 0.0], rpy=[0, 0, 1.0])
-        with pytest.raises(InvalidArgument, match="newton"):
-            solve_ik(robot, target, axes="x,y,rz", method="newton", kinematics="numba")
+    with pytest.raises(InvalidArgument, match="trace"):
+        solve_ik(robot, [1.0, 1.0, 0.0], axes="x,y", trace=True, kinematics="numba")
+    target = target_pose([2.5, 1.5, 0.0], rpy=[0, 0, 1.0])
+    with pytest.raises(InvalidArgument, match="newton"):
+        solve_ik(robot, target, axes="x,y,rz", method="newton", kinematics="numba")
 
 
-def test_without_numba_auto_runs_the_python_loop(monkeypatch):
-    """What a machine without numba does: "auto" falls back, "numba" is a clear error."""
-    import robojac.ik as ik
-
-    monkeypatch.setattr(ik, "_NUMBA", False)
-    robot = robojac.load("ur5")  # a fresh robot: no kernel cached for it
-    rng = np.random.default_rng(8)
-    target = robot.transform_frame_to_world(robot.random_configuration(rng))
-    assert ik._static(robot, None).kernel() is None
-    result = solve_ik(robot, target, q0=robot.random_configuration(rng))
-    assert result.success
-    batch = solve_ik_batch(robot, [target] * 3)
-    assert batch.kinematics == "numpy" and batch.success.all()
-    with pytest.raises(InvalidArgument, match="needs numba"):
-        solve_ik(robot, target, kinematics="numba")
-    with pytest.raises(InvalidArgument, match="needs numba"):
-        solve_ik_batch(robot, [target], kinematics="numba")
-
-
-@needs_numba
 def test_auto_switches_to_the_kernel_after_enough_targets(monkeypatch):
     import robojac.ik as ik
 
