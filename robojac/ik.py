@@ -263,8 +263,8 @@ class IKBatchResult:
         method: ``lm`` or ``dls``.
         frame: the frame that was placed.
         axes: the task axes.
-        kinematics: ``"numba"`` (the compiled loop), ``"numpy"`` (vectorised chain) or
-            ``"pinocchio"`` (a loop over targets).
+        kinematics: ``"numba"`` (the compiled loop) or ``"pinocchio"`` (a loop of single
+            solves on Pinocchio's kinematics).
     """
 
     q: np.ndarray
@@ -548,7 +548,7 @@ class _Static:
         self.all_support = bool(self.support.all())
         self.fixed_columns = np.flatnonzero(~self.support)
         self.model = robot.model
-        # the solvers' pin.Data (_Problem.evaluate, _LoopKinematics), apart from the robot's
+        # the solvers' pin.Data (_Problem.evaluate, _Static.seed_table), apart from the robot's
         # own so that IK never disturbs its cached kinematics
         self.data = robot.model.createData()
         # the independent check's own pin.Data (_Problem.verify, _batch_finish): no solver uses it
@@ -1180,7 +1180,7 @@ def _heading_to_zero(history: list[float], it: int) -> bool:
     the error falls like a power of the iteration count (slowly, but towards zero: the
     extrapolation takes off a large part); towards a non-zero minimum it falls geometrically
     onto that minimum and the rule lets go once within a third of it. The same rule runs in
-    :mod:`robojac._ik_numba` and :func:`_batch_descend`."""
+    :mod:`robojac._ik_numba`."""
     w = _PLATEAU_WINDOW
     if it < 2 * w:
         return False
@@ -1654,14 +1654,12 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 class _ChainKinematics:
-    """Forward kinematics and the ``local_world_aligned`` Jacobian of one frame for many
-    configurations at once, in numpy, from Pinocchio's own joint placements and axes.
+    """The frame's chain as the compiled kernel models it: Pinocchio's own joint placements and
+    axes, joint by joint from the root (packed by ``_ik_numba.pack_model``; the kernel's
+    kinematics are tested against Pinocchio).
 
-    ``None`` from :meth:`build` when the chain has a joint this does not model. Tested against
-    Pinocchio (``tests/test_ik.py``).
+    ``None`` from :meth:`build` when the chain has a joint the kernel does not model.
     """
-
-    name = "numpy"
 
     def __init__(self, st: _Static, steps: list, frame: pin.SE3):
         self.st = st
@@ -1705,85 +1703,6 @@ class _ChainKinematics:
             )
         return cls(st, steps, frame.placement)
 
-    def __call__(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """theta (n, dof) -> (p (n, 3) [m], R (n, 3, 3), J (n, 6, dof) rows (v; omega))."""
-        n = theta.shape[0]
-        R: np.ndarray | None = None  # (n, 3, 3), C-contiguous
-        p: np.ndarray | None = None  # (n, 3)
-        joints = []
-        for kind, axis, letter, K, K2, Rp, tp, col, mul, off in self.steps:
-            if R is None:
-                R = np.repeat(Rp[None], n, axis=0)
-                p = np.repeat(tp[None], n, axis=0)
-            else:  # stacked 3x3 products as one (3n, 3) GEMM
-                p = p + (R.reshape(-1, 3) @ tp).reshape(n, 3)
-                R = (R.reshape(-1, 3) @ Rp).reshape(n, 3, 3)
-            q = theta[:, col] if mul == 1.0 and off == 0.0 else mul * theta[:, col] + off
-            if kind == "R":
-                c = np.cos(q)[:, None]
-                s = np.sin(q)[:, None]
-                if letter:
-                    i, j, k = {"X": (1, 2, 0), "Y": (2, 0, 1), "Z": (0, 1, 2)}[letter]
-                    Ri, Rj = R[:, :, i], R[:, :, j]
-                    out = np.empty((n, 3, 3))
-                    out[:, :, i] = c * Ri + s * Rj
-                    out[:, :, j] = c * Rj - s * Ri
-                    out[:, :, k] = R[:, :, k]
-                    R = out
-                    w = R[:, :, k]
-                else:
-                    RK = (R.reshape(-1, 3) @ K).reshape(n, 3, 3)
-                    RK2 = (R.reshape(-1, 3) @ K2).reshape(n, 3, 3)
-                    R = R + s[:, :, None] * RK + (1.0 - c)[:, :, None] * RK2
-                    w = (R.reshape(-1, 3) @ axis).reshape(n, 3)
-                joints.append(("R", p, w, col, mul))
-            else:
-                w = (R.reshape(-1, 3) @ axis).reshape(n, 3)
-                p = p + w * q[:, None]
-                joints.append(("P", p, w, col, mul))
-        if R is None:  # the frame hangs on the universe
-            R = np.zeros((n, 3, 3)) + np.eye(3)
-            p = np.zeros((n, 3))
-        p_frame = p + (R.reshape(-1, 3) @ self.t_frame).reshape(n, 3)
-        R_frame = (R.reshape(-1, 3) @ self.R_frame).reshape(n, 3, 3)
-        J = np.zeros((n, 6, self.st.dof))
-        for kind, pj, w, col, mul in joints:
-            if kind == "R":
-                v = _cross(w, p_frame - pj)
-                J[:, :3, col] += v if mul == 1.0 else mul * v
-                J[:, 3:, col] += w if mul == 1.0 else mul * w
-            else:
-                J[:, :3, col] += w if mul == 1.0 else mul * w
-        return p_frame, R_frame, J
-
-
-class _LoopKinematics:
-    """The same outputs as :class:`_ChainKinematics` from Pinocchio, one configuration at a
-    time (for chains the numpy version does not model)."""
-
-    name = "pinocchio"
-
-    def __init__(self, st: _Static):
-        self.st = st
-        self.data = st.data  # the solvers' pin.Data, never the independent check's
-
-    def __call__(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        st = self.st
-        n = theta.shape[0]
-        P = np.empty((n, 3))
-        R = np.empty((n, 3, 3))
-        J = np.empty((n, 6, st.dof))
-        Q = st.q_pin(theta)
-        for k in range(n):
-            Jk = pin.computeFrameJacobian(
-                st.model, self.data, Q[k], st.fid, pin.LOCAL_WORLD_ALIGNED
-            ).reshape(6, -1)  # (6,) when nv == 1
-            J[k] = Jk if st.M is None else Jk @ st.M
-            oMf = self.data.oMf[st.fid]
-            P[k] = oMf.translation
-            R[k] = oMf.rotation
-        return P, R, J
-
 
 def _log3_batch(R: np.ndarray) -> np.ndarray:
     """Rotation vectors (n, 3) [rad] of rotations (n, 3, 3), robust near 0 and pi."""
@@ -1806,63 +1725,6 @@ def _log3_batch(R: np.ndarray) -> np.ndarray:
                 a = -a
             out[i] = th[i] * a
     return out
-
-
-def _jlinv_apply(phi: np.ndarray, W: np.ndarray) -> np.ndarray:
-    """``Jl^-1(phi) @ W`` for rotation vectors phi (n, 3) and angular Jacobians W (n, 3, k):
-    the inverse left Jacobian of SO(3), ``I - [phi]/2 + beta [phi]^2`` with
-    ``beta = 1/th^2 - 1/(2 th tan(th/2))``, ``[phi]^2 = phi phi^T - th^2 I``."""
-    th2 = np.einsum("ni,ni->n", phi, phi)
-    th = np.sqrt(th2)
-    small = th < 1e-4
-    with np.errstate(divide="ignore", invalid="ignore"):
-        beta = np.where(
-            small, 1.0 / 12.0 + th2 / 720.0, 1.0 / th2 - 1.0 / (2.0 * th * np.tan(0.5 * th))
-        )
-    x, y, z = phi[:, 0, None], phi[:, 1, None], phi[:, 2, None]
-    Wx, Wy, Wz = W[:, 0], W[:, 1], W[:, 2]
-    dot = x * Wx + y * Wy + z * Wz  # phi . W  (n, k)
-    b = beta[:, None]
-    out = np.empty_like(W)
-    out[:, 0] = Wx - 0.5 * (y * Wz - z * Wy) + b * (x * dot - th2[:, None] * Wx)
-    out[:, 1] = Wy - 0.5 * (z * Wx - x * Wz) + b * (y * dot - th2[:, None] * Wy)
-    out[:, 2] = Wz - 0.5 * (x * Wy - y * Wx) + b * (z * dot - th2[:, None] * Wz)
-    return out
-
-
-class _BatchTask:
-    """f and df/dtheta for many targets (see the module docstring for the definition)."""
-
-    def __init__(self, kin: Any, task: dict, P: np.ndarray, RT: np.ndarray):
-        self.kin = kin
-        self.info = task
-        self.axes = task["axes"]
-        self.rows = task["rows"]
-        self.pos_only = task["pos_only"]
-        self.full = task["full"]
-        self.P = P  # (N, 3) target positions
-        self.RT = RT  # (N, 3, 3) transposed target rotations
-
-    def target_vecs(self, idx: np.ndarray) -> np.ndarray:
-        """(n, 12) :func:`_target_vectors` of targets idx."""
-        return _target_vectors(self.P[idx], np.transpose(self.RT[idx], (0, 2, 1)))
-
-    def __call__(self, idx: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        p, R, J = self.kin(theta)
-        n = len(idx)
-        if self.pos_only:
-            e = p - self.P[idx]
-        else:
-            Re = R @ self.RT[idx]
-            e = np.empty((n, 6))
-            e[:, :3] = p - self.P[idx]
-            e[:, 3:] = _log3_batch(Re)
-            J[:, 3:] = _jlinv_apply(e[:, 3:], J[:, 3:])
-        if self.full:
-            return e, J
-        if self.pos_only and len(self.rows) == 3:
-            return e, J[:, :3]
-        return e[:, self.rows], J[:, self.rows]
 
 
 def _target_vectors(P: np.ndarray, R: np.ndarray) -> np.ndarray:
@@ -1951,20 +1813,17 @@ def solve_ik_batch(
     orientation_tolerance: float = 1e-6,
     kinematics: Literal["auto", "numba", "numpy", "pinocchio"] = "auto",
 ) -> IKBatchResult:
-    """Solve many targets at once: :func:`solve_ik`'s ``lm``/``dls`` with the linear algebra
-    vectorised across targets.
+    """Solve many targets at once: :func:`solve_ik`'s ``lm``/``dls``, compiled, the targets
+    spread over threads.
 
-    With numba installed (``kinematics="numba"``, the default then), every start of every
-    target runs :func:`solve_ik`'s compiled loop, the targets spread over threads; rounds of
-    starts follow one another until each target has converged or spent its restarts.
-    Otherwise every iteration evaluates the kinematics of all unfinished targets in one call — a
-    vectorised numpy forward kinematics of the frame's chain built from Pinocchio's joint
-    placements (``kinematics="numpy"``, the default when the chain allows it), or a loop over
-    Pinocchio (``"pinocchio"``) — then forms the stacked (n, m, m) damped systems and solves them
-    with one batched ``numpy.linalg.solve``. Each target keeps its own damping, restarts and
-    budget. Success is decided per target by a separate Pinocchio forward kinematics pass, as
-    in :func:`solve_ik` (the orientation error from a vectorised log3, tested against
-    ``pin.log3``).
+    With the compiled kernel (``kinematics="numba"``), every start of every target runs
+    :func:`solve_ik`'s compiled loop, the targets spread over threads; rounds of starts follow
+    one another until each target has converged or spent its restarts. Otherwise
+    (``"pinocchio"``) the targets are solved one after another by :func:`solve_ik`'s Python loop
+    on Pinocchio's kinematics: the same method, step for step. Each target keeps its own
+    damping, restarts and budget. Success is decided per target by a separate Pinocchio forward
+    kinematics pass, as in :func:`solve_ik` (the orientation error from a vectorised log3,
+    tested against ``pin.log3``).
 
     Args:
         robot: the robot.
@@ -1979,9 +1838,11 @@ def solve_ik_batch(
             check of every answer afterwards (one Pinocchio forward kinematics per target,
             a few microseconds each) is not counted.
         kinematics: ``"numba"`` (every target's lm/dls compiled, targets spread over threads;
-            ``max_time`` is checked between rounds of starts), ``"numpy"``, ``"pinocchio"``, or
-            ``"auto"`` (numba when installed, the chain is modelled and the process has asked
-            for 100 targets, this batch included; else numpy, else Pinocchio).
+            ``max_time`` is checked between rounds of starts), ``"pinocchio"`` (a loop of
+            single solves), or ``"auto"`` (numba when the chain is modelled and the process has
+            asked for 100 targets, this batch included, or loaded the kernel already; else
+            Pinocchio). ``"numpy"``, the name of a numpy-batched copy of the method that is
+            gone, means ``"pinocchio"``.
 
     Returns:
         An :class:`IKBatchResult` (``result[i]`` is the :class:`IKResult` of target i).
@@ -2003,22 +1864,12 @@ def solve_ik_batch(
             f"kinematics must be auto, numba, numpy or pinocchio, got {kinematics!r}"
         )
     kernel = None
-    if kinematics in ("auto", "numba"):
+    if kinematics in ("auto", "numba"):  # "numpy", "pinocchio": the Python loop
         kernel = st.kernel() if kinematics == "numba" else _auto_kernel(st, N)
         if kernel is None and kinematics == "numba":
             raise InvalidArgument(
                 f"the chain of frame {st.frame!r} has a joint the compiled kernel does not model"
             )
-    kin: Any = kernel
-    if kin is None:
-        kin = None if kinematics == "pinocchio" else _ChainKinematics.build(st)
-    if kin is None:
-        if kinematics == "numpy":
-            raise InvalidArgument(
-                f"the chain of frame {st.frame!r} has a joint the numpy kinematics does not model"
-            )
-        kin = _LoopKinematics(st)
-    RT = np.transpose(Rt, (0, 2, 1)).copy()
     if q0 is None:
         theta = np.zeros((N, st.dof))
     else:
@@ -2042,20 +1893,26 @@ def solve_ik_batch(
             accept=accept, rng=rng,
         )  # fmt: skip
     else:
-        theta, iterations, n_restarts, reasons = _batch_descend(
-            st, _BatchTask(kin, st.task(task_axes), P, RT), theta,
+        theta, iterations, n_restarts, reasons = _loop_batch(
+            st, task_axes, P, Rt, theta,
             method=method, tol=tol, budget=budget, restarts=restarts, deadline=deadline,
             accept=accept, rng=rng,
         )  # fmt: skip
+    kin_name = "pinocchio" if kernel is None else kernel.name
     return _batch_finish(
-        st, task_axes, method, kin.name, P, Rt, theta, iterations, n_restarts, reasons,
+        st, task_axes, method, kin_name, P, Rt, theta, iterations, n_restarts, reasons,
         position_tolerance, orientation_tolerance,
     )  # fmt: skip
 
 
-def _batch_descend(
+_BATCH_REASONS = ("converged", "unreachable", "budget", "time")  # _with_restarts' reasons
+
+
+def _loop_batch(
     st: _Static,
-    task: _BatchTask,
+    axes: tuple[str, ...],
+    P: np.ndarray,
+    Rt: np.ndarray,
     theta: np.ndarray,
     *,
     method: str,
@@ -2065,209 +1922,23 @@ def _batch_descend(
     deadline: float | None,
     accept: float,
     rng: _LazyRng,
-    handoff: int = 16,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """lm / dls for all targets; -> (theta (N, dof), iterations (N,), restarts (N,), reason
-    codes (N,) indexing :data:`_BATCH_REASONS`).
-
-    One kinematics call per iteration evaluates the trial points of the targets that step and
-    the fresh starts of the targets that restarted. When at most ``handoff`` targets remain,
-    they finish one by one with :func:`_with_restarts` (a nearly empty batch costs more than
-    single solves).
-    """
-    N, dof = theta.shape
-    lm = method == "lm"
-    lower, upper = st.lower, st.upper
-    clip_lo, clip_hi = st.clip_lower, st.clip_upper
-    m = len(task.rows)
-    eye = np.eye(m)
-    tol2, accept2 = tol * tol, accept * accept
-    f = np.zeros((N, m))
-    J = np.zeros((N, m, dof))
-    E = np.full(N, np.inf)
-    lam = np.ones(N)
-    scale = np.ones(N)
-    nu = np.full(N, 2.0)
-    rejected = np.zeros(N, dtype=int)
-    slow = np.zeros(N, dtype=int)
-    since_best = np.zeros(N, dtype=int)
-    attempt_its = np.zeros(N, dtype=int)
-    its = np.zeros(N, dtype=int)
-    n_restarts = np.zeros(N, dtype=int)
-    W = _PLATEAU_WINDOW
-    ring = 2 * W + 1  # |f|^2 after iteration t of the start at t % ring (_heading_to_zero)
-    history = np.zeros((N, ring))
-    best_theta, best_E = theta.copy(), np.full(N, np.inf)
-    attempt_best_theta, attempt_best_E = theta.copy(), np.full(N, np.inf)
-    reason = np.full(N, -1)  # -1 running; else an index into _BATCH_REASONS
-    pending = np.ones(N, dtype=bool)  # theta is a start not evaluated yet
-    near = np.full((N, _SEED_RESTARTS), -1)  # the nearest seeds' rows, found at a first restart
-    while True:
-        a = np.flatnonzero(reason < 0)
-        if len(a) <= handoff and not pending[a].any():
-            break
-        if deadline is not None and time.perf_counter() > deadline:
-            reason[a] = 3
-            break
-        fresh = pending[a]
-        a_new, a_step = a[fresh], a[~fresh]
-        n_step = len(a_step)
-        if n_step:
-            Ja, fa, Ea, th = J[a_step], f[a_step], E[a_step], theta[a_step]
-            JT = np.transpose(Ja, (0, 2, 1))
-            A = Ja @ JT  # (n, m, m)
-            damping = lam[a_step] if lm else Ea + 1e-4 * scale[a_step]
-            A += damping[:, None, None] * eye
-            y = np.linalg.solve(A, fa[:, :, None])  # (n, m, 1)
-            new = th - (JT @ y)[:, :, 0]
-            exact = None  # rows whose step was not distorted by a limit (None: all)
-            if st.has_clipped:
-                blocked = (new < clip_lo) | (new > clip_hi)
-                frozen = blocked & ((th <= lower) | (th >= upper))
-                rows = np.flatnonzero(frozen.any(1))
-                if len(rows):  # freeze joints pushed through a limit, re-solve for the others
-                    Jf = Ja[rows] * (~frozen[rows])[:, None, :]
-                    JfT = np.transpose(Jf, (0, 2, 1))
-                    Af = Jf @ JfT + damping[rows, None, None] * eye
-                    new[rows] = th[rows] - (JfT @ np.linalg.solve(Af, fa[rows, :, None]))[:, :, 0]
-                new = np.minimum(np.maximum(new, clip_lo), clip_hi)
-                exact = ~blocked.any(1)  # the frozen rows are among the blocked ones
-            h = th - new
-            points = np.concatenate([new, theta[a_new]]) if len(a_new) else new
-        else:
-            points = theta[a_new]
-        f_all, J_all = task(np.concatenate([a_step, a_new]), points)
-        E_all = np.einsum("ni,ni->n", f_all, f_all)
-
-        if len(a_new):  # fresh starts: take the evaluation as the first iterate
-            f[a_new], J[a_new], E[a_new] = f_all[n_step:], J_all[n_step:], E_all[n_step:]
-            # max diag(J J^T), as in _descend and the kernel
-            diag = np.einsum("nij,nij->ni", J_all[n_step:], J_all[n_step:])
-            scale[a_new] = np.maximum(diag.max(1), 1e-12)
-            lam[a_new] = _LAM0 * scale[a_new]
-            nu[a_new] = 2.0
-            attempt_its[a_new] = rejected[a_new] = since_best[a_new] = slow[a_new] = 0
-            history[a_new] = 0.0
-            history[a_new, 0] = E[a_new]
-            attempt_best_E[a_new] = E[a_new]
-            attempt_best_theta[a_new] = theta[a_new]
-            pending[a_new] = False
-            reason[a_new[E[a_new] <= tol2]] = 0
-        if not n_step:
-            continue
-
-        f_new, J_new, E_new = f_all[:n_step], J_all[:n_step], E_all[:n_step]
-        a = a_step
-        its[a] += 1
-        attempt_its[a] += 1
-        if lm:
-            # the linear model's residual f - J h is damping * y for an undistorted step
-            yy = np.einsum("ni,ni->n", y[:, :, 0], y[:, :, 0])
-            predicted = Ea - damping * damping * yy
-            if exact is not None and not exact.all():
-                d = np.flatnonzero(~exact)
-                r = fa[d] - (Ja[d] @ h[d, :, None])[:, :, 0]
-                predicted[d] = Ea[d] - np.einsum("ni,ni->n", r, r)
-            acc = (E_new < Ea) & (predicted > 0)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                rho = np.where(acc, (Ea - E_new) / predicted, 0.0)
-            lam[a] *= np.where(acc, np.maximum(_LAM_DOWN, 1.0 - (2.0 * rho - 1.0) ** 3), nu[a])
-            nu[a] = np.where(acc, 2.0, nu[a] * 2.0)
-            rejected[a] = np.where(acc, 0, rejected[a] + 1)
-            # accepted steps that barely lower |f|^2, three in a row: stalled (as _descend)
-            slow[a] = np.where(acc, np.where(Ea - E_new < 1e-9 * Ea, slow[a] + 1, 0), slow[a])
-        else:
-            acc = np.isfinite(E_new)
-        # below the acceptance floor and no longer quadratic: done
-        floor = acc & (E_new <= accept2) & (E_new > 0.25 * Ea)
-        ka = a[acc]
-        theta[ka], f[ka], J[ka], E[ka] = new[acc], f_new[acc], J_new[acc], E_new[acc]
-        Ea = E[a]
-        done = floor | (Ea <= tol2)
-        # plateau: |f|^2 did not halve over the last window of iterations, and is not
-        # heading for zero (_heading_to_zero)
-        t = attempt_its[a]
-        history[a, t % ring] = Ea
-        mid = history[a, (t - W) % ring]
-        d1 = history[a, (t - 2 * W) % ring] - mid
-        d2 = mid - Ea
-        heading = (
-            (t >= 2 * W) & (d2 > 1e-9 * Ea) & ((d2 >= d1) | (d2 * d2 >= 0.25 * Ea * (d1 - d2)))
-        )
-        stalled = (t >= W) & (Ea > _PLATEAU_FACTOR * mid) & ~heading
-        if lm:
-            stalled |= (lam[a] > _LAMBDA_MAX * scale[a]) | (slow[a] >= 3) | (rejected[a] >= 6)
-        else:
-            better = Ea < attempt_best_E[a] * (1 - 1e-9)
-            kb = a[better]
-            attempt_best_E[kb], attempt_best_theta[kb] = E[kb], theta[kb]
-            since_best[a] = np.where(better, 0, since_best[a] + 1)
-            stalled |= since_best[a] >= 10
-        stalled |= (t >= _ATTEMPT_CAP) & ~heading
-        out_of_budget = ~done & (its[a] >= budget)
-        ended = (stalled | out_of_budget) & ~done
-        reason[a[done]] = 0
-        if not ended.any():
-            continue
-        k_end = a[ended]
-        if not lm:  # dls wanders: an ended start keeps the best point it visited
-            back = attempt_best_E[k_end] < E[k_end]
-            kb = k_end[back]
-            theta[kb], E[kb] = attempt_best_theta[kb], attempt_best_E[kb]
-        kb = k_end[E[k_end] < best_E[k_end]]
-        best_E[kb], best_theta[kb] = E[kb], theta[kb]
-        low = E[k_end] <= accept2
-        reason[k_end[low]] = 0
-        spent = out_of_budget[ended] & ~low
-        reason[k_end[spent]] = 2
-        k_stall = k_end[~low & ~spent]
-        reason[k_stall[n_restarts[k_stall] >= restarts]] = 1
-        k_restart = k_stall[n_restarts[k_stall] < restarts]
-        if len(k_restart):
-            seeded = k_restart[n_restarts[k_restart] < _SEED_RESTARTS]
-            if len(seeded) and st.seed_weights(task.info) is not None:
-                ranks = n_restarts[seeded]  # restart r starts from the r-th nearest seed
-                new_near = seeded[near[seeded, 0] < 0]
-                if len(new_near):
-                    near[new_near] = st.nearest_seeds(task.info, task.target_vecs(new_near))
-                theta[seeded] = st.seed_starts(near[seeded, ranks], theta[seeded])
-                k_random = k_restart[n_restarts[k_restart] >= _SEED_RESTARTS]
-            else:
-                k_random = k_restart
-            n_restarts[k_restart] += 1
-            theta[k_random] = _random_starts(st, rng, len(k_random), theta[k_random])
-            pending[k_restart] = True
-    gave_up = reason > 0  # a target still running (-1) keeps its current start for the handoff
-    worse = gave_up & (best_E < E)
-    theta[worse] = best_theta[worse]
-    E[worse] = best_E[worse]
-    # the last few targets: a loop of single solves is cheaper than a nearly empty batch
-    for k in np.flatnonzero(reason < 0):
-        prob = _Problem.for_target(st, task.axes, task.P[k], task.RT[k].T)
-        theta[k], its[k], n_restarts[k], why = _with_restarts(
-            prob, theta[k].copy(), method=method, tol=tol, budget=budget, restarts=restarts,
+    """:func:`_with_restarts` on Pinocchio's kinematics, target after target (the random
+    restarts drawn from one stream); -> (theta (N, dof), iterations (N,), restarts (N,), reason
+    codes (N,) indexing :data:`_BATCH_REASONS`)."""
+    N = len(theta)
+    out = np.array(theta, dtype=float)
+    its = np.zeros(N, dtype=np.int64)
+    n_restarts = np.zeros(N, dtype=np.int64)
+    reasons = np.zeros(N, dtype=np.int64)
+    for k in range(N):
+        prob = _Problem.for_target(st, axes, P[k], Rt[k])
+        out[k], its[k], n_restarts[k], why = _with_restarts(
+            prob, out[k], method=method, tol=tol, budget=budget, restarts=restarts,
             deadline=deadline, accept=accept, rng=rng, trace=None,
-            iterations=int(its[k]), n_restarts=int(n_restarts[k]),
         )  # fmt: skip
-        reason[k] = _BATCH_REASONS.index(why)
-    for k in np.flatnonzero(reason == 1):  # every start stalled: polish the best effort
-        if its[k] >= budget:
-            continue
-        prob = _Problem.for_target(st, task.axes, task.P[k], task.RT[k].T)
-        att = _descend(
-            prob, theta[k].copy(), method=method, tol=tol,
-            budget=min(_ATTEMPT_CAP, budget - int(its[k])), deadline=deadline, accept=accept,
-            trace=None, first_iteration=int(its[k]), plateau=False,
-        )  # fmt: skip
-        its[k] += att.iterations
-        if att.error**2 <= E[k]:
-            theta[k] = att.theta
-        if att.reason == "converged":
-            reason[k] = 0
-    return theta, its, n_restarts, reason
-
-
-_BATCH_REASONS = ("converged", "unreachable", "budget", "time")  # _with_restarts' reasons
+        reasons[k] = _BATCH_REASONS.index(why)
+    return out, its, n_restarts, reasons
 
 
 def _kernel_batch(
@@ -2287,7 +1958,7 @@ def _kernel_batch(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """:func:`_with_restarts` for every target at once with the compiled kernel: each round
     runs one start of every target still going (``targets`` (N, 12): positions and transposed
-    rotations); -> as :func:`_batch_descend`."""
+    rotations); -> as :func:`_loop_batch`."""
     N, dof = theta.shape
     lm = method == "lm"
     its = np.zeros(N, dtype=np.int64)

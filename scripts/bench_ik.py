@@ -10,13 +10,13 @@ error <= 1e-6 m, the orientation error <= 1e-6 rad and the joints are within the
 Solvers:
 
 * robojac single — ``robojac.solve_ik(method="lm")`` target by target, with the compiled loop
-  (``kinematics="numba"``, when numba is installed) and with the Python loop over Pinocchio;
+  (``kinematics="numba"``) and with the Python loop over Pinocchio (the same method);
 * robojac batched — one ``robojac.solve_ik_batch`` call for all N targets: compiled (numba,
   targets spread over threads; timed ``--repeats`` times, spread over the single-solve pass,
   median reported, since one call of tens of milliseconds is at the mercy of a momentary
   change of load on a shared machine; each call followed by the same call on one thread, a
-  control that tells when a core was missing), vectorised numpy kinematics, and the Pinocchio
-  loop;
+  control that tells when a core was missing), and the Pinocchio loop (single solves one after
+  another);
 * Robotics Toolbox ``ik_LM`` (C++) on the same URDF, with its defaults (``tol=1e-6`` on
   ``E = 0.5 e^T e``: it claims success at errors near 1e-3) and with ``tol=1e-14`` (the same
   accuracy as the 1e-6 criterion), started from the same q0;
@@ -180,7 +180,7 @@ def bench_robot(
     finally:
         os.unlink(urdf)
 
-    numba_note = "" if robojac.ik._numba_module() is not None else "numba is not installed"
+    numba_note = ""  # numba is a dependency: the compiled rows always run
     first_calls = {}
     singles = [
         (Runs("robojac single (lm, numba)", note=numba_note), "numba"),
@@ -272,10 +272,9 @@ def bench_robot(
             solve_one(second, second_kin, k)
     out = [runs for runs, _ in singles]
     out += [fast_batch, one_thread]
-    for kin in ("numpy", "pinocchio"):  # one call each: they take seconds
-        batched = Runs(f"robojac batched ({kin} kinematics)")
-        batch(kin, batched)
-        out.append(batched)
+    batched = Runs("robojac batched (pinocchio loop)")  # one call: it takes seconds
+    batch("pinocchio", batched)
+    out.append(batched)
     out += [rtb_default, rtb_tight]
 
     ikpy_runs = Runs(f"ikpy (first {min(ikpy_n, n)} targets)", note=ikpy_note)

@@ -397,7 +397,7 @@ def test_dls_keeps_going_while_it_heads_for_a_singular_root(kinematics):
     np.testing.assert_allclose(result.q, 0.0, atol=5e-3)  # a singular root: |q|^2 ~ |f|
 
 
-@pytest.mark.parametrize("kinematics", ["numpy", NUMBA])
+@pytest.mark.parametrize("kinematics", ["pinocchio", NUMBA])
 def test_batch_dls_keeps_going_while_it_heads_for_a_singular_root(kinematics):
     robot = cached_robot("planar_3r")
     result = solve_ik_batch(
@@ -441,7 +441,7 @@ def test_unreachable_only_with_evidence_of_a_minimum(method, kinematics):
     assert near.position_error == pytest.approx(1e-5, rel=0.5)
 
 
-@pytest.mark.parametrize("kinematics", ["numpy", NUMBA])
+@pytest.mark.parametrize("kinematics", ["pinocchio", NUMBA])
 def test_batch_unreachable_only_with_evidence_of_a_minimum(kinematics):
     robot = cached_robot("planar_3r")
     targets = [[4.5, 0.0, 0.0], [4.0 + 1e-5, 0.0, 0.0], [2.0, 1.0, 0.0]] * 10
@@ -528,7 +528,7 @@ def test_one_joint_robot_solves_to_atan2(one_joint, method, axes, kinematics):
     assert all(row.jacobian.shape == (len(result.axes), 1) for row in result.trace)
 
 
-@pytest.mark.parametrize("kinematics", ["numpy", "pinocchio", NUMBA])
+@pytest.mark.parametrize("kinematics", ["pinocchio", NUMBA])
 def test_one_joint_robot_batch(one_joint, kinematics):
     angles = np.linspace(-2.5, 2.5, 40)
     targets = np.column_stack([np.cos(angles), np.sin(angles), np.zeros(40)])
@@ -706,7 +706,7 @@ def test_restarts_leave_the_joints_off_the_frames_chain_alone():
     assert {row.q[finger] for row in result.trace} == {0.03}
     arm = [row.q[:finger] for row in result.trace]
     assert len({tuple(np.round(q, 6)) for q in arm}) > 5  # the arm did move about
-    for kinematics in ("numpy", "pinocchio", "numba"):
+    for kinematics in ("pinocchio", "numba"):
         batch = solve_ik_batch(robot, [far] * 20, q0=q0, restarts=4, kinematics=kinematics)
         assert batch.restarts.min() == 4
         assert np.all(batch.q[:, finger] == 0.03), kinematics
@@ -789,22 +789,19 @@ def test_first_restarts_start_from_the_nearest_seeds():
         assert not any(np.array_equal(first[(4, False)], s) for s in seeds)
 
 
-@pytest.mark.parametrize("kinematics", ["numpy", NUMBA])
-def test_seeded_restarts_are_the_same_in_batch_and_single_solves(kinematics, monkeypatch):
+@pytest.mark.parametrize("kinematics", ["pinocchio", NUMBA])
+def test_seeded_restarts_are_the_same_in_batch_and_single_solves(kinematics):
     """With at most 3 restarts no random start is drawn: batch and single solves of unreachable
     targets (every start stalls) start from the same seeds and end alike, restarts and
-    iterations included; on panda the finger (off the tool's chain) keeps its start. (The numpy
-    batch hands its last 16 targets to single solves, which reset the damping: not here.)"""
-    monkeypatch.setitem(robojac.ik._batch_descend.__kwdefaults__, "handoff", 0)
+    iterations included; on panda the finger (off the tool's chain) keeps its start."""
     robot = cached_robot("panda")
     finger = robot.dof_names.index("panda_finger_joint1")
     rng = np.random.default_rng(8)
     far = [target_pose([1.2 + 0.3 * k, 0.1 * k, 0.4]) for k in range(4)]
     starts = robot.random_configurations(4, rng)
     batch = solve_ik_batch(robot, far, q0=starts, restarts=3, kinematics=kinematics)
-    single_kin = "pinocchio" if kinematics == "numpy" else "numba"
     for k in range(4):
-        one = solve_ik(robot, far[k], q0=starts[k], restarts=3, kinematics=single_kin)
+        one = solve_ik(robot, far[k], q0=starts[k], restarts=3, kinematics=kinematics)
         assert not one.success and one.restarts == batch.restarts[k] == 3
         assert one.iterations == batch.iterations[k]
         np.testing.assert_allclose(batch.q[k], one.q, atol=1e-9)
@@ -826,7 +823,7 @@ def test_every_path_spends_exactly_the_restarts_allowed(seeded, monkeypatch):
         for kin in kinds:
             one = solve_ik(robot, far[0], restarts=restarts, kinematics=kin)
             assert (one.success, one.restarts) == (False, restarts), kin
-        for kin in ["numpy", *kinds[1:]]:
+        for kin in kinds:
             batch = solve_ik_batch(robot, far, restarts=restarts, kinematics=kin)
             assert not batch.success.any() and list(batch.restarts) == [restarts] * 3, kin
 
@@ -840,7 +837,7 @@ def test_a_target_beyond_floating_point_reach_ends_unreachable():
         target = [5.0, 0.2, 1e200]
         for kin in ["pinocchio", "numba"]:
             assert not solve_ik(robot, target, axes=axes, restarts=4, kinematics=kin).success
-        for kin in ["numpy", "numba"]:
+        for kin in ["pinocchio", "numba"]:
             batch = solve_ik_batch(robot, [target] * 2, axes=axes, restarts=4, kinematics=kin)
             assert not batch.success.any() and list(batch.restarts) == [4, 4]
     st = robojac.ik._static(robot, None)
@@ -945,24 +942,8 @@ def test_to_dict_matches_the_cli_json_schema():
 # -- many targets at once ----------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("name", ["ur5", "panda", "puma560", "planar_3r", CONTINUOUS, MIMIC])
-def test_vectorised_chain_kinematics_equals_pinocchio(name):
-    from robojac.ik import _ChainKinematics, _static
-
-    robot = cached_robot(name)
-    kin = _ChainKinematics.build(_static(robot, None))
-    assert kin is not None
-    Q = robot.random_configurations(20, 9)
-    p, R, J = kin(Q)
-    for k, q in enumerate(Q):
-        T = robot.transform_frame_to_world(q)
-        np.testing.assert_allclose(p[k], T.translation, atol=1e-12)
-        np.testing.assert_allclose(R[k], T.rotation, atol=1e-12)
-        np.testing.assert_allclose(J[k], robojac.jacobian(robot, q), atol=1e-12)
-
-
-def test_batched_rotation_helpers_equal_pinocchio():
-    from robojac.ik import _jlinv_apply, _log3_batch
+def test_batched_log3_equals_pinocchio():
+    from robojac.ik import _log3_batch
 
     rng = np.random.default_rng(0)
     vecs = list(rng.normal(size=(50, 3)))
@@ -971,12 +952,9 @@ def test_batched_rotation_helpers_equal_pinocchio():
     Rs = np.array([pin.exp3(v) for v in vecs])
     logs = _log3_batch(Rs)
     np.testing.assert_allclose(logs, [pin.log3(R) for R in Rs], atol=1e-10)
-    W = rng.normal(size=(len(Rs), 3, 4))
-    expected = [pin.Jlog3(R) @ R.T @ w for R, w in zip(Rs, W)]
-    np.testing.assert_allclose(_jlinv_apply(logs, W), expected, atol=1e-8)
 
 
-@pytest.mark.parametrize("kinematics", ["numpy", "pinocchio", NUMBA])
+@pytest.mark.parametrize("kinematics", ["pinocchio", NUMBA])
 def test_batch_solves_many_targets(kinematics):
     robot = cached_robot("ur5")
     rng = np.random.default_rng(21)
@@ -999,45 +977,40 @@ def test_batch_solves_many_targets(kinematics):
 
 
 def test_the_independent_check_has_a_data_no_solver_uses():
-    from robojac.ik import _LoopKinematics, _Problem, _static
+    from robojac.ik import _Problem, _static
 
     robot = cached_robot("panda")
     st = _static(robot, None)
     prob = _Problem(robot, None, ("x", "y", "z"), pin.SE3.Identity())
     assert st.check_data is not st.data and st.check_data is not robot.data
-    assert prob.data is st.data and _LoopKinematics(st).data is st.data  # the solvers'
+    assert prob.data is st.data  # the solvers'
     assert prob.check_data is st.check_data  # solve_ik's check; solve_ik_batch's reads st
 
 
-@pytest.mark.parametrize("name", ["panda", "ur5"])
-def test_numpy_batch_follows_single_solves(name, monkeypatch):
-    """The numpy batch runs solve_ik's lm: from the same first start (initial damping from the
-    max of diag(J J^T), as in _descend) and the same seeded restarts, the same iterations and
-    answer. (Its last 16 targets it hands to single solves, which reset the damping: not
-    here.)"""
-    monkeypatch.setitem(robojac.ik._batch_descend.__kwdefaults__, "handoff", 0)
-    robot = cached_robot(name)
+@pytest.mark.parametrize("kinematics", ["pinocchio", "numpy"])
+def test_python_loop_batch_is_single_solves(kinematics):
+    """Without the kernel a batch is solve_ik's Python loop target after target ("numpy", the
+    name of a numpy-batched copy of the method that is gone, means the same): the same
+    iterations, restarts and answers wherever no random restart was drawn (the batch draws its
+    random starts from one stream for all targets)."""
+    robot = cached_robot("panda")
     rng = np.random.default_rng(31)
-    n = 60
+    n = 30
     poses = [robot.transform_frame_to_world(q) for q in robot.random_configurations(n, rng)]
     starts = robot.random_configurations(n, rng)
-    batch = solve_ik_batch(robot, poses, q0=starts, kinematics="numpy")
-    assert batch.success.all()
-    compared = same = 0
+    batch = solve_ik_batch(robot, poses, q0=starts, kinematics=kinematics)
+    assert batch.success.all() and batch.kinematics == "pinocchio"
+    compared = 0
     for k in range(n):
         one = solve_ik(robot, poses[k], q0=starts[k], kinematics="pinocchio")
-        # the first start and the seeded restarts are the same; random restarts draw differently
         if one.restarts <= 3:
-            assert batch.restarts[k] == one.restarts, k
             compared += 1
-            same += one.iterations == batch.iterations[k] and np.allclose(
-                one.q, batch.q[k], atol=1e-9
-            )
-    assert compared >= 40, compared
-    assert same == compared, (same, compared)
+            assert (batch.restarts[k], batch.iterations[k]) == (one.restarts, one.iterations)
+            np.testing.assert_array_equal(batch.q[k], one.q)
+    assert compared >= 25, compared
 
 
-@pytest.mark.parametrize("kinematics", ["numpy", NUMBA])
+@pytest.mark.parametrize("kinematics", ["pinocchio", NUMBA])
 def test_batch_flags_the_unreachable_targets_only(kinematics):
     robot = cached_robot("planar_3r")
     positions = np.array([[2.0, 1.0, 0.0], [5.0, 0.0, 0.0], [0.5, -2.5, 0.0], [1.0, 1.0, 0.3]])
@@ -1050,7 +1023,7 @@ def test_batch_flags_the_unreachable_targets_only(kinematics):
     assert np.all(result.q >= robot.lower) and np.all(result.q <= robot.upper)
 
 
-@pytest.mark.parametrize("kinematics", ["numpy", NUMBA])
+@pytest.mark.parametrize("kinematics", ["pinocchio", NUMBA])
 def test_batch_respects_limits_and_mimic_joints(kinematics):
     robot = cached_robot(MIMIC)
     Q = robot.random_configurations(15, 8)
@@ -1133,7 +1106,7 @@ def test_unsupported_joints_are_named():
         solve_ik(robot, [0.3, 0.2, 0.4])
 
 
-@pytest.mark.parametrize("kinematics", ["numpy", NUMBA])
+@pytest.mark.parametrize("kinematics", ["pinocchio", NUMBA])
 def test_batch_dls_and_a_time_budget(kinematics):
     robot = cached_robot("puma560")
     Q = robot.random_configurations(20, 12)
@@ -1348,7 +1321,7 @@ def test_compiled_batch_equals_single_solves():
     assert compared >= 20, compared  # not vacuous (27 of the 30 today)
 
 
-@pytest.mark.parametrize("kinematics", ["numpy", NUMBA])
+@pytest.mark.parametrize("kinematics", ["pinocchio", NUMBA])
 def test_batch_clips_q0_as_solve_ik_does(kinematics):
     """A start beyond the range of a full-turn joint (ur5: [-2 pi, 2 pi]) is clipped into it by
     solve_ik_batch as by solve_ik, so both start from the same point."""
