@@ -217,7 +217,7 @@ def bench_robot(
         answers are checked on the ``last`` repeat only (the same seed gives the same answers
         every time, asserted)."""
         if threads is not None:
-            kernel = robojac.ik._numba_module()
+            kernel = robojac.ik.kernel._numba_module()
             all_threads = kernel.numba.get_num_threads()
             kernel.numba.set_num_threads(threads)
         try:
@@ -393,7 +393,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.repeats < 1:
         parser.error("--repeats must be at least 1")
     t0 = time.perf_counter()
-    kernel = robojac.ik._numba_module()
+    kernel = robojac.ik.kernel._numba_module()
     numba_version = (
         f"{kernel.numba.__version__} (import {time.perf_counter() - t0:.2f} s)"
         if kernel is not None

@@ -409,7 +409,7 @@ def test_batch_dls_keeps_going_while_it_heads_for_a_singular_root(kinematics):
 
 
 def test_heading_to_zero_tells_a_slow_fall_to_zero_from_a_minimum():
-    from robojac.ik import _PLATEAU_WINDOW, _heading_to_zero
+    from robojac.ik.damped import _PLATEAU_WINDOW, _heading_to_zero
 
     k = np.arange(1, 200, dtype=float)
     # |f| ~ 1 / k and 1 / sqrt(k) some way into a slow approach to a singular root
@@ -729,7 +729,7 @@ def _brute_force_nearest(robot, seeds, position, rotation, axes, k=3):
 
 def test_seed_table_is_pinocchio_fk_of_its_configurations():
     robot = cached_robot("panda")
-    st = robojac.ik._static(robot, None)
+    st = robojac.ik.problem._static(robot, None)
     seeds, poses = st.seed_table()
     assert seeds.shape == (512, robot.dof) and poses.shape == (512, 12)
     assert np.all((seeds >= robot.lower) & (seeds <= robot.upper))
@@ -737,7 +737,7 @@ def test_seed_table_is_pinocchio_fk_of_its_configurations():
         T = robot.transform_frame_to_world(seeds[k])
         np.testing.assert_allclose(poses[k, :3], T.translation, atol=1e-12)
         np.testing.assert_allclose(poses[k, 3:], T.rotation.T.reshape(9), atol=1e-12)
-    again = robojac.ik._Static(robot, robot.frame_id(None)).seed_table()[0]
+    again = robojac.ik.problem._Static(robot, robot.frame_id(None)).seed_table()[0]
     np.testing.assert_array_equal(again, seeds)  # a fixed stream: the same table every time
 
 
@@ -749,7 +749,7 @@ def test_nearest_seeds_by_a_brute_force_distance(name, axes):
     """The Python ranking and the kernel's against the distance written out here (on the
     partial-rotation task x,z,rz only the positions count)."""
     robot = cached_robot(name)
-    st = robojac.ik._static(robot, None)
+    st = robojac.ik.problem._static(robot, None)
     task = st.task(parse_axes(axes))
     seeds, _ = st.seed_table()
     rng = np.random.default_rng(5)
@@ -763,7 +763,7 @@ def test_nearest_seeds_by_a_brute_force_distance(name, axes):
 
 def test_a_task_without_a_measured_row_restarts_at_random():
     robot = cached_robot("ur5")
-    st = robojac.ik._static(robot, None)
+    st = robojac.ik.problem._static(robot, None)
     task = st.task(parse_axes("rx,rz"))
     assert st.seed_weights(task) is None
     assert st.nearest_seeds(task, np.zeros(12)).shape == (1, 0)
@@ -773,7 +773,7 @@ def test_first_restarts_start_from_the_nearest_seeds():
     """planar_3r cannot reach (5, 0) (reach 4): every start stalls. Starts 1-3 begin at the
     seeds nearest the target, in that order; start 4 at a random configuration."""
     robot = cached_robot("planar_3r")
-    st = robojac.ik._static(robot, None)
+    st = robojac.ik.problem._static(robot, None)
     seeds, _ = st.seed_table()
     goal = np.array([5.0, 0.0, 0.0])
     nearest = _brute_force_nearest(robot, seeds, goal, np.eye(3), ("x", "y"))
@@ -815,7 +815,7 @@ def test_every_path_spends_exactly_the_restarts_allowed(seeded, monkeypatch):
     pool the kernel draws in a second round). ``seeded=False``: a task with no distance to rank
     seeds by (seed_weights None), every restart random."""
     if not seeded:
-        monkeypatch.setattr(robojac.ik._Static, "seed_weights", lambda self, task: None)
+        monkeypatch.setattr(robojac.ik.problem._Static, "seed_weights", lambda self, task: None)
     robot = cached_robot("panda")
     far = [target_pose([1.5 + 0.2 * k, 0.0, 0.5]) for k in range(3)]
     kinds = ["pinocchio", "numba"]
@@ -840,7 +840,7 @@ def test_a_target_beyond_floating_point_reach_ends_unreachable():
         for kin in ["pinocchio", "numba"]:
             batch = solve_ik_batch(robot, [target] * 2, axes=axes, restarts=4, kinematics=kin)
             assert not batch.success.any() and list(batch.restarts) == [4, 4]
-    st = robojac.ik._static(robot, None)
+    st = robojac.ik.problem._static(robot, None)
     task = st.task(parse_axes("x,y"))
     vec = np.array([5.0, 0.2, 1e200, *np.eye(3).reshape(9)])
     assert set(st.nearest_seeds(task, vec)[0]) <= set(range(512))
@@ -943,7 +943,7 @@ def test_to_dict_matches_the_cli_json_schema():
 
 
 def test_batched_log3_equals_pinocchio():
-    from robojac.ik import _log3_batch
+    from robojac.ik.targets import _log3_batch
 
     rng = np.random.default_rng(0)
     vecs = list(rng.normal(size=(50, 3)))
@@ -977,7 +977,7 @@ def test_batch_solves_many_targets(kinematics):
 
 
 def test_the_independent_check_has_a_data_no_solver_uses():
-    from robojac.ik import _Problem, _static
+    from robojac.ik.problem import _Problem, _static
 
     robot = cached_robot("panda")
     st = _static(robot, None)
@@ -1070,7 +1070,7 @@ def test_se3_targets_must_hold_a_rotation():
 
 @pytest.mark.parametrize("name", ["panda", CONTINUOUS, MIMIC, "ur5"])
 def test_fast_joint_map_equals_robot_to_pinocchio(name):
-    from robojac.ik import _static
+    from robojac.ik.problem import _static
 
     robot = cached_robot(name)
     st = _static(robot, None)
@@ -1085,7 +1085,8 @@ def test_fast_joint_map_equals_robot_to_pinocchio(name):
 
 @pytest.mark.parametrize("name", ["panda", CONTINUOUS, MIMIC, "rp_planar"])
 def test_random_starts_are_robot_random_configurations(name):
-    from robojac.ik import _LazyRng, _random_starts, _static
+    from robojac.ik.problem import _static
+    from robojac.ik.restarts import _LazyRng, _random_starts
 
     robot = cached_robot(name)
     st = _static(robot, None)
@@ -1127,7 +1128,7 @@ FIXTURES = ["ur5", "panda", "puma560", "planar_3r", "rp_planar", CONTINUOUS, MIM
 
 
 def kernel_of(robot, frame=None):
-    from robojac.ik import _static
+    from robojac.ik.problem import _static
 
     kernel = _static(robot, frame).kernel()
     assert kernel is not None
@@ -1164,7 +1165,7 @@ def test_kernel_kinematics_of_another_frame():
      ("planar_3r", ("x", "y", "rz")), (MIMIC, ("x", "y", "z")), (CONTINUOUS, ("x", "y"))],
 )  # fmt: skip
 def test_kernel_residual_and_jacobian_equal_the_python_loop(name, axes):
-    from robojac.ik import _Problem
+    from robojac.ik.problem import _Problem
 
     robot = cached_robot(name)
     kernel = kernel_of(robot)
@@ -1228,7 +1229,7 @@ def test_kernel_rotation_rows_across_its_branches(angle):
     Pinocchio's log3 and Jlog3 (the Python loop) at rotation errors of chosen angles, on each
     side of every switch of the kernel's formulas (series below 1e-4, the cotangent's two forms
     at pi/2, the axis from the symmetric part beyond pi - 1e-3)."""
-    from robojac.ik import _Problem
+    from robojac.ik.problem import _Problem
 
     robot = cached_robot("ur5")
     kernel = kernel_of(robot)
@@ -1251,7 +1252,7 @@ def test_kernel_sincos_equals_the_library():
     """The kinematics' own sine and cosine against math.sin and math.cos: within 3e-16 over
     many turns (joint angles of continuous joints wander), exact at 0, NaN for NaN and inf,
     the library's beyond 1e15."""
-    sincos = robojac.ik._numba_module().sincos
+    sincos = robojac.ik.kernel._numba_module().sincos
     rng = np.random.default_rng(4)
     xs = np.concatenate(
         [rng.uniform(-1, 1, 4000), rng.uniform(-200, 200, 4000), np.arange(-64, 65) * math.pi / 4]
@@ -1368,12 +1369,13 @@ def test_kinematics_argument_is_validated():
 
 
 def test_auto_switches_to_the_kernel_after_enough_targets(monkeypatch):
-    import robojac.ik as ik
+    import robojac.ik.kernel as ik
+    from robojac.ik.problem import _static
 
     monkeypatch.setattr(ik, "_NUMBA", None)  # as in a fresh process
     monkeypatch.setattr(ik, "_auto_targets", 0)
     robot = robojac.load("planar_3r")
-    st = ik._static(robot, None)
+    st = _static(robot, None)
     assert ik._auto_kernel(st, 1) is None  # one target: not worth numba's import
     assert ik._auto_kernel(st, ik._AUTO_AFTER) is not None  # a large batch is
     assert ik._auto_kernel(st, 1) is not None  # and once loaded it stays in use

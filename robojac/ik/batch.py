@@ -1,0 +1,249 @@
+""":func:`solve_ik_batch`: many targets at once, on the compiled kernel (threads) or target after
+target on Pinocchio.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from typing import Any, Literal
+
+import numpy as np
+
+from robojac.exceptions import InvalidArgument
+from robojac.ik.check import _batch_finish
+from robojac.ik.damped import _ATTEMPT_CAP, _ITERATIONS_PER_START
+from robojac.ik.kernel import _auto_kernel, _Kernel
+from robojac.ik.options import Method, _check_budgets, _check_method
+from robojac.ik.problem import _Problem, _Static, _static
+from robojac.ik.restarts import (
+    _BATCH_REASONS,
+    _SEED_RESTARTS,
+    _LazyRng,
+    _random_starts,
+    _with_restarts,
+)
+from robojac.ik.results import IKBatchResult
+from robojac.ik.targets import _as_targets, _target_vectors, parse_axes
+from robojac.model import Robot
+
+
+def solve_ik_batch(
+    robot: Robot,
+    targets: Any,
+    *,
+    frame: str | None = None,
+    method: Method = "lm",
+    q0: np.ndarray | Sequence[float] | None = None,
+    axes: str | Sequence[str] | None = None,
+    tol: float = 1e-10,
+    max_iterations: int | None = None,
+    max_time: float | None = None,
+    restarts: int = 50,
+    seed: int | None = 0,
+    position_tolerance: float = 1e-6,
+    orientation_tolerance: float = 1e-6,
+    kinematics: Literal["auto", "numba", "numpy", "pinocchio"] = "auto",
+) -> IKBatchResult:
+    """Solve many targets at once: :func:`solve_ik`'s ``lm``/``dls``, compiled, the targets
+    spread over threads.
+
+    With the compiled kernel (``kinematics="numba"``), every start of every target runs
+    :func:`solve_ik`'s compiled loop, the targets spread over threads; rounds of starts follow
+    one another until each target has converged or spent its restarts. Otherwise
+    (``"pinocchio"``) the targets are solved one after another by :func:`solve_ik`'s Python loop
+    on Pinocchio's kinematics: the same method, step for step. Each target keeps its own
+    damping, restarts and budget. Success is decided per target by a separate Pinocchio forward
+    kinematics pass, as in :func:`solve_ik` (the orientation error from a vectorised log3,
+    tested against ``pin.log3``).
+
+    Args:
+        robot: the robot.
+        targets: N poses (``pin.SE3`` or (4, 4)), an (N, 4, 4) array, or N positions / an
+            (N, 3) array [m] (position-only task).
+        frame, method, axes, tol, restarts, seed, position_tolerance, orientation_tolerance:
+            as :func:`solve_ik` (``method`` is ``"lm"`` or ``"dls"``).
+        q0: (dof,) start shared by all targets or (N, dof) one per target; default zeros.
+            Clipped into the limits, as :func:`solve_ik` clips its ``q0``.
+        max_iterations: iteration budget per target over all its starts; default 50 per start.
+        max_time: wall-clock budget of the solver for the whole batch [s]. The independent
+            check of every answer afterwards (one Pinocchio forward kinematics per target,
+            a few microseconds each) is not counted.
+        kinematics: ``"numba"`` (every target's lm/dls compiled, targets spread over threads;
+            ``max_time`` is checked between rounds of starts), ``"pinocchio"`` (a loop of
+            single solves), or ``"auto"`` (numba when the chain is modelled and the process has
+            asked for 100 targets, this batch included, or loaded the kernel already; else
+            Pinocchio). ``"numpy"``, the name of a numpy-batched copy of the method that is
+            gone, means ``"pinocchio"``.
+
+    Returns:
+        An :class:`IKBatchResult` (``result[i]`` is the :class:`IKResult` of target i).
+    """
+    method = _check_method(method)
+    if method == "newton":
+        raise InvalidArgument(
+            "solve_ik_batch runs 'lm' or 'dls'; the chapter's newton is solve_ik(method='newton')"
+        )
+    _check_budgets(
+        tol, max_iterations, max_time, restarts, position_tolerance, orientation_tolerance
+    )
+    P, Rt, has_rotation = _as_targets(targets)
+    task_axes = parse_axes(axes, has_rotation=has_rotation)
+    st = _static(robot, frame)
+    N = len(P)
+    if kinematics not in ("auto", "numba", "numpy", "pinocchio"):
+        raise InvalidArgument(
+            f"kinematics must be auto, numba, numpy or pinocchio, got {kinematics!r}"
+        )
+    kernel = None
+    if kinematics in ("auto", "numba"):  # "numpy", "pinocchio": the Python loop
+        kernel = st.kernel() if kinematics == "numba" else _auto_kernel(st, N)
+        if kernel is None and kinematics == "numba":
+            raise InvalidArgument(
+                f"the chain of frame {st.frame!r} has a joint the compiled kernel does not model"
+            )
+    if q0 is None:
+        theta = np.zeros((N, st.dof))
+    else:
+        start = np.array(q0, dtype=float)
+        if start.ndim == 1:
+            start = np.broadcast_to(robot.as_array(start), (N, st.dof)).copy()
+        elif start.shape != (N, st.dof):
+            raise InvalidArgument(f"q0: expected ({st.dof},) or ({N}, {st.dof}), got {start.shape}")
+        elif not np.all(np.isfinite(start)):
+            raise InvalidArgument("q0: joint positions must be finite")
+        theta = start
+    budget = _ITERATIONS_PER_START * (restarts + 1) if max_iterations is None else max_iterations
+    deadline = None if max_time is None else time.perf_counter() + max_time
+    accept = min(position_tolerance, orientation_tolerance) * 1e-2
+    rng = _LazyRng(seed)
+    theta = np.minimum(np.maximum(theta, st.lower), st.upper)  # as solve_ik clips its q0
+    if kernel is not None:
+        theta, iterations, n_restarts, reasons = _kernel_batch(
+            st, kernel, st.task(task_axes), _target_vectors(P, Rt), theta,
+            method=method, tol=tol, budget=budget, restarts=restarts, deadline=deadline,
+            accept=accept, rng=rng,
+        )  # fmt: skip
+    else:
+        theta, iterations, n_restarts, reasons = _loop_batch(
+            st, task_axes, P, Rt, theta,
+            method=method, tol=tol, budget=budget, restarts=restarts, deadline=deadline,
+            accept=accept, rng=rng,
+        )  # fmt: skip
+    kin_name = "pinocchio" if kernel is None else kernel.name
+    return _batch_finish(
+        st, task_axes, method, kin_name, P, Rt, theta, iterations, n_restarts, reasons,
+        position_tolerance, orientation_tolerance,
+    )  # fmt: skip
+
+
+def _loop_batch(
+    st: _Static,
+    axes: tuple[str, ...],
+    P: np.ndarray,
+    Rt: np.ndarray,
+    theta: np.ndarray,
+    *,
+    method: str,
+    tol: float,
+    budget: int,
+    restarts: int,
+    deadline: float | None,
+    accept: float,
+    rng: _LazyRng,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_with_restarts` on Pinocchio's kinematics, target after target (the random
+    restarts drawn from one stream); -> (theta (N, dof), iterations (N,), restarts (N,), reason
+    codes (N,) indexing :data:`_BATCH_REASONS`)."""
+    N = len(theta)
+    out = np.array(theta, dtype=float)
+    its = np.zeros(N, dtype=np.int64)
+    n_restarts = np.zeros(N, dtype=np.int64)
+    reasons = np.zeros(N, dtype=np.int64)
+    for k in range(N):
+        prob = _Problem.for_target(st, axes, P[k], Rt[k])
+        out[k], its[k], n_restarts[k], why = _with_restarts(
+            prob, out[k], method=method, tol=tol, budget=budget, restarts=restarts,
+            deadline=deadline, accept=accept, rng=rng, trace=None,
+        )  # fmt: skip
+        reasons[k] = _BATCH_REASONS.index(why)
+    return out, its, n_restarts, reasons
+
+
+def _kernel_batch(
+    st: _Static,
+    kernel: _Kernel,
+    task: dict,
+    targets: np.ndarray,
+    theta: np.ndarray,
+    *,
+    method: str,
+    tol: float,
+    budget: int,
+    restarts: int,
+    deadline: float | None,
+    accept: float,
+    rng: _LazyRng,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_with_restarts` for every target at once with the compiled kernel: each round
+    runs one start of every target still going (``targets`` (N, 12): positions and transposed
+    rotations); -> as :func:`_loop_batch`."""
+    N, dof = theta.shape
+    lm = method == "lm"
+    its = np.zeros(N, dtype=np.int64)
+    n_restarts = np.zeros(N, dtype=np.int64)
+    reason = np.full(N, -1)
+    best_theta = np.array(theta, dtype=float)
+    best_err = np.full(N, np.inf)
+    best_code = np.full(N, -1, dtype=np.int64)
+    cfg = kernel.cfg(task, lm, float(tol), float(accept))
+    targets = np.ascontiguousarray(targets)
+    active = np.arange(N)
+    starts = np.array(theta, dtype=float)
+    base = starts.copy()  # the joints that do not move the frame keep these values
+    w = st.seed_weights(task)
+    if w is None:  # every restart random
+        n_seeded, seeds, poses_T, w = 0, np.zeros((1, dof)), np.zeros((12, 1)), np.zeros(12)
+    else:
+        n_seeded = _SEED_RESTARTS
+        seeds, poses_T = st.seed_table()[0], st.seed_poses_T()
+    support = st.support.astype(float)
+    pool_size = 8  # random starts drawn ahead per target and round
+    first = True
+    while len(active):
+        if deadline is not None and time.perf_counter() > deadline:
+            reason[active] = 3
+            break
+        n = len(active)
+        # the first round's restarts are the seeds': the few targets that need more come
+        # back for random ones (status 4)
+        ahead = 0 if first and n_seeded else min(pool_size, restarts)
+        first = False
+        held = None if st.all_support else np.repeat(base[active], ahead, axis=0)
+        pool = _random_starts(st, rng, n * ahead, held).reshape(n, ahead, dof)
+        sub = [its[active], n_restarts[active], best_theta[active], best_err[active]]
+        sub += [best_code[active], np.empty(n, dtype=np.int64)]
+        kernel.mod.solve_many(
+            starts, pool, targets[active], *sub, int(budget), _ATTEMPT_CAP, int(restarts), cfg,
+            kernel.mf, seeds, poses_T, w, n_seeded, support,
+        )  # fmt: skip
+        its[active], n_restarts[active], best_theta[active], best_err[active] = sub[:4]
+        best_code[active] = sub[4]
+        status = sub[5]
+        done = status != 4
+        reason[active[done]] = status[done]
+        active = active[~done]
+        n_restarts[active] += 1  # the pool ran out: one more start, drawn afresh
+        starts = _random_starts(st, rng, len(active), base[active])
+    # every start stalled: polish the best one into its (non-zero) minimum
+    k = np.flatnonzero((reason == 1) & (best_code == 1) & (its < budget))
+    if len(k) and not (deadline is not None and time.perf_counter() > deadline):
+        out, err, it, code = kernel.descend_many(
+            task, best_theta[k], targets[k], np.minimum(_ATTEMPT_CAP, budget - its[k]),
+            lm=lm, tol=tol, accept=accept, plateau=False,
+        )  # fmt: skip
+        its[k] += it
+        better = err <= best_err[k]
+        best_theta[k[better]], best_err[k[better]] = out[better], err[better]
+        reason[k[code == 0]] = 0
+    return best_theta, its, n_restarts, reason

@@ -1,0 +1,205 @@
+"""The independent check: a Pinocchio forward kinematics no solver uses decides success; the status
+of an answer it refuses.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from robojac.ik.problem import _frame_poses, _Problem, _Static
+from robojac.ik.restarts import _BATCH_REASONS
+from robojac.ik.results import IKBatchResult, IKResult, TraceStep
+from robojac.ik.targets import _log3_batch
+
+_REASON_STATUS = {
+    "budget": "max_iterations",
+    "time": "max_time",
+    "singular": "singular",
+    "diverged": "diverged",
+}
+
+
+# "unreachable" needs evidence of a local minimum of |f| (see local_minimum): the
+# gradient J^T f, projected on the joint limits, below this fraction of |J| |f| ...
+_MINIMUM_GRADIENT = 1e-3
+# ... at an error this many times the success tolerance or more
+_MINIMUM_ERROR = 100.0
+
+
+def _failure_status(
+    prob: _Problem,
+    reason: str,
+    q: np.ndarray,
+    pe: float | None,
+    oe: float | None,
+    position_tolerance: float,
+    orientation_tolerance: float,
+) -> str:
+    """The status of an answer the independent check refused."""
+    if reason == "converged":
+        return "check_failed"
+    if reason != "unreachable":  # the solver's own reason: budget, time, singular, diverged
+        return _REASON_STATUS.get(reason, reason)
+    # every start ended without reaching the target: unreachable only with evidence
+    large = (pe is not None and pe >= _MINIMUM_ERROR * position_tolerance) or (
+        oe is not None and oe >= _MINIMUM_ERROR * orientation_tolerance
+    )
+    return "unreachable" if large and local_minimum(prob, q) else "stalled"
+
+
+def _finish(
+    prob: _Problem,
+    method: str,
+    theta: np.ndarray,
+    iterations: int,
+    n_restarts: int,
+    reason: str,
+    rows: list[TraceStep] | None,
+    position_tolerance: float,
+    orientation_tolerance: float,
+    solutions: tuple[np.ndarray, ...] = (),
+) -> IKResult:
+    q = prob.tidy(theta)
+    ok, pe, oe, inside = verify(prob, q, position_tolerance, orientation_tolerance)
+    if ok:
+        status = "converged"
+    else:
+        status = _failure_status(prob, reason, q, pe, oe, position_tolerance, orientation_tolerance)
+    return IKResult(
+        success=ok,
+        status=status,
+        q=q,
+        iterations=iterations,
+        restarts=n_restarts,
+        position_error=pe,
+        orientation_error=oe,
+        within_limits=inside,
+        method=method,
+        frame=prob.frame,
+        axes=prob.axes,
+        trace=tuple(rows or ()),
+        solutions=solutions,
+    )
+
+
+def _batch_finish(
+    st: _Static,
+    axes: tuple[str, ...],
+    method: str,
+    kin_name: str,
+    P: np.ndarray,
+    Rt: np.ndarray,
+    theta: np.ndarray,
+    iterations: np.ndarray,
+    n_restarts: np.ndarray,
+    reasons: np.ndarray,
+    position_tolerance: float,
+    orientation_tolerance: float,
+) -> IKBatchResult:
+    """The independent check of every answer: Pinocchio's forward kinematics
+    (``forwardKinematics``, ``updateFramePlacement``) target by target in ``st.check_data``,
+    the ``pin.Data`` no solver uses, then the errors for all targets at once, the rotation's
+    with :func:`_log3_batch` (tested against ``pin.log3``)."""
+    N = len(theta)
+    Q = theta.copy()  # wrap continuous joints, bring full-turn joints into their limits
+    if st.has_continuous:
+        c = st.continuous
+        Q[:, c] = (Q[:, c] + math.pi) % (2 * math.pi) - math.pi
+    if st.has_wraps:
+        w = st.wraps
+        lo, hi = st.lower[w], st.upper[w]
+        inside = (Q[:, w] >= lo) & (Q[:, w] <= hi)
+        Q[:, w] = np.where(inside, Q[:, w], np.clip(lo + np.mod(Q[:, w] - lo, 2 * math.pi), lo, hi))
+    task = st.task(axes)
+    has_pos, has_rot = task["has_pos"], task["has_rot"]
+    pe = np.full(N, np.nan)
+    oe = np.full(N, np.nan)
+    inside = np.all((st.lower <= Q) & (st.upper >= Q), axis=1)
+    H = _frame_poses(st, st.q_pin(Q), st.check_data)  # the pin.Data no solver uses
+    if has_pos:
+        dp = (H[:, :3, 3] - P)[:, task["pos_index"]]
+        pe = np.sqrt(np.einsum("ni,ni->n", dp, dp))
+    if has_rot:
+        dr = _log3_batch(H[:, :3, :3] @ np.transpose(Rt, (0, 2, 1)))[:, task["rot_index"]]
+        oe = np.sqrt(np.einsum("ni,ni->n", dr, dr))
+    ok = inside.copy()
+    if has_pos:
+        ok &= pe <= position_tolerance
+    if has_rot:
+        ok &= oe <= orientation_tolerance
+    status = ["converged"] * N
+    for k in np.flatnonzero(~ok):
+        prob = _Problem.for_target(st, axes, P[k], Rt[k])
+        status[k] = _failure_status(
+            prob, _BATCH_REASONS[reasons[k]], Q[k],
+            None if math.isnan(pe[k]) else float(pe[k]),
+            None if math.isnan(oe[k]) else float(oe[k]),
+            position_tolerance, orientation_tolerance,
+        )  # fmt: skip
+    return IKBatchResult(
+        q=Q,
+        success=ok,
+        status=tuple(status),
+        iterations=iterations,
+        restarts=n_restarts,
+        position_error=pe,
+        orientation_error=oe,
+        within_limits=inside,
+        method=method,
+        frame=st.frame,
+        axes=axes,
+        kinematics=kin_name,
+    )
+
+
+def verify(
+    prob: _Problem, q: np.ndarray, position_tolerance: float, orientation_tolerance: float
+) -> tuple[bool, float | None, float | None, bool]:
+    """The independent check: a fresh Pinocchio forward kinematics of ``q``
+    (``forwardKinematics`` and ``updateFramePlacement`` in a ``pin.Data`` that no solver
+    uses; ``q`` mapped as :meth:`Robot.to_pinocchio` maps it, tested equal).
+
+    Returns:
+        (success, position error [m] or None, orientation error [rad] or None, within
+        limits).
+    """
+    pin.forwardKinematics(prob.model, prob.check_data, prob.st.q_pin(q))
+    T = pin.updateFramePlacement(prob.model, prob.check_data, prob.fid)
+    pe = oe = None
+    if prob.has_pos:
+        dp = T.translation - prob.p_target
+        if len(prob.pos_rows) < 3:
+            dp = dp[prob.pos_index]
+        pe = math.sqrt(dp.dot(dp))
+    if prob.has_rot:
+        dr = pin.log3(T.rotation.dot(prob.R_target_T))
+        if len(prob.rot_rows) < 3:
+            dr = dr[prob.rot_index]
+        oe = math.sqrt(dr.dot(dr))
+    inside = prob.inside(q)
+    ok = (
+        inside
+        and (pe is None or pe <= position_tolerance)
+        and (oe is None or oe <= orientation_tolerance)
+    )
+    return bool(ok), pe, oe, inside
+
+
+def local_minimum(prob: _Problem, theta: np.ndarray) -> bool:
+    """Whether theta (dof,) is a local minimum of |f| at a non-zero error, to first order:
+    the gradient ``J^T f`` (of joints that a limit does not hold) is at most
+    ``_MINIMUM_GRADIENT`` x ``|J| |f|`` (f is nearly orthogonal to every direction the
+    frame can move in)."""
+    f, J = prob.evaluate(theta)
+    nf = math.sqrt(f.dot(f))
+    if nf == 0.0:
+        return False
+    g = J.T.dot(f)  # theta - g is downhill
+    if prob.has_clipped:
+        held = ((theta <= prob.clip_lower) & (g > 0)) | ((theta >= prob.clip_upper) & (g < 0))
+        g = np.where(held, 0.0, g)
+    size = float(np.linalg.norm(J, 2))
+    return bool(np.linalg.norm(g) <= _MINIMUM_GRADIENT * size * nf)

@@ -1,0 +1,177 @@
+"""The compiled kernel's side in Python: which chains it models, its packed model and workspace,
+and when ``kinematics="auto"`` loads it.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pinocchio as pin
+
+from robojac.ik.damped import _LAM0, _LAM_DOWN, _LAMBDA_MAX, _PLATEAU_FACTOR, _PLATEAU_WINDOW
+from robojac.screws import skew
+
+if TYPE_CHECKING:
+    from robojac.ik.problem import _Problem, _Static
+
+
+_NUMBA: Any = None  # robojac._ik_numba once imported (numba is a dependency; imported late)
+# kinematics="auto" loads the kernel once the process has asked for this many targets: loading
+# numba and the cached machine code takes ~0.75 s (numba's import ~0.4 s, its registries ~0.3 s;
+# a first compilation on a machine ~40 s, paid once: see _ik_numba.warm), the price of ~2000
+# solves in the Pinocchio loop, too much for one `robojac ik` command. Both loops run the same
+# method (the same iterates, tested), so the switch changes the time only.
+_AUTO_AFTER = 100
+
+
+_auto_targets = 0
+
+
+def _auto_kernel(st: _Static, targets: int) -> _Kernel | None:
+    """The kernel ``kinematics="auto"`` uses for ``targets`` more targets, or None."""
+    global _auto_targets
+    if _NUMBA is None:
+        _auto_targets += targets
+        if _auto_targets < _AUTO_AFTER:
+            return None
+    return st.kernel()
+
+
+def _numba_module() -> Any:
+    """robojac._ik_numba (imported, and its machine code loaded, on first use)."""
+    global _NUMBA
+    if _NUMBA is None:
+        from robojac import _ik_numba
+
+        _ik_numba.load()
+        _NUMBA = _ik_numba
+    return _NUMBA
+
+
+class _Kernel:
+    """The compiled lm/dls of :mod:`robojac._ik_numba` for one (robot, frame): the chain, the
+    limits and the solver's constants packed into one array, and a workspace."""
+
+    name = "numba"
+
+    def __init__(self, st: _Static, mod: Any, chain: _ChainKinematics):
+        self.mod = mod
+        self.n = len(chain.steps)
+        limits = np.vstack([st.lower, st.upper, st.clip_lower, st.clip_upper])
+        self.mf = mod.pack_model(
+            chain.steps, chain.R_frame, chain.t_frame, limits, st.has_clipped,
+            (_LAM0, _LAMBDA_MAX, _PLATEAU_WINDOW, _PLATEAU_FACTOR, _LAM_DOWN),
+        )  # fmt: skip
+        self.ws = np.empty(mod.workspace_shape(self.n, st.dof, 6, _PLATEAU_WINDOW))
+        self._cfgs: dict[tuple, np.ndarray] = {}
+
+    def cfg(self, task: dict, lm: bool, tol: float, accept: float) -> np.ndarray:
+        """The kernel's settings: tol, accept, lm, has rotation rows, m, the task rows."""
+        key = (task["axes"], lm, tol, accept)
+        cfg = self._cfgs.get(key)
+        if cfg is None:
+            head = [tol, accept, float(lm), float(task["has_rot"]), task["m"]]
+            cfg = self._cfgs[key] = np.array(head + task["rows"].tolist(), dtype=float)
+        return cfg
+
+    def kvec(self, prob: _Problem, lm: bool, tol: float, accept: float) -> np.ndarray:
+        """Target and settings of one problem for :func:`robojac._ik_numba.descend` (kept on
+        the problem: every start of a solve shares them)."""
+        key = (lm, tol, accept)
+        if prob.kvec_key != key:
+            cfg = self.cfg(prob.__dict__, lm, tol, accept)
+            kv = np.empty(12 + len(cfg))
+            kv[:12] = prob.target_vec
+            kv[12:] = cfg
+            prob.kvec, prob.kvec_key = kv, key
+        return prob.kvec
+
+    def descend_many(
+        self,
+        task: dict,
+        thetas: np.ndarray,
+        targets: np.ndarray,
+        budgets: np.ndarray,
+        *,
+        lm: bool,
+        tol: float,
+        accept: float,
+        plateau: bool,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """One start for each target (in parallel threads): thetas (n, dof), targets (n, 12),
+        budgets (n,) -> (theta (n, dof), |f| (n,), iterations (n,), reason codes (n,))."""
+        out = np.array(thetas, dtype=float, order="C")
+        err, its, codes = self.mod.descend_many(
+            out, np.ascontiguousarray(targets), np.ascontiguousarray(budgets, dtype=np.int64),
+            self.cfg(task, lm, tol, accept), self.mf, plateau,
+        )  # fmt: skip
+        return out, err, its, codes
+
+
+_AXIS_OF = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
+
+
+def _joint_motion(jm: Any) -> tuple[str, np.ndarray, str] | None:
+    """Pinocchio joint model -> (kind "R" or "P", unit axis (3,), aligned axis letter or "")."""
+    name = jm.shortname()
+    for prefix, kind in (("JointModelRUB", "R"), ("JointModelR", "R"), ("JointModelP", "P")):
+        rest = name[len(prefix) :] if name.startswith(prefix) else None
+        if rest in _AXIS_OF:
+            return kind, np.array(_AXIS_OF[rest]), rest
+    if name in ("JointModelRevoluteUnaligned", "JointModelRevoluteUnboundedUnaligned"):
+        return "R", np.array(jm.extract().axis, dtype=float), ""
+    if name == "JointModelPrismaticUnaligned":
+        return "P", np.array(jm.extract().axis, dtype=float), ""
+    return None
+
+
+class _ChainKinematics:
+    """The frame's chain as the compiled kernel models it: Pinocchio's own joint placements and
+    axes, joint by joint from the root (packed by ``_ik_numba.pack_model``; the kernel's
+    kinematics are tested against Pinocchio).
+
+    ``None`` from :meth:`build` when the chain has a joint the kernel does not model.
+    """
+
+    def __init__(self, st: _Static, steps: list, frame: pin.SE3):
+        self.st = st
+        self.steps = steps  # (kind, axis, letter, K, K2, Rp, tp, col, mul, off)
+        self.R_frame = np.array(frame.rotation)
+        self.t_frame = np.array(frame.translation)
+
+    @classmethod
+    def build(cls, st: _Static) -> _ChainKinematics | None:
+        model = st.model
+        frame = model.frames[st.fid]
+        by_pin = {j.pin_id: j for j in st.robot.joints}
+        by_name = {j.name: j for j in st.robot.joints}
+        steps = []
+        for jid in list(model.supports[frame.parentJoint])[1:]:
+            motion = _joint_motion(model.joints[jid])
+            if motion is None or jid not in by_pin:
+                return None
+            kind, axis, letter = motion
+            joint = by_pin[jid]
+            if joint.mimic is None:
+                col, mul, off = joint.dof_index, 1.0, 0.0
+            else:
+                col = by_name[joint.mimic.leader].dof_index
+                mul, off = joint.mimic.multiplier, joint.mimic.offset
+            K = skew(axis)
+            placement = model.jointPlacements[jid]
+            steps.append(
+                (
+                    kind,
+                    axis,
+                    letter,
+                    K,
+                    K @ K,
+                    np.array(placement.rotation),
+                    np.array(placement.translation),
+                    col,
+                    mul,
+                    off,
+                )
+            )
+        return cls(st, steps, frame.placement)

@@ -1,0 +1,373 @@
+"""The residual: what IK needs of a robot and a frame (:class:`_Static`, cached), and one target's
+f(theta) and df/dtheta on Pinocchio (:class:`_Problem`).
+"""
+
+from __future__ import annotations
+
+import math
+import operator
+import weakref
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from robojac.exceptions import InvalidArgument
+from robojac.ik.kernel import _ChainKinematics, _Kernel, _numba_module
+from robojac.ik.restarts import _SEED_RESTARTS, _SEED_ROTATION_WEIGHT, _SEED_STREAM, _SEEDS
+from robojac.ik.targets import AXES, _target_vectors
+from robojac.model import Robot
+
+_SUPPORTED_JOINTS = ("revolute", "continuous", "prismatic")
+_PLAIN_JOINTS = ("revolute", "prismatic")
+
+
+class _Static:
+    """What IK needs of a robot and a frame, built once per (robot, frame) and cached."""
+
+    def __init__(self, robot: Robot, fid: int):
+        for j in robot.joints:
+            if j.type not in _SUPPORTED_JOINTS:
+                raise InvalidArgument(
+                    f"inverse kinematics supports revolute, continuous and prismatic joints; "
+                    f"joint {j.name!r} of robot {robot.name!r} is {j.type}"
+                )
+        if robot.dof == 0:
+            raise InvalidArgument(f"robot {robot.name!r} has no degree of freedom to solve for")
+        self._robot_ref = weakref.ref(robot)  # the cache must not keep robots alive
+        self.fid = fid
+        self.frame = robot.model.frames[fid].name
+        self.dof = robot.dof
+        self.lower = robot.lower
+        self.upper = robot.upper
+        self.bounded = np.isfinite(self.lower) | np.isfinite(self.upper)
+        self.continuous = np.zeros(self.dof, dtype=bool)
+        self.angular = np.zeros(self.dof, dtype=bool)
+        for j in robot.joints:
+            if j.dof_index is not None:
+                self.continuous[j.dof_index] = j.type == "continuous"
+                self.angular[j.dof_index] = j.type in ("revolute", "continuous")
+        self.revolute = self.angular & ~self.continuous
+        self.has_revolute = bool(self.revolute.any())
+        self.has_continuous = bool(self.continuous.any())
+        # revolute joints whose range spans a full turn wrap round instead of stopping
+        self.wraps = self.angular & self.bounded & (self.upper - self.lower >= 2 * math.pi - 1e-9)
+        self.clipped = self.bounded & ~self.wraps
+        self.has_clipped = bool(self.clipped.any())
+        self.has_wraps = bool(self.wraps.any())
+        self.clip_lower = np.where(self.clipped, self.lower, -np.inf)
+        self.clip_upper = np.where(self.clipped, self.upper, np.inf)
+        self.lower_list = self.lower.tolist()  # for checks of one q without numpy's overhead
+        self.upper_list = self.upper.tolist()
+        self.revolute_list = np.flatnonzero(self.revolute).tolist()
+        self.wraps_list = self.wraps.tolist()
+        # Robot.random_configurations' sampling box (unlimited joints: [-pi, pi]), so that
+        # random starts need not run its loop over the joints
+        self.sample_lower = np.where(np.isfinite(self.lower), self.lower, -math.pi)
+        self.sample_span = (
+            np.where(np.isfinite(self.upper), self.upper, math.pi) - self.sample_lower
+        )
+        # the user joints that move the frame: its parent joint's supports, a mimic follower
+        # standing for its leader; restarts (seeded and random) set only these (the others, e.g.
+        # another leg or the fingers, keep their start) and postures are told apart by these only
+        by_name = {j.name: j for j in robot.joints}
+        supports = set(robot.model.supports[robot.model.frames[fid].parentJoint])
+        self.support = np.zeros(self.dof, dtype=bool)
+        for j in robot.joints:
+            if j.pin_id in supports:
+                lead = j if j.mimic is None else by_name[j.mimic.leader]
+                self.support[lead.dof_index : lead.dof_index + j.nv] = True
+        self.all_support = bool(self.support.all())
+        self.fixed_columns = np.flatnonzero(~self.support)
+        self.model = robot.model
+        # the solvers' pin.Data (_Problem.evaluate, _Static.seed_table), apart from the robot's
+        # own so that IK never disturbs its cached kinematics
+        self.data = robot.model.createData()
+        # the independent check's own pin.Data (_Problem.verify, _batch_finish): no solver uses it
+        self.check_data = robot.model.createData()
+        self._kernel: _Kernel | bool | None = False  # False: not built yet
+        self._seeds: tuple[np.ndarray, np.ndarray, float, np.ndarray] | None = None
+        self._seed_w: dict[tuple[str, ...], np.ndarray | None] = {}
+        self._tasks: dict[tuple[str, ...], dict] = {}
+        self._merged: dict[tuple[str, ...], dict] = {}
+        M = robot.velocity_map
+        self.M = None if M.shape[0] == M.shape[1] and np.array_equal(M, np.eye(len(M))) else M
+        self.plain = robot.nq == robot.dof and all(
+            j.type in _PLAIN_JOINTS and j.mimic is None for j in robot.joints
+        )
+        self._lin: tuple[np.ndarray, ...] | None = None
+        self._cs: tuple[np.ndarray, ...] | None = None
+        if not self.plain:
+            self._build_q_map(robot)
+
+    def _build_q_map(self, robot: Robot) -> None:
+        lin: list[tuple[int, int, float, float]] = []
+        cs: list[tuple[int, int, float, float]] = []
+        by_name = {j.name: j for j in robot.joints}
+        for j in robot.joints:
+            if j.mimic is None:
+                col, mul, off = j.dof_index, 1.0, 0.0
+            else:
+                col = by_name[j.mimic.leader].dof_index
+                mul, off = j.mimic.multiplier, j.mimic.offset
+            (cs if j.type == "continuous" else lin).append((j.idx_q, col, mul, off))
+        for rows, name in ((lin, "_lin"), (cs, "_cs")):
+            if rows:
+                iq, col, mul, off = (np.array(v) for v in zip(*rows))
+                setattr(self, name, (iq.astype(int), col.astype(int), mul, off))
+
+    def q_pin(self, theta: np.ndarray) -> np.ndarray:
+        """User joint positions theta (..., dof) -> Pinocchio q (..., nq), row by row as
+        :meth:`Robot.to_pinocchio` maps them (tested equal); theta itself when the map is the
+        identity."""
+        if self.plain:
+            return theta
+        q = np.empty((*theta.shape[:-1], self.model.nq))
+        qT = q.T  # joints first, whatever the shape (indexing q[..., iq] costs twice as much)
+        if self._lin is not None:
+            iq, col, mul, off = self._lin
+            qT[iq] = (mul * theta.take(col, -1) + off).T
+        if self._cs is not None:
+            iq, col, mul, off = self._cs
+            a = (mul * theta.take(col, -1) + off).T
+            qT[iq] = np.cos(a)
+            qT[iq + 1] = np.sin(a)
+        return q
+
+    def kernel(self) -> _Kernel | None:
+        """The compiled lm/dls for this chain (None for a chain it does not model), built on
+        first use."""
+        if self._kernel is False:
+            chain = _ChainKinematics.build(self)
+            self._kernel = None if chain is None else _Kernel(self, _numba_module(), chain)
+        return self._kernel  # type: ignore[return-value]
+
+    def seed_table(self) -> tuple[np.ndarray, np.ndarray]:
+        """The restart seeds: (_SEEDS, dof) configurations uniform within the limits (as
+        :func:`_random_starts`, from the fixed stream _SEED_STREAM) and (_SEEDS, 12) the frame's
+        pose at each by Pinocchio, laid out as a target vector (position, transposed rotation
+        row-major). Built on first use (~3 ms)."""
+        if self._seeds is None:
+            rng = np.random.default_rng(_SEED_STREAM)
+            theta = self.sample_lower + self.sample_span * rng.random((_SEEDS, self.dof))
+            H = _frame_poses(self, self.q_pin(theta), self.data)
+            poses = _target_vectors(H[:, :3, 3], H[:, :3, :3])
+            p = poses[:, :3]
+            spread = float(((p - p.mean(0)) ** 2).sum(1).max())
+            self._seeds = (theta, poses, spread if spread > 0 else 1.0, poses.T.copy())
+        return self._seeds[0], self._seeds[1]
+
+    def seed_poses_T(self) -> np.ndarray:
+        """(12, _SEEDS): :meth:`seed_table`'s poses, a seed a column (the kernel's layout)."""
+        self.seed_table()
+        return self._seeds[3]  # type: ignore[index]
+
+    def seed_weights(self, task: dict) -> np.ndarray | None:
+        """(12,) weights of the squared differences between a seed's pose vector and a target
+        vector (see _SEED_ROTATION_WEIGHT), or None when the task has no row they measure
+        (then every restart is random)."""
+        axes = task["axes"]
+        if axes not in self._seed_w:
+            self.seed_table()
+            w = np.zeros(12)
+            w[task["pos_index"]] = 1.0
+            if len(task["rot_rows"]) == 3:
+                w[3:] = _SEED_ROTATION_WEIGHT * self._seeds[2]  # type: ignore[index]
+            self._seed_w[axes] = w if w.any() else None
+        return self._seed_w[axes]
+
+    def nearest_seeds(
+        self, task: dict, targets: np.ndarray, kernel: _Kernel | None = None
+    ) -> np.ndarray:
+        """(n, K) rows of the seed table nearest each target vector of targets (n, 12),
+        nearest first, K = _SEED_RESTARTS; (n, 0) when :meth:`seed_weights` is None. With a
+        ``kernel``, its compiled ranking (``_ik_numba.nearest_seeds``, ~1 us a target against
+        numpy's ~15 us; the two agree but for rounding, tested)."""
+        w = self.seed_weights(task)
+        targets = np.atleast_2d(targets)
+        if w is None:
+            return np.empty((len(targets), 0), dtype=np.int64)
+        _, poses = self.seed_table()
+        K = _SEED_RESTARTS
+        if kernel is not None:
+            P = self.seed_poses_T()
+            return np.array([kernel.mod.nearest_seeds(P, w, t, K) for t in targets])
+        cols = np.flatnonzero(w)
+        out = np.empty((len(targets), K), dtype=np.int64)
+        for a in range(0, len(targets), 64):  # (64, _SEEDS, 12) at most at a time
+            diff = poses[None, :, cols] - targets[a : a + 64, None, cols]
+            d = (diff * diff) @ w[cols]  # (n, _SEEDS)
+            part = np.argpartition(d, K - 1, axis=1)[:, :K]
+            order = np.argsort(np.take_along_axis(d, part, 1), axis=1, kind="stable")
+            out[a : a + 64] = np.take_along_axis(part, order, 1)
+        return out
+
+    def seed_starts(self, rows: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        """Seeds ``rows`` (n,) as starts (n, dof): their joints that move the frame, theta's
+        (n, dof) for the others."""
+        out = np.array(theta, dtype=float)
+        sup = self.support
+        out[:, sup] = self.seed_table()[0][rows][:, sup]
+        return out
+
+    def task(self, axes: tuple[str, ...]) -> dict:
+        """What a task's axes imply (row indices, flags), cached per axes."""
+        info = self._tasks.get(axes)
+        if info is None:
+            rows = np.array([AXES.index(a) for a in axes], dtype=np.int64)
+            pos_rows = [int(i) for i in rows if i < 3]
+            rot_rows = [int(i) for i in rows if i >= 3]
+            info = {
+                "axes": axes,
+                "rows": rows,
+                "pos_rows": pos_rows,
+                "rot_rows": rot_rows,
+                "pos_index": np.array(pos_rows, dtype=int),
+                "rot_index": np.array(rot_rows, dtype=int) - 3,
+                "m": len(axes),
+                "full": axes == AXES,
+                "pos_only": not rot_rows,
+                "has_pos": bool(pos_rows),
+                "has_rot": bool(rot_rows),
+            }
+            self._tasks[axes] = info
+        return info
+
+    def problem_dict(self, axes: tuple[str, ...]) -> dict:
+        """The attributes a :class:`_Problem` on these axes starts from (this object's and the
+        task's), merged once per axes."""
+        merged = self._merged.get(axes)
+        if merged is None:
+            merged = {**self.__dict__, **self.task(axes)}
+            merged.pop("_merged")
+            self._merged[axes] = merged
+        return merged
+
+    @property
+    def robot(self) -> Robot:
+        robot = self._robot_ref()
+        if robot is None:  # pragma: no cover - callers hold the robot
+            raise RuntimeError("the robot of this IK cache entry is gone")
+        return robot
+
+
+_STATIC_CACHE: dict[tuple[int, int], tuple[weakref.ref, _Static]] = {}
+
+
+def _static(robot: Robot, frame: str | None) -> _Static:
+    fid = robot.frame_id(frame)
+    key = (id(robot), fid)
+    hit = _STATIC_CACHE.get(key)
+    if hit is not None and hit[0]() is robot:
+        return hit[1]
+    st = _Static(robot, fid)
+    _STATIC_CACHE[key] = (weakref.ref(robot), st)
+    weakref.finalize(robot, _STATIC_CACHE.pop, key, None).atexit = False
+    return st
+
+
+class _Problem:
+    """Robot + frame + task axes + target; evaluates f(theta) and df/dtheta quickly.
+
+    Works in user joint positions theta (dof,). For revolute, continuous and prismatic joints a
+    user coordinate is also the tangent coordinate, so ``theta - h`` is a valid step and the user
+    Jacobian is ``J_pin @ velocity_map``.
+    """
+
+    def __init__(self, robot: Robot, frame: str | None, axes: tuple[str, ...], target: pin.SE3):
+        self._setup(_static(robot, frame), axes, target)
+
+    @classmethod
+    def for_target(
+        cls, st: _Static, axes: tuple[str, ...], position: np.ndarray, rotation: np.ndarray
+    ) -> _Problem:
+        prob = cls.__new__(cls)
+        prob._setup(st, axes, pin.SE3(np.array(rotation), np.array(position)))
+        return prob
+
+    def _setup(self, st: _Static, axes: tuple[str, ...], target: pin.SE3) -> None:
+        self.__dict__.update(st.problem_dict(axes))  # shared, read-only arrays
+        self.st = st
+        self.kernel: _Kernel | None = None  # set by the caller that wants the compiled loop
+        self.kvec: np.ndarray | None = None  # the kernel's target and settings, see _Kernel
+        self.kvec_key: tuple | None = None
+        vec = np.empty(12)  # _target_vectors' layout, for one target without its overhead
+        vec[:3] = target.translation
+        vec[3:].reshape(3, 3)[:] = target.rotation.T
+        self.target_vec = vec
+        self.p_target = vec[:3]
+        self.R_target_T = vec[3:].reshape(3, 3)
+
+    def evaluate(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """-> (f (m,), df/dtheta (m, dof)) at theta, see the module docstring."""
+        J = pin.computeFrameJacobian(
+            self.model, self.data, self.st.q_pin(theta), self.fid, pin.LOCAL_WORLD_ALIGNED
+        )  # (6, nv); also places the frame in data.oMf
+        if J.ndim == 1:  # Pinocchio returns (6,) when nv == 1
+            J = J.reshape(6, 1)
+        if self.M is not None:
+            J = J @ self.M
+        oMf = self.data.oMf[self.fid]
+        if self.pos_only:
+            e = oMf.translation - self.p_target
+            if self.m == 3:
+                return e, J[:3]
+            return e[self.rows], J[self.rows]
+        Re = oMf.rotation @ self.R_target_T
+        e = np.empty(6)
+        e[:3] = oMf.translation - self.p_target
+        e[3:] = pin.log3(Re)
+        J[3:] = (pin.Jlog3(Re) @ Re.T) @ J[3:]  # Jl^-1(f_rot) omega
+        if self.full:
+            return e, J
+        return e[self.rows], J[self.rows]
+
+    def clip(self, theta: np.ndarray) -> np.ndarray:
+        return np.minimum(np.maximum(theta, self.lower), self.upper)
+
+    def inside(self, q: np.ndarray) -> bool:
+        """Whether q (dof,) is within the joint limits."""
+        ql = q.tolist()
+        return all(map(operator.le, self.lower_list, ql)) and all(
+            map(operator.le, ql, self.upper_list)
+        )
+
+    def tidy(self, theta: np.ndarray) -> np.ndarray:
+        """Same pose, tidier numbers: continuous joints wrapped to [-pi, pi), revolute joints
+        outside their limits shifted by a multiple of 2 pi into them when one fits."""
+        q = np.array(theta, dtype=float)
+        if self.has_continuous:
+            c = self.continuous
+            q[c] = (q[c] + math.pi) % (2 * math.pi) - math.pi
+        if self.has_revolute:  # Python floats: a numpy scalar per joint costs more than this
+            ql = q.tolist()
+            lower, upper = self.lower_list, self.upper_list
+            moved = False
+            for i in self.revolute_list:
+                x = ql[i]
+                if lower[i] <= x <= upper[i]:
+                    continue
+                k = math.ceil((lower[i] - x) / (2 * math.pi))
+                shifted = x + 2 * math.pi * k
+                if shifted <= upper[i]:
+                    ql[i] = shifted
+                elif self.wraps_list[i]:  # a range of 2 pi less rounding: the same angle, clipped
+                    ql[i] = min(max(shifted - 2 * math.pi, lower[i]), upper[i])
+                else:
+                    continue
+                moved = True
+            if moved:
+                q = np.array(ql)
+        return q
+
+
+def _frame_poses(st: _Static, Qp: np.ndarray, data: Any) -> np.ndarray:
+    """(n, 4, 4) Pinocchio's placement of the frame at configurations Qp (n, nq), computed in
+    ``data``: ``forwardKinematics`` and ``updateFramePlacement`` row by row."""
+    model, fid = st.model, st.fid
+    H = np.empty((len(Qp), 4, 4))
+    fk, place = pin.forwardKinematics, pin.updateFramePlacement
+    for k in range(len(Qp)):
+        fk(model, data, Qp[k])
+        H[k] = place(model, data, fid).homogeneous  # one conversion per pose
+    return H

@@ -1,0 +1,247 @@
+""":func:`solve_ik`: one target, with newton, lm or dls, and every posture of a target."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from typing import Literal
+
+import numpy as np
+import pinocchio as pin
+
+from robojac.exceptions import InvalidArgument
+from robojac.ik.check import _finish, verify
+from robojac.ik.damped import _ATTEMPT_CAP, _ITERATIONS_PER_START, _descend
+from robojac.ik.kernel import _auto_kernel, _Kernel
+from robojac.ik.newton import _NEWTON_ITERATIONS, _newton
+from robojac.ik.options import Method, _check_budgets, _check_method
+from robojac.ik.problem import _Problem, _Static
+from robojac.ik.restarts import _LazyRng, _random_starts, _with_restarts
+from robojac.ik.results import IKResult, TraceStep
+from robojac.ik.targets import AXES, _as_target, parse_axes
+from robojac.model import JointPositions, Robot
+
+
+def solve_ik(
+    robot: Robot,
+    target: pin.SE3 | np.ndarray | Sequence[float],
+    *,
+    frame: str | None = None,
+    method: Method = "lm",
+    q0: JointPositions | None = None,
+    axes: str | Sequence[str] | None = None,
+    tol: float = 1e-10,
+    max_iterations: int | None = None,
+    max_time: float | None = None,
+    restarts: int = 50,
+    seed: int | None = 0,
+    trace: bool = False,
+    all_solutions: bool = False,
+    position_tolerance: float = 1e-6,
+    orientation_tolerance: float = 1e-6,
+    kinematics: Literal["auto", "numba", "pinocchio"] = "auto",
+) -> IKResult:
+    """Joint positions that place ``frame`` at ``target``.
+
+    Args:
+        robot: the robot (revolute, continuous and prismatic joints; mimic joints follow their
+            leaders).
+        target: a ``pin.SE3``, a (4, 4) homogeneous matrix, or a (3,) position [m] (then the
+            task is position only); see :func:`target_pose` to build one from rpy/quaternion.
+        frame: the frame to place; default ``robot.tool_frame``.
+        method: ``"lm"`` (default), ``"dls"`` or ``"newton"`` (see the module docstring).
+        q0: (dof,) start [rad or m] or a dict keyed by joint name; default the zero
+            configuration. lm/dls clip it into the limits; newton starts exactly there.
+        axes: task axes, a subset of ``x y z rx ry rz`` (``"x,y,rz"`` or a sequence); default
+            all six, or ``x y z`` for a position-only target.
+        tol: the solver stops when the task residual norm |f| <= ``tol`` [mixed m, rad].
+        max_iterations: iteration budget over all starts; default 100 for newton, else
+            50 per start.
+        max_time: wall-clock budget of the solver [s]; None for none. The independent check
+            of the answer afterwards (one forward kinematics) is not counted.
+        restarts: lm/dls: restarts allowed when a start stalls: the first three from the
+            configurations of a fixed table whose frame poses are nearest the target (when
+            the task has a position axis or all three rotation axes), then random ones (with
+            ``all_solutions``: the number of extra starts, all random, all of which are run).
+        seed: seed of the random restarts (None: fresh entropy).
+        trace: record every iterate (``result.trace``).
+        all_solutions: run every start to its end and return the distinct solutions in
+            ``result.solutions`` (only the joints that move the frame compared, angles of
+            continuous joints and of revolute joints whose range spans a full turn modulo
+            2 pi, so each posture counts once).
+        position_tolerance: success threshold on the position error [m].
+        orientation_tolerance: success threshold on the orientation error [rad].
+        kinematics: how lm/dls evaluate f and df/dtheta. ``"numba"``: the whole loop of a
+            start compiled by numba (``robojac._ik_numba``; the frame's chain built from
+            Pinocchio's joint placements; ``max_time`` is then checked between starts);
+            ``"pinocchio"``: a Python loop over Pinocchio's ``computeFrameJacobian``; ``"auto"``
+            (default): numba when the chain is modelled, no ``trace`` is asked for and the
+            process has asked for 100 targets or loaded the kernel already (loading it costs
+            ~0.75 s, which a single solve should not pay), else Pinocchio. newton always runs the
+            Python loop. Either way the answer is checked by Pinocchio.
+
+    Returns:
+        An :class:`IKResult`; an unreachable target gives ``success=False`` with the best
+        effort, never an exception.
+
+    Raises:
+        InvalidArgument: unknown method or axes, a non-square task for newton, bad target,
+            unsupported joint types, bad budgets.
+        InvalidConfiguration: a ``q0`` of the wrong size or with unknown joint names.
+    """
+    method = _check_method(method)
+    pose, has_rotation = _as_target(target)
+    task_axes = parse_axes(axes, has_rotation=has_rotation)
+    prob = _Problem(robot, frame, task_axes, pose)
+    if method == "newton" and prob.m != prob.dof:
+        square = (
+            f"newton needs a square task, as many task axes as degrees of freedom: robot "
+            f"{robot.name!r} has {prob.dof} but the task has {prob.m} axes "
+            f"({', '.join(task_axes)}); "
+        )
+        if prob.dof > len(AXES):
+            raise InvalidArgument(
+                square + f"a task has at most {len(AXES)} axes, so use method 'lm' or 'dls' "
+                "for a redundant robot"
+            )
+        raise InvalidArgument(
+            square + f"choose {prob.dof} of x,y,z,rx,ry,rz (e.g. axes x,y,rz for a planar 3R "
+            "arm) or use method 'lm' or 'dls'"
+        )
+    _check_budgets(
+        tol, max_iterations, max_time, restarts, position_tolerance, orientation_tolerance
+    )
+    prob.kernel = _single_kernel(prob.st, kinematics, method, trace)
+    if (
+        type(q0) is np.ndarray
+        and q0.shape == (prob.dof,)
+        and q0.dtype == np.float64
+        and math.isfinite(q0.sum())  # NaN and inf propagate; an overflow takes the long way
+    ):
+        start = q0.copy()
+    else:
+        start = robot.as_array(robot.neutral() if q0 is None else q0)
+    deadline = None if max_time is None else time.perf_counter() + max_time
+    rng = _LazyRng(seed)
+    accept = min(position_tolerance, orientation_tolerance) * 1e-2
+    rows: list[TraceStep] | None = [] if trace else None
+    if all_solutions:
+        return _all_solutions(
+            prob, start, method, tol, max_iterations, deadline, restarts, rng, rows, accept,
+            position_tolerance, orientation_tolerance,
+        )  # fmt: skip
+
+    if method == "newton":
+        budget = _NEWTON_ITERATIONS if max_iterations is None else max_iterations
+        att = _newton(prob, start, tol=tol, budget=budget, deadline=deadline, trace=rows)
+        theta, iterations, reason, n_restarts = att.theta, att.iterations, att.reason, 0
+    else:
+        budget_total = (
+            _ITERATIONS_PER_START * (restarts + 1) if max_iterations is None else max_iterations
+        )
+        theta, iterations, n_restarts, reason = _with_restarts(
+            prob, prob.clip(start), method=method, tol=tol, budget=budget_total,
+            restarts=restarts, deadline=deadline, accept=accept, rng=rng, trace=rows,
+        )  # fmt: skip
+    return _finish(
+        prob, method, theta, iterations, n_restarts, reason, rows,
+        position_tolerance, orientation_tolerance,
+    )  # fmt: skip
+
+
+def _single_kernel(st: _Static, kinematics: str, method: str, trace: bool) -> _Kernel | None:
+    """The compiled kernel solve_ik uses, or None for the Python loop."""
+    if kinematics not in ("auto", "numba", "pinocchio"):
+        raise InvalidArgument(f"kinematics must be auto, numba or pinocchio, got {kinematics!r}")
+    if kinematics == "pinocchio" or (kinematics == "auto" and (trace or method == "newton")):
+        return None
+    if kinematics == "auto":
+        return _auto_kernel(st, 1)
+    if kinematics == "numba":
+        if method == "newton" or trace:
+            raise InvalidArgument(
+                "kinematics='numba' runs lm and dls without a trace; newton and trace=True use "
+                "the Python loop (kinematics='auto' or 'pinocchio')"
+            )
+        if st.kernel() is None:
+            raise InvalidArgument(
+                f"the chain of frame {st.frame!r} has a joint the compiled kernel does not model"
+            )
+    return st.kernel()
+
+
+def _all_solutions(
+    prob: _Problem,
+    start: np.ndarray,
+    method: str,
+    tol: float,
+    max_iterations: int | None,
+    deadline: float | None,
+    restarts: int,
+    rng: _LazyRng,
+    rows: list[TraceStep] | None,
+    accept: float,
+    position_tolerance: float,
+    orientation_tolerance: float,
+) -> IKResult:
+    if method != "newton":
+        start = prob.clip(start)
+    starts = start[None]
+    if restarts:
+        starts = np.vstack([start, _random_starts(prob.st, rng, restarts, start)])
+    per_start = _NEWTON_ITERATIONS if method == "newton" else _ATTEMPT_CAP
+    budget_total = per_start * len(starts) if max_iterations is None else max_iterations
+    found: list[np.ndarray] = []
+    best_theta, best_error = None, math.inf
+    iterations = 0
+    reason = "unreachable"
+    for k, theta0 in enumerate(starts):
+        budget = min(per_start, budget_total - iterations)
+        if budget <= 0:
+            reason = "budget"
+            break
+        if deadline is not None and time.perf_counter() > deadline:
+            reason = "time"
+            break
+        if method == "newton":
+            att = _newton(
+                prob, theta0, tol=tol, budget=budget, deadline=deadline, trace=rows,
+                first_iteration=iterations, start=k,
+            )  # fmt: skip
+        else:
+            att = _descend(
+                prob, theta0, method=method, tol=tol, budget=budget,
+                deadline=deadline, accept=accept, trace=rows, first_iteration=iterations,
+                start=k,
+            )  # fmt: skip
+        theta, its, why, err = att.theta, att.iterations, att.reason, att.error
+        iterations += its
+        if err < best_error:
+            best_theta, best_error = theta, err
+        if why == "converged":
+            q = prob.tidy(theta)
+            if verify(prob, q, position_tolerance, orientation_tolerance)[0] and not any(
+                _same(q, s, prob.continuous | prob.wraps, prob.support) for s in found
+            ):
+                found.append(q)
+    if found:
+        theta, reason = found[0], "converged"
+    else:
+        theta = best_theta if best_theta is not None else start
+    return _finish(
+        prob, method, theta, iterations, max(len(starts) - 1, 0), reason, rows,
+        position_tolerance, orientation_tolerance, solutions=tuple(found),
+    )  # fmt: skip
+
+
+def _same(
+    a: np.ndarray, b: np.ndarray, periodic: np.ndarray, support: np.ndarray, tol: float = 1e-5
+) -> bool:
+    """Whether two solutions are one posture: the joints that move the frame (``support``)
+    compared, the angles of ``periodic`` joints (continuous, and revolute joints whose range
+    spans a full turn) modulo 2 pi."""
+    d = a - b
+    d[periodic] = (d[periodic] + math.pi) % (2 * math.pi) - math.pi
+    d = d[support]
+    return bool(len(d) == 0 or np.abs(d).max() <= tol)
