@@ -25,11 +25,7 @@ import robojac
 from robojac.exceptions import InvalidArgument, InvalidConfiguration, RobojacError
 from robojac.ik import IKResult, parse_axes, solve_ik, solve_ik_batch, target_pose
 
-# the compiled kernel is optional (numba installed, ROBOJAC_NUMBA not 0): without it its tests
-# skip and everything else runs the Python loop
-HAVE_NUMBA = robojac.ik._numba_module() is not None
-needs_numba = pytest.mark.skipif(not HAVE_NUMBA, reason="numba is not installed or disabled")
-NUMBA = pytest.param("numba", marks=needs_numba)
+NUMBA = "numba"
 KINEMATICS = ["pinocchio", NUMBA]  # the two loops of solve_ik's lm / dls
 
 # -- the chapter's planar 3R (l1 = 2, l2 = 1, l3 = 1), in numpy --------------------------------
@@ -365,7 +361,7 @@ def test_lm_from_the_puma_wrist_singularity():
 @pytest.mark.parametrize(
     ("method", "kinematics"),
     [("lm", "pinocchio"), ("dls", "pinocchio"), ("newton", "auto")]
-    + [pytest.param(m, "numba", marks=needs_numba) for m in ("lm", "dls")],
+    + [(m, "numba") for m in ("lm", "dls")],
 )
 def test_unreachable_target_gives_best_effort_without_exception(method, kinematics):
     robot = cached_robot("planar_3r")
@@ -401,7 +397,7 @@ def test_dls_keeps_going_while_it_heads_for_a_singular_root(kinematics):
     np.testing.assert_allclose(result.q, 0.0, atol=5e-3)  # a singular root: |q|^2 ~ |f|
 
 
-@pytest.mark.parametrize("kinematics", ["numpy", NUMBA])
+@pytest.mark.parametrize("kinematics", ["pinocchio", NUMBA])
 def test_batch_dls_keeps_going_while_it_heads_for_a_singular_root(kinematics):
     robot = cached_robot("planar_3r")
     result = solve_ik_batch(
@@ -413,7 +409,7 @@ def test_batch_dls_keeps_going_while_it_heads_for_a_singular_root(kinematics):
 
 
 def test_heading_to_zero_tells_a_slow_fall_to_zero_from_a_minimum():
-    from robojac.ik import _PLATEAU_WINDOW, _heading_to_zero
+    from robojac.ik.damped import _PLATEAU_WINDOW, _heading_to_zero
 
     k = np.arange(1, 200, dtype=float)
     # |f| ~ 1 / k and 1 / sqrt(k) some way into a slow approach to a singular root
@@ -445,7 +441,7 @@ def test_unreachable_only_with_evidence_of_a_minimum(method, kinematics):
     assert near.position_error == pytest.approx(1e-5, rel=0.5)
 
 
-@pytest.mark.parametrize("kinematics", ["numpy", NUMBA])
+@pytest.mark.parametrize("kinematics", ["pinocchio", NUMBA])
 def test_batch_unreachable_only_with_evidence_of_a_minimum(kinematics):
     robot = cached_robot("planar_3r")
     targets = [[4.5, 0.0, 0.0], [4.0 + 1e-5, 0.0, 0.0], [2.0, 1.0, 0.0]] * 10
@@ -515,7 +511,7 @@ ONE_JOINT_GOAL = (0.6, 0.8)  # a point of the unit circle: q = atan2(0.8, 0.6)
     ("method", "axes", "kinematics"),
     [("lm", None, "pinocchio"), ("dls", None, "pinocchio"), ("lm", "x,y", "pinocchio")]
     + [("dls", "y", "pinocchio"), ("newton", "rz", "pinocchio"), ("newton", "y", "pinocchio")]
-    + [pytest.param(m, None, "numba", marks=needs_numba) for m in ("lm", "dls")],
+    + [(m, None, "numba") for m in ("lm", "dls")],
 )
 def test_one_joint_robot_solves_to_atan2(one_joint, method, axes, kinematics):
     """Pinocchio returns (6,) Jacobians when nv == 1 (and eigenpy a (1, 1) matrix for a
@@ -532,7 +528,7 @@ def test_one_joint_robot_solves_to_atan2(one_joint, method, axes, kinematics):
     assert all(row.jacobian.shape == (len(result.axes), 1) for row in result.trace)
 
 
-@pytest.mark.parametrize("kinematics", ["numpy", "pinocchio", NUMBA])
+@pytest.mark.parametrize("kinematics", ["pinocchio", NUMBA])
 def test_one_joint_robot_batch(one_joint, kinematics):
     angles = np.linspace(-2.5, 2.5, 40)
     targets = np.column_stack([np.cos(angles), np.sin(angles), np.zeros(40)])
@@ -583,7 +579,6 @@ def test_limits_are_never_violated(seed, reachable, name):  # fmt: skip
         assert np.linalg.norm(pin.log3(T.rotation @ target.rotation.T)) <= 1e-6
 
 
-@needs_numba
 @settings(max_examples=30, deadline=None)
 @given(
     seed=st.integers(0, 2**31 - 1),
@@ -671,8 +666,7 @@ def follower_j3(q):
 
 @pytest.mark.parametrize(
     ("method", "kinematics"),
-    [("lm", "pinocchio"), ("dls", "pinocchio")]
-    + [pytest.param(m, "numba", marks=needs_numba) for m in ("lm", "dls")],
+    [("lm", "pinocchio"), ("dls", "pinocchio")] + [(m, "numba") for m in ("lm", "dls")],
 )
 def test_mimic_follower_limits_bound_the_answer(mimic_tight, method, kinematics):
     """The tool's orientation is Rz(j1) Ry(j2 + j3): a full pose fixes j1 to 2.0 or 2.0 - pi,
@@ -712,7 +706,7 @@ def test_restarts_leave_the_joints_off_the_frames_chain_alone():
     assert {row.q[finger] for row in result.trace} == {0.03}
     arm = [row.q[:finger] for row in result.trace]
     assert len({tuple(np.round(q, 6)) for q in arm}) > 5  # the arm did move about
-    for kinematics in ("numpy", "pinocchio") + (("numba",) if HAVE_NUMBA else ()):
+    for kinematics in ("pinocchio", "numba"):
         batch = solve_ik_batch(robot, [far] * 20, q0=q0, restarts=4, kinematics=kinematics)
         assert batch.restarts.min() == 4
         assert np.all(batch.q[:, finger] == 0.03), kinematics
@@ -735,7 +729,7 @@ def _brute_force_nearest(robot, seeds, position, rotation, axes, k=3):
 
 def test_seed_table_is_pinocchio_fk_of_its_configurations():
     robot = cached_robot("panda")
-    st = robojac.ik._static(robot, None)
+    st = robojac.ik.problem._static(robot, None)
     seeds, poses = st.seed_table()
     assert seeds.shape == (512, robot.dof) and poses.shape == (512, 12)
     assert np.all((seeds >= robot.lower) & (seeds <= robot.upper))
@@ -743,7 +737,7 @@ def test_seed_table_is_pinocchio_fk_of_its_configurations():
         T = robot.transform_frame_to_world(seeds[k])
         np.testing.assert_allclose(poses[k, :3], T.translation, atol=1e-12)
         np.testing.assert_allclose(poses[k, 3:], T.rotation.T.reshape(9), atol=1e-12)
-    again = robojac.ik._Static(robot, robot.frame_id(None)).seed_table()[0]
+    again = robojac.ik.problem._Static(robot, robot.frame_id(None)).seed_table()[0]
     np.testing.assert_array_equal(again, seeds)  # a fixed stream: the same table every time
 
 
@@ -755,7 +749,7 @@ def test_nearest_seeds_by_a_brute_force_distance(name, axes):
     """The Python ranking and the kernel's against the distance written out here (on the
     partial-rotation task x,z,rz only the positions count)."""
     robot = cached_robot(name)
-    st = robojac.ik._static(robot, None)
+    st = robojac.ik.problem._static(robot, None)
     task = st.task(parse_axes(axes))
     seeds, _ = st.seed_table()
     rng = np.random.default_rng(5)
@@ -764,13 +758,12 @@ def test_nearest_seeds_by_a_brute_force_distance(name, axes):
         vec = np.concatenate([T.translation, T.rotation.T.reshape(9)])
         expected = _brute_force_nearest(robot, seeds, T.translation, T.rotation, task["axes"])
         assert list(st.nearest_seeds(task, vec)[0]) == expected
-        if HAVE_NUMBA:
-            assert list(st.nearest_seeds(task, vec, st.kernel())[0]) == expected
+        assert list(st.nearest_seeds(task, vec, st.kernel())[0]) == expected
 
 
 def test_a_task_without_a_measured_row_restarts_at_random():
     robot = cached_robot("ur5")
-    st = robojac.ik._static(robot, None)
+    st = robojac.ik.problem._static(robot, None)
     task = st.task(parse_axes("rx,rz"))
     assert st.seed_weights(task) is None
     assert st.nearest_seeds(task, np.zeros(12)).shape == (1, 0)
@@ -780,7 +773,7 @@ def test_first_restarts_start_from_the_nearest_seeds():
     """planar_3r cannot reach (5, 0) (reach 4): every start stalls. Starts 1-3 begin at the
     seeds nearest the target, in that order; start 4 at a random configuration."""
     robot = cached_robot("planar_3r")
-    st = robojac.ik._static(robot, None)
+    st = robojac.ik.problem._static(robot, None)
     seeds, _ = st.seed_table()
     goal = np.array([5.0, 0.0, 0.0])
     nearest = _brute_force_nearest(robot, seeds, goal, np.eye(3), ("x", "y"))
@@ -796,22 +789,19 @@ def test_first_restarts_start_from_the_nearest_seeds():
         assert not any(np.array_equal(first[(4, False)], s) for s in seeds)
 
 
-@pytest.mark.parametrize("kinematics", ["numpy", NUMBA])
-def test_seeded_restarts_are_the_same_in_batch_and_single_solves(kinematics, monkeypatch):
+@pytest.mark.parametrize("kinematics", ["pinocchio", NUMBA])
+def test_seeded_restarts_are_the_same_in_batch_and_single_solves(kinematics):
     """With at most 3 restarts no random start is drawn: batch and single solves of unreachable
     targets (every start stalls) start from the same seeds and end alike, restarts and
-    iterations included; on panda the finger (off the tool's chain) keeps its start. (The numpy
-    batch hands its last 16 targets to single solves, which reset the damping: not here.)"""
-    monkeypatch.setitem(robojac.ik._batch_descend.__kwdefaults__, "handoff", 0)
+    iterations included; on panda the finger (off the tool's chain) keeps its start."""
     robot = cached_robot("panda")
     finger = robot.dof_names.index("panda_finger_joint1")
     rng = np.random.default_rng(8)
     far = [target_pose([1.2 + 0.3 * k, 0.1 * k, 0.4]) for k in range(4)]
     starts = robot.random_configurations(4, rng)
     batch = solve_ik_batch(robot, far, q0=starts, restarts=3, kinematics=kinematics)
-    single_kin = "pinocchio" if kinematics == "numpy" else "numba"
     for k in range(4):
-        one = solve_ik(robot, far[k], q0=starts[k], restarts=3, kinematics=single_kin)
+        one = solve_ik(robot, far[k], q0=starts[k], restarts=3, kinematics=kinematics)
         assert not one.success and one.restarts == batch.restarts[k] == 3
         assert one.iterations == batch.iterations[k]
         np.testing.assert_allclose(batch.q[k], one.q, atol=1e-9)
@@ -825,15 +815,15 @@ def test_every_path_spends_exactly_the_restarts_allowed(seeded, monkeypatch):
     pool the kernel draws in a second round). ``seeded=False``: a task with no distance to rank
     seeds by (seed_weights None), every restart random."""
     if not seeded:
-        monkeypatch.setattr(robojac.ik._Static, "seed_weights", lambda self, task: None)
+        monkeypatch.setattr(robojac.ik.problem._Static, "seed_weights", lambda self, task: None)
     robot = cached_robot("panda")
     far = [target_pose([1.5 + 0.2 * k, 0.0, 0.5]) for k in range(3)]
-    kinds = ["pinocchio", "numba"] if HAVE_NUMBA else ["pinocchio"]
+    kinds = ["pinocchio", "numba"]
     for restarts in (2, 5, 12):
         for kin in kinds:
             one = solve_ik(robot, far[0], restarts=restarts, kinematics=kin)
             assert (one.success, one.restarts) == (False, restarts), kin
-        for kin in ["numpy", *kinds[1:]]:
+        for kin in kinds:
             batch = solve_ik_batch(robot, far, restarts=restarts, kinematics=kin)
             assert not batch.success.any() and list(batch.restarts) == [restarts] * 3, kin
 
@@ -845,17 +835,16 @@ def test_a_target_beyond_floating_point_reach_ends_unreachable():
     robot = cached_robot("ur5")
     for axes in ("x,y", "x,y,z"):
         target = [5.0, 0.2, 1e200]
-        for kin in ["pinocchio", "numba"] if HAVE_NUMBA else ["pinocchio"]:
+        for kin in ["pinocchio", "numba"]:
             assert not solve_ik(robot, target, axes=axes, restarts=4, kinematics=kin).success
-        for kin in ["numpy", "numba"] if HAVE_NUMBA else ["numpy"]:
+        for kin in ["pinocchio", "numba"]:
             batch = solve_ik_batch(robot, [target] * 2, axes=axes, restarts=4, kinematics=kin)
             assert not batch.success.any() and list(batch.restarts) == [4, 4]
-    st = robojac.ik._static(robot, None)
+    st = robojac.ik.problem._static(robot, None)
     task = st.task(parse_axes("x,y"))
     vec = np.array([5.0, 0.2, 1e200, *np.eye(3).reshape(9)])
     assert set(st.nearest_seeds(task, vec)[0]) <= set(range(512))
-    if HAVE_NUMBA:
-        assert set(st.nearest_seeds(task, vec, st.kernel())[0]) <= set(range(512))
+    assert set(st.nearest_seeds(task, vec, st.kernel())[0]) <= set(range(512))
 
 
 @pytest.mark.parametrize("kinematics", KINEMATICS)
@@ -953,24 +942,8 @@ def test_to_dict_matches_the_cli_json_schema():
 # -- many targets at once ----------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("name", ["ur5", "panda", "puma560", "planar_3r", CONTINUOUS, MIMIC])
-def test_vectorised_chain_kinematics_equals_pinocchio(name):
-    from robojac.ik import _ChainKinematics, _static
-
-    robot = cached_robot(name)
-    kin = _ChainKinematics.build(_static(robot, None))
-    assert kin is not None
-    Q = robot.random_configurations(20, 9)
-    p, R, J = kin(Q)
-    for k, q in enumerate(Q):
-        T = robot.transform_frame_to_world(q)
-        np.testing.assert_allclose(p[k], T.translation, atol=1e-12)
-        np.testing.assert_allclose(R[k], T.rotation, atol=1e-12)
-        np.testing.assert_allclose(J[k], robojac.jacobian(robot, q), atol=1e-12)
-
-
-def test_batched_rotation_helpers_equal_pinocchio():
-    from robojac.ik import _jlinv_apply, _log3_batch
+def test_batched_log3_equals_pinocchio():
+    from robojac.ik.targets import _log3_batch
 
     rng = np.random.default_rng(0)
     vecs = list(rng.normal(size=(50, 3)))
@@ -979,12 +952,9 @@ def test_batched_rotation_helpers_equal_pinocchio():
     Rs = np.array([pin.exp3(v) for v in vecs])
     logs = _log3_batch(Rs)
     np.testing.assert_allclose(logs, [pin.log3(R) for R in Rs], atol=1e-10)
-    W = rng.normal(size=(len(Rs), 3, 4))
-    expected = [pin.Jlog3(R) @ R.T @ w for R, w in zip(Rs, W)]
-    np.testing.assert_allclose(_jlinv_apply(logs, W), expected, atol=1e-8)
 
 
-@pytest.mark.parametrize("kinematics", ["numpy", "pinocchio", NUMBA])
+@pytest.mark.parametrize("kinematics", ["pinocchio", NUMBA])
 def test_batch_solves_many_targets(kinematics):
     robot = cached_robot("ur5")
     rng = np.random.default_rng(21)
@@ -1007,45 +977,40 @@ def test_batch_solves_many_targets(kinematics):
 
 
 def test_the_independent_check_has_a_data_no_solver_uses():
-    from robojac.ik import _LoopKinematics, _Problem, _static
+    from robojac.ik.problem import _Problem, _static
 
     robot = cached_robot("panda")
     st = _static(robot, None)
     prob = _Problem(robot, None, ("x", "y", "z"), pin.SE3.Identity())
     assert st.check_data is not st.data and st.check_data is not robot.data
-    assert prob.data is st.data and _LoopKinematics(st).data is st.data  # the solvers'
+    assert prob.data is st.data  # the solvers'
     assert prob.check_data is st.check_data  # solve_ik's check; solve_ik_batch's reads st
 
 
-@pytest.mark.parametrize("name", ["panda", "ur5"])
-def test_numpy_batch_follows_single_solves(name, monkeypatch):
-    """The numpy batch runs solve_ik's lm: from the same first start (initial damping from the
-    max of diag(J J^T), as in _descend) and the same seeded restarts, the same iterations and
-    answer. (Its last 16 targets it hands to single solves, which reset the damping: not
-    here.)"""
-    monkeypatch.setitem(robojac.ik._batch_descend.__kwdefaults__, "handoff", 0)
-    robot = cached_robot(name)
+@pytest.mark.parametrize("kinematics", ["pinocchio", "numpy"])
+def test_python_loop_batch_is_single_solves(kinematics):
+    """Without the kernel a batch is solve_ik's Python loop target after target ("numpy", the
+    name of a numpy-batched copy of the method that is gone, means the same): the same
+    iterations, restarts and answers wherever no random restart was drawn (the batch draws its
+    random starts from one stream for all targets)."""
+    robot = cached_robot("panda")
     rng = np.random.default_rng(31)
-    n = 60
+    n = 30
     poses = [robot.transform_frame_to_world(q) for q in robot.random_configurations(n, rng)]
     starts = robot.random_configurations(n, rng)
-    batch = solve_ik_batch(robot, poses, q0=starts, kinematics="numpy")
-    assert batch.success.all()
-    compared = same = 0
+    batch = solve_ik_batch(robot, poses, q0=starts, kinematics=kinematics)
+    assert batch.success.all() and batch.kinematics == "pinocchio"
+    compared = 0
     for k in range(n):
         one = solve_ik(robot, poses[k], q0=starts[k], kinematics="pinocchio")
-        # the first start and the seeded restarts are the same; random restarts draw differently
         if one.restarts <= 3:
-            assert batch.restarts[k] == one.restarts, k
             compared += 1
-            same += one.iterations == batch.iterations[k] and np.allclose(
-                one.q, batch.q[k], atol=1e-9
-            )
-    assert compared >= 40, compared
-    assert same == compared, (same, compared)
+            assert (batch.restarts[k], batch.iterations[k]) == (one.restarts, one.iterations)
+            np.testing.assert_array_equal(batch.q[k], one.q)
+    assert compared >= 25, compared
 
 
-@pytest.mark.parametrize("kinematics", ["numpy", NUMBA])
+@pytest.mark.parametrize("kinematics", ["pinocchio", NUMBA])
 def test_batch_flags_the_unreachable_targets_only(kinematics):
     robot = cached_robot("planar_3r")
     positions = np.array([[2.0, 1.0, 0.0], [5.0, 0.0, 0.0], [0.5, -2.5, 0.0], [1.0, 1.0, 0.3]])
@@ -1058,7 +1023,7 @@ def test_batch_flags_the_unreachable_targets_only(kinematics):
     assert np.all(result.q >= robot.lower) and np.all(result.q <= robot.upper)
 
 
-@pytest.mark.parametrize("kinematics", ["numpy", NUMBA])
+@pytest.mark.parametrize("kinematics", ["pinocchio", NUMBA])
 def test_batch_respects_limits_and_mimic_joints(kinematics):
     robot = cached_robot(MIMIC)
     Q = robot.random_configurations(15, 8)
@@ -1105,7 +1070,7 @@ def test_se3_targets_must_hold_a_rotation():
 
 @pytest.mark.parametrize("name", ["panda", CONTINUOUS, MIMIC, "ur5"])
 def test_fast_joint_map_equals_robot_to_pinocchio(name):
-    from robojac.ik import _static
+    from robojac.ik.problem import _static
 
     robot = cached_robot(name)
     st = _static(robot, None)
@@ -1120,7 +1085,8 @@ def test_fast_joint_map_equals_robot_to_pinocchio(name):
 
 @pytest.mark.parametrize("name", ["panda", CONTINUOUS, MIMIC, "rp_planar"])
 def test_random_starts_are_robot_random_configurations(name):
-    from robojac.ik import _LazyRng, _random_starts, _static
+    from robojac.ik.problem import _static
+    from robojac.ik.restarts import _LazyRng, _random_starts
 
     robot = cached_robot(name)
     st = _static(robot, None)
@@ -1141,7 +1107,7 @@ def test_unsupported_joints_are_named():
         solve_ik(robot, [0.3, 0.2, 0.4])
 
 
-@pytest.mark.parametrize("kinematics", ["numpy", NUMBA])
+@pytest.mark.parametrize("kinematics", ["pinocchio", NUMBA])
 def test_batch_dls_and_a_time_budget(kinematics):
     robot = cached_robot("puma560")
     Q = robot.random_configurations(20, 12)
@@ -1162,14 +1128,13 @@ FIXTURES = ["ur5", "panda", "puma560", "planar_3r", "rp_planar", CONTINUOUS, MIM
 
 
 def kernel_of(robot, frame=None):
-    from robojac.ik import _static
+    from robojac.ik.problem import _static
 
     kernel = _static(robot, frame).kernel()
     assert kernel is not None
     return kernel
 
 
-@needs_numba
 @pytest.mark.parametrize("name", FIXTURES)
 def test_kernel_kinematics_equals_pinocchio(name):
     robot = cached_robot(name)
@@ -1184,7 +1149,6 @@ def test_kernel_kinematics_equals_pinocchio(name):
         np.testing.assert_allclose(J, robojac.jacobian(robot, q), atol=1e-12)
 
 
-@needs_numba
 def test_kernel_kinematics_of_another_frame():
     robot = cached_robot("puma560")
     kernel = kernel_of(robot, "wrist_centre")
@@ -1195,14 +1159,13 @@ def test_kernel_kinematics_of_another_frame():
         np.testing.assert_allclose(J, expected, atol=1e-12)
 
 
-@needs_numba
 @pytest.mark.parametrize(
     ("name", "axes"),
     [("ur5", AXES_ALL := ("x", "y", "z", "rx", "ry", "rz")), ("panda", ("x", "y", "z", "rz")),
      ("planar_3r", ("x", "y", "rz")), (MIMIC, ("x", "y", "z")), (CONTINUOUS, ("x", "y"))],
 )  # fmt: skip
 def test_kernel_residual_and_jacobian_equal_the_python_loop(name, axes):
-    from robojac.ik import _Problem
+    from robojac.ik.problem import _Problem
 
     robot = cached_robot(name)
     kernel = kernel_of(robot)
@@ -1217,7 +1180,6 @@ def test_kernel_residual_and_jacobian_equal_the_python_loop(name, axes):
         np.testing.assert_allclose(J, J_py, atol=1e-10)
 
 
-@needs_numba
 @pytest.mark.parametrize("dof", [6, 7, 9])
 def test_kernel_unrolled_solve_equals_the_loop_and_numpy(dof):
     """_damped_solve6 (generated, scripts/gen_ik_solve6.py) is the loop version written out:
@@ -1257,7 +1219,6 @@ def test_generated_solve_is_up_to_date():
     assert run.returncode == 0, run.stderr
 
 
-@needs_numba
 @pytest.mark.parametrize(
     "angle",
     [0.0, 1e-7, 1e-4 - 1e-12, 1e-4 + 1e-12, 0.5, math.pi / 2 - 1e-9, math.pi / 2 + 1e-9, 2.5,
@@ -1268,7 +1229,7 @@ def test_kernel_rotation_rows_across_its_branches(angle):
     Pinocchio's log3 and Jlog3 (the Python loop) at rotation errors of chosen angles, on each
     side of every switch of the kernel's formulas (series below 1e-4, the cotangent's two forms
     at pi/2, the axis from the symmetric part beyond pi - 1e-3)."""
-    from robojac.ik import _Problem
+    from robojac.ik.problem import _Problem
 
     robot = cached_robot("ur5")
     kernel = kernel_of(robot)
@@ -1287,12 +1248,11 @@ def test_kernel_rotation_rows_across_its_branches(angle):
         np.testing.assert_allclose(J, J_py, atol=1e-9 if angle > 3 else 1e-11)
 
 
-@needs_numba
 def test_kernel_sincos_equals_the_library():
     """The kinematics' own sine and cosine against math.sin and math.cos: within 3e-16 over
     many turns (joint angles of continuous joints wander), exact at 0, NaN for NaN and inf,
     the library's beyond 1e15."""
-    sincos = robojac.ik._numba_module().sincos
+    sincos = robojac.ik.kernel._numba_module().sincos
     rng = np.random.default_rng(4)
     xs = np.concatenate(
         [rng.uniform(-1, 1, 4000), rng.uniform(-200, 200, 4000), np.arange(-64, 65) * math.pi / 4]
@@ -1307,7 +1267,6 @@ def test_kernel_sincos_equals_the_library():
         assert sincos(big) == (math.sin(big), math.cos(big))
 
 
-@needs_numba
 def test_kernel_log3_equals_pinocchio():
     from robojac import _ik_numba
 
@@ -1321,7 +1280,6 @@ def test_kernel_log3_equals_pinocchio():
         np.testing.assert_allclose(_ik_numba.log3(R), pin.log3(R), atol=1e-10)
 
 
-@needs_numba
 @pytest.mark.parametrize("name", ["ur5", "panda", "puma560", MIMIC])
 def test_compiled_and_python_loops_take_the_same_steps(name):
     """Operation for operation the same algorithm: on seeded targets both loops end at the same
@@ -1345,7 +1303,6 @@ def test_compiled_and_python_loops_take_the_same_steps(name):
     assert same >= n - 2, same
 
 
-@needs_numba
 def test_compiled_batch_equals_single_solves():
     robot = cached_robot("panda")
     rng = np.random.default_rng(31)
@@ -1365,7 +1322,7 @@ def test_compiled_batch_equals_single_solves():
     assert compared >= 20, compared  # not vacuous (27 of the 30 today)
 
 
-@pytest.mark.parametrize("kinematics", ["numpy", NUMBA])
+@pytest.mark.parametrize("kinematics", ["pinocchio", NUMBA])
 def test_batch_clips_q0_as_solve_ik_does(kinematics):
     """A start beyond the range of a full-turn joint (ur5: [-2 pi, 2 pi]) is clipped into it by
     solve_ik_batch as by solve_ik, so both start from the same point."""
@@ -1390,7 +1347,6 @@ def test_batch_clips_q0_as_solve_ik_does(kinematics):
     assert same >= compared - 3, (same, compared)  # 2 of 36 when the batch did not clip
 
 
-@needs_numba
 def test_compiled_all_solutions_count_the_postures():
     robot = cached_robot("torus_3r_short")
     result = solve_ik(
@@ -1405,41 +1361,21 @@ def test_kinematics_argument_is_validated():
         solve_ik(robot, [1.0, 1.0, 0.0], axes="x,y", kinematics="cuda")
     with pytest.raises(InvalidArgument, match="kinematics"):
         solve_ik_batch(robot, [[1.0, 1.0, 0.0]], kinematics="cuda")
-    if HAVE_NUMBA:
-        with pytest.raises(InvalidArgument, match="trace"):
-            solve_ik(robot, [1.0, 1.0, 0.0], axes="x,y", trace=True, kinematics="numba")
-        target = target_pose([2.5, 1.5, 0.0], rpy=[0, 0, 1.0])
-        with pytest.raises(InvalidArgument, match="newton"):
-            solve_ik(robot, target, axes="x,y,rz", method="newton", kinematics="numba")
+    with pytest.raises(InvalidArgument, match="trace"):
+        solve_ik(robot, [1.0, 1.0, 0.0], axes="x,y", trace=True, kinematics="numba")
+    target = target_pose([2.5, 1.5, 0.0], rpy=[0, 0, 1.0])
+    with pytest.raises(InvalidArgument, match="newton"):
+        solve_ik(robot, target, axes="x,y,rz", method="newton", kinematics="numba")
 
 
-def test_without_numba_auto_runs_the_python_loop(monkeypatch):
-    """What a machine without numba does: "auto" falls back, "numba" is a clear error."""
-    import robojac.ik as ik
-
-    monkeypatch.setattr(ik, "_NUMBA", False)
-    robot = robojac.load("ur5")  # a fresh robot: no kernel cached for it
-    rng = np.random.default_rng(8)
-    target = robot.transform_frame_to_world(robot.random_configuration(rng))
-    assert ik._static(robot, None).kernel() is None
-    result = solve_ik(robot, target, q0=robot.random_configuration(rng))
-    assert result.success
-    batch = solve_ik_batch(robot, [target] * 3)
-    assert batch.kinematics == "numpy" and batch.success.all()
-    with pytest.raises(InvalidArgument, match="needs numba"):
-        solve_ik(robot, target, kinematics="numba")
-    with pytest.raises(InvalidArgument, match="needs numba"):
-        solve_ik_batch(robot, [target], kinematics="numba")
-
-
-@needs_numba
 def test_auto_switches_to_the_kernel_after_enough_targets(monkeypatch):
-    import robojac.ik as ik
+    import robojac.ik.kernel as ik
+    from robojac.ik.problem import _static
 
     monkeypatch.setattr(ik, "_NUMBA", None)  # as in a fresh process
     monkeypatch.setattr(ik, "_auto_targets", 0)
     robot = robojac.load("planar_3r")
-    st = ik._static(robot, None)
+    st = _static(robot, None)
     assert ik._auto_kernel(st, 1) is None  # one target: not worth numba's import
     assert ik._auto_kernel(st, ik._AUTO_AFTER) is not None  # a large batch is
     assert ik._auto_kernel(st, 1) is not None  # and once loaded it stays in use
