@@ -46,6 +46,10 @@ _LAZY = {
     "IKResult": "robojac.ik",
     "write_report": "robojac.report",
     "Viewer": "robojac.viewer",
+    "reachable": "robojac.reach",
+    "reachability_map": "robojac.reach",
+    "Reachability": "robojac.reach",
+    "ReachabilityMap": "robojac.reach",
 }
 
 __all__ = [
@@ -60,6 +64,8 @@ __all__ = [
     "JointNotFound",
     "Mimic",
     "Problem",
+    "Reachability",
+    "ReachabilityMap",
     "RobojacError",
     "Robot",
     "RobotNotFound",
@@ -81,6 +87,8 @@ __all__ = [
     "numerical_jacobian",
     "planar_jacobian",
     "propagate_errors",
+    "reachability_map",
+    "reachable",
     "regress",
     "screw_jacobian",
     "singularity",

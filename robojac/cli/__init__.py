@@ -23,6 +23,7 @@ _COMMAND_MODULES = (
     "robojac.cli.sweep",  # sweep, report
     "robojac.cli.viewer",  # serve
     "robojac.cli.regress",  # snapshot, regress, diff
+    "robojac.cli.reach",  # reach, place
 )
 
 

@@ -1,0 +1,171 @@
+"""``robojac reach`` (a reachability and capability map on Dask) and ``robojac place`` (where
+to mount the robot for a task, from a map)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from robojac._io import format_number, format_table
+from robojac.cli._common import add_json_arg, add_robot_args, load_robot, number, print_json, seed
+
+
+def _positive(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return n
+
+
+def _count(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = -1
+    if n < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
+    return n
+
+
+def _length(text: str) -> float:
+    value = number(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"expected a positive length [m], got {text!r}")
+    return value
+
+
+def add_engine_args(p: argparse.ArgumentParser, default_workers: str) -> None:
+    """``--workers N | --scheduler ADDRESS`` and ``--progress/--no-progress``."""
+    where = p.add_mutually_exclusive_group()
+    where.add_argument(
+        "--workers",
+        type=_positive,
+        default=None,
+        metavar="N",
+        help=f"worker processes of a local Dask cluster (default: {default_workers})",
+    )
+    where.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="run on an existing Dask cluster (tcp://HOST:PORT of `dask scheduler`)",
+    )
+    bar = p.add_mutually_exclusive_group()
+    bar.add_argument(
+        "--progress",
+        dest="progress",
+        action="store_true",
+        default=None,
+        help="progress bar on stderr (default: on a terminal)",
+    )
+    bar.add_argument("--no-progress", dest="progress", action="store_false")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``reach`` to ``robojac``."""
+    from robojac.reach import DEFAULT_RESTARTS
+
+    p = sub.add_parser(
+        "reach",
+        help="reachability and capability map (IK per pose, on Dask)",
+        description="Cut the workspace into voxels of side R, give each K orientations (the "
+        "frame's z axis along directions spread over the sphere; angles about z for a planar "
+        "robot), solve the IK of every pose and write DIR/reach.npz (poses, q), reach.json "
+        "(summary), reach.h5 (Reuleaux's layout) and PNG plots. Finished chunks are kept in "
+        "DIR/chunks: an interrupted run started again with the same arguments resumes.",
+    )
+    add_robot_args(p)
+    p.add_argument(
+        "--resolution",
+        type=_length,
+        default=0.05,
+        metavar="R",
+        help="voxel side [m] (default: 0.05)",
+    )
+    p.add_argument(
+        "--orientations", type=_positive, default=50, metavar="K",
+        help="approach directions (planar: angles) per voxel (default: 50)",
+    )  # fmt: skip
+    p.add_argument(
+        "--rolls", type=_positive, default=1, metavar="N",
+        help="turns about each approach direction (default: 1)",
+    )  # fmt: skip
+    p.add_argument(
+        "--axes", default=None, metavar="A",
+        help="x,y,z,rx,ry,rz (default; x,y,rz for a planar robot), x,y,rz or x,y,z",
+    )  # fmt: skip
+    p.add_argument(
+        "--restarts", type=_count, default=DEFAULT_RESTARTS, metavar="N",
+        help=f"IK restarts per pose (default: {DEFAULT_RESTARTS})",
+    )  # fmt: skip
+    p.add_argument(
+        "--max-iterations", type=_positive, default=None, metavar="N",
+        help="IK iterations per pose over all its starts (default: 50 a start)",
+    )  # fmt: skip
+    p.add_argument("--seed", type=seed, default=0, help="seed of the random restarts (default: 0)")
+    p.add_argument("-o", "--out", required=True, metavar="DIR", help="output folder")
+    p.add_argument(
+        "--overwrite", action="store_true",
+        help="replace a map in DIR made with other arguments",
+    )  # fmt: skip
+    add_engine_args(p, "one per core")
+    add_json_arg(p)
+    p.set_defaults(handler=cmd_reach)
+
+
+def format_reach(summary: dict) -> str:
+    """The text ``robojac reach`` prints for a map's summary."""
+    s = summary
+    rows = [
+        ("voxels", f"{s['voxels']} ({s['voxels_reachable']} reach a pose)"),
+        ("poses", f"{s['poses']} ({s['orientations_per_voxel']} a voxel)"),
+        ("reachable", f"{s['poses_reachable']} ({100 * s['fraction_reachable']:.2f}%)"),
+        ("mean D of reached voxels", f"{s['index_mean_reachable_voxels']:.1f} %"),
+        ("max manipulability", format_number(s["manipulability_max"])),
+        ("reach bound", f"{format_number(s['radius'])} m about {s['base']}"),
+        ("IK budget", f"{s['restarts']} restarts, tolerances {s['position_tolerance']:g} m, "
+                      f"{s['orientation_tolerance']:g} rad, seed {s['seed']}"),
+        ("wall time", f"{s['seconds']:.2f} s on {s['workers']} worker(s), {s['chunks']} chunks"
+                      + (f" ({s['chunks_resumed']} resumed)" if s["chunks_resumed"] else "")),
+        ("poses per second", format_number(s["poses_per_second"] or 0.0, 6)),
+    ]  # fmt: skip
+    head = (
+        f"reachability map of {s['robot']}: frame {s['frame']}, axes {','.join(s['axes'])}, "
+        f"{s['resolution']:g} m voxels"
+    )
+    return head + "\n" + format_table(rows, ["", ""])
+
+
+def cmd_reach(args: argparse.Namespace) -> int:
+    from robojac.reach import reachability_map
+    from robojac.reach_io import write_reach
+
+    robot = load_robot(args)
+    m = reachability_map(
+        robot,
+        resolution=args.resolution,
+        orientations=args.orientations,
+        frame=args.frame,
+        axes=args.axes,
+        rolls=args.rolls,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        restarts=args.restarts,
+        max_iterations=args.max_iterations,
+        seed=args.seed,
+        checkpoint=args.out,
+        overwrite=args.overwrite,
+        progress=args.progress,
+        notify=lambda line: print(line, file=sys.stderr, flush=True),
+    )
+    files = write_reach(m, args.out)
+    summary = m.to_dict()
+    if args.json:
+        print_json({**summary, "files": {k: str(v) for k, v in files.items()}})
+        return 0
+    print(format_reach(summary))
+    print(f"\nwrote {', '.join(str(p) for p in files.values())}")
+    return 0
