@@ -54,7 +54,7 @@ from robojac.model import Robot
 DEFAULT_RESTARTS = 8  # a map's IK starts per pose: 1 + restarts (see _SEEDED)
 _SEEDED = 3  # solve_ik_batch's own seeded restarts (its table of nearest configurations)
 BLOCK = 256  # poses per solve_ik_batch call (the unit of seeding): ~0.4 ms a call is noise
-_CHUNK_POSES = 2048  # poses per task: Dask's ~1 ms per task disappears behind ~20 ms of IK
+CHUNK_POSES = 2048  # poses per task: Dask's ~1 ms per task disappears behind ~20 ms of IK
 _SUPPORTED = ("RX", "RY", "RZ", "RevoluteUnaligned", "RUBX", "RUBY", "RUBZ")
 _SUPPORTED += ("RevoluteUnboundedUnaligned", "PX", "PY", "PZ", "PrismaticUnaligned")
 _TASKS = {
@@ -667,7 +667,7 @@ def reachability_map(
     position_tolerance: float = 1e-6,
     orientation_tolerance: float = 1e-6,
     method: str = "lm",
-    chunk_poses: int = _CHUNK_POSES,
+    chunk_poses: int = CHUNK_POSES,
     checkpoint: str | os.PathLike | None = None,
     overwrite: bool = False,
     progress: Any = None,

@@ -66,7 +66,7 @@ def add_engine_args(p: argparse.ArgumentParser, default_workers: str) -> None:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``reach`` to ``robojac``."""
-    from robojac.reach import DEFAULT_RESTARTS
+    from robojac.reach import CHUNK_POSES, DEFAULT_RESTARTS
 
     p = sub.add_parser(
         "reach",
@@ -106,6 +106,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="IK iterations per pose over all its starts (default: 50 a start)",
     )  # fmt: skip
     p.add_argument("--seed", type=seed, default=0, help="seed of the random restarts (default: 0)")
+    p.add_argument(
+        "--chunk-poses", type=_positive, default=CHUNK_POSES, metavar="N",
+        help=f"poses per task, in whole blocks of voxels (default: {CHUNK_POSES})",
+    )  # fmt: skip
     p.add_argument("-o", "--out", required=True, metavar="DIR", help="output folder")
     p.add_argument(
         "--overwrite", action="store_true",
@@ -156,6 +160,7 @@ def cmd_reach(args: argparse.Namespace) -> int:
         restarts=args.restarts,
         max_iterations=args.max_iterations,
         seed=args.seed,
+        chunk_poses=args.chunk_poses,
         checkpoint=args.out,
         overwrite=args.overwrite,
         progress=args.progress,
