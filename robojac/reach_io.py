@@ -83,8 +83,9 @@ def plot_slices(m: ReachabilityMap, *, dpi: int = 110) -> bytes:
             ("y", "z", 1, 2, _layer(m.centers, 0, b[0], res), f"x = {b[0]:.3g} m"),
         ]
     fig, axs = plt.subplots(
-        1, len(panels), figsize=(4.6 * len(panels), 4.4), dpi=dpi, squeeze=False
-    )
+        1, len(panels), figsize=(4.6 * len(panels), 4.4), dpi=dpi, squeeze=False,
+        layout="constrained",
+    )  # fmt: skip
     sc = None
     for ax, (xl, yl, i, j, sel, title) in zip(axs[0], panels):
         c = m.centers[sel]

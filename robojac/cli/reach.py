@@ -4,6 +4,7 @@ to mount the robot for a task, from a map)."""
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 from robojac._io import format_number, format_table
@@ -119,6 +120,36 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_json_arg(p)
     p.set_defaults(handler=cmd_reach)
 
+    p = sub.add_parser(
+        "place",
+        help="where to mount the robot for a task (inverse reachability, confirmed by IK)",
+        description="Rank base placements on the floor (x, y, yaw) by how many of the task's "
+        "poses the map says are reachable from there (then by manipulability), solve the IK "
+        "of the task poses from the best candidates, and print the ranking and the confirmed "
+        "best placement; writes a plot of the candidates (default DIR/place.png).",
+    )
+    add_robot_args(p, frame=False)
+    p.add_argument("--reach", required=True, metavar="DIR", help="a map written by robojac reach")
+    p.add_argument(
+        "--task", required=True, metavar="POSES.json",
+        help="task poses: a list of 4x4 matrices or {position, rpy|quaternion|rotation}",
+    )  # fmt: skip
+    p.add_argument(
+        "--yaw-steps", type=_positive, default=36, metavar="N", help="yaws tried (default: 36)"
+    )
+    p.add_argument(
+        "--step", type=_length, default=None, metavar="M",
+        help="grid step of base positions [m] (default: the map's resolution)",
+    )  # fmt: skip
+    p.add_argument("--floor", type=number, default=0.0, metavar="Z", help="floor height [m]")
+    p.add_argument(
+        "--confirm", type=_positive, default=5, metavar="N",
+        help="best candidates confirmed with IK (default: 5)",
+    )  # fmt: skip
+    p.add_argument("--plot", default=None, metavar="PNG", help="plot file (default: DIR/place.png)")
+    add_json_arg(p)
+    p.set_defaults(handler=cmd_place)
+
 
 def format_reach(summary: dict) -> str:
     """The text ``robojac reach`` prints for a map's summary."""
@@ -173,4 +204,49 @@ def cmd_reach(args: argparse.Namespace) -> int:
         return 0
     print(format_reach(summary))
     print(f"\nwrote {', '.join(str(p) for p in files.values())}")
+    return 0
+
+
+def cmd_place(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from robojac._io import atomic_write_bytes
+    from robojac.place import place, plot_placement, read_task
+    from robojac.reach_io import read_reach
+
+    m = read_reach(args.reach)
+    robot = load_robot(args)
+    tasks = read_task(args.task)
+    result = place(
+        robot, m, tasks, yaw_steps=args.yaw_steps, step=args.step, floor=args.floor,
+        confirm=args.confirm,
+    )  # fmt: skip
+    plot = Path(args.plot) if args.plot else Path(args.reach) / "place.png"
+    atomic_write_bytes(plot, plot_placement(result, tasks))
+    if args.json:
+        print_json({**result.to_dict(), "plot": str(plot)})
+        return 0
+    b = result.best
+    rows = [
+        (
+            "*" if p is b else "",
+            format_number(p.x, 3),
+            format_number(p.y, 3),
+            f"{math.degrees(p.yaw):.0f}",
+            f"{p.map_reached}/{result.tasks}",
+            f"{p.reached}/{result.tasks}",
+            format_number(p.manipulability or 0.0),
+        )
+        for p in result.ranking
+    ]
+    print(
+        f"base placements for {result.robot} ({result.frame}), {result.tasks} task poses, "
+        f"{len(result.candidates)} candidates on the floor z = {result.floor:g} m"
+    )
+    print(format_table(rows, ["", "x [m]", "y [m]", "yaw [deg]", "map", "IK", "manipulability"]))
+    print(
+        f"\nbest: x = {b.x:.4g} m, y = {b.y:.4g} m, yaw = {math.degrees(b.yaw):.1f} deg: "
+        f"{b.reached} of {result.tasks} task poses reached by IK"
+    )
+    print(f"wrote {plot}")
     return 0
