@@ -579,6 +579,9 @@ def audit(
     """
     if not isinstance(robot, Robot):
         robot = load(robot)
+    from robojac.loops import require_open_chain
+
+    require_open_chain(robot, "audit")
     if int(samples) != samples or samples < 0:
         raise InvalidArgument(f"audit: samples must be a whole number >= 0, got {samples!r}")
     for name, tol in (("screw_tol", screw_tol), ("fd_tol", fd_tol)):

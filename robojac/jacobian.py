@@ -82,8 +82,26 @@ def jacobian(
 
     Returns:
         (6, dof) array; rows ``(v; omega)`` [m/s, rad/s per unit joint rate], or
-        ``(omega; s)`` for ``"screw"``.
+        ``(omega; s)`` for ``"screw"``. For a closed-chain robot (``robot.loops``), (6, n_a):
+        one column per actuated joint, at the assembly of ``q`` (the actuated joints, or every
+        joint by name; see :func:`robojac.loops.closed_jacobian`).
     """
+    if robot.loops is not None:
+        from robojac.loops import closed_jacobian
+
+        return closed_jacobian(robot, q, frame, reference)
+    return tree_jacobian(robot, q, frame, reference)
+
+
+def tree_jacobian(
+    robot: Robot,
+    q: JointPositions,
+    frame: str | None = None,
+    reference: Reference = "local_world_aligned",
+) -> np.ndarray:
+    """The kinematic tree's frame Jacobian (6, dof) at tree joint positions ``q``: for an open
+    chain the same as :func:`jacobian`; for a closed chain the loops are ignored (every joint
+    moves independently)."""
     ref = check_reference(reference)
     fid = robot.frame_id(frame)
     robot.update(q)

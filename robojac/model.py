@@ -155,6 +155,9 @@ class Robot:
         floating_base: whether a free-flyer root joint was added.
         warnings: what preflight and loading noticed (missing meshes, non-unit axes, ...).
         package_dirs: the folders ``package://`` URIs are resolved from, in order.
+        loops: the loop closures and actuated joints of a closed-chain robot
+            (:class:`robojac.loops.Loops`), None for an open tree. Joint positions, ``dof`` and
+            ``joints`` are the tree's; the closed-chain analyses take the actuated joints.
     """
 
     name: str
@@ -167,6 +170,7 @@ class Robot:
     floating_base: bool = False
     warnings: tuple[str, ...] = ()
     package_dirs: tuple[Path, ...] = ()
+    loops: Any = None  # robojac.loops.Loops | None (imported lazily)
     _data: pin.Data = field(default=None, repr=False)  # type: ignore[assignment]
     _q_cached: np.ndarray | None = field(default=None, repr=False)
     _jacobians_cached: bool = field(default=False, repr=False)
@@ -302,6 +306,7 @@ class Robot:
             floating_base=self.floating_base,
             warnings=self.warnings,
             package_dirs=self.package_dirs,
+            loops=self.loops,
         )
 
     # -- joint positions ------------------------------------------------------------------------
@@ -545,6 +550,18 @@ class Robot:
             "joints": [j.to_dict() for j in self.joints],
             "frames": [f.to_dict() for f in self.frames],
             "warnings": list(self.warnings),
+            **(self._loops_summary() if self.loops is not None else {}),
+        }
+
+    def _loops_summary(self) -> dict:
+        # a closed chain: dof is the mechanism's mobility, tree_dof the tree's joint count
+        return {
+            "dof": self.loops.mobility,
+            "tree_dof": self.dof,
+            "loops": [c.to_dict() for c in self.loops.closures],
+            "actuated": list(self.loops.actuated),
+            "loops_file": self.loops.source,
+            "reference": dict(zip(self.dof_names, self.loops.reference.tolist())),
         }
 
 
@@ -685,6 +702,7 @@ def load(
     package_dirs: Sequence[str | os.PathLike] = (),
     tool: str | None = None,
     xacro_args: Mapping[str, str] | None = None,
+    loops: str | os.PathLike | None = None,
 ) -> Robot:
     """Load a robot into Pinocchio.
 
@@ -697,6 +715,9 @@ def load(
         tool: the default tool frame; by default ``tool`` when the robot has one, else the
             end of the longest kinematic chain.
         xacro_args: ``name: value`` arguments for a ``.xacro`` file.
+        loops: a loops file (``closed_loop``, ``type``, ``name_mot``, ``reference``; see
+            :mod:`robojac.loops`); by default ``ROBOT.loops.yaml`` beside ``ROBOT.urdf`` when
+            it exists.
 
     Raises:
         RobotNotFound: unknown name or missing file.
@@ -739,7 +760,7 @@ def load(
         tool_frame = "tool"
     else:
         tool_frame = _default_tool(root, names)
-    return Robot(
+    robot = Robot(
         name=robot_name,
         source=label,
         path=path,
@@ -751,6 +772,12 @@ def load(
         warnings=tuple(warnings),
         package_dirs=roots,
     )
+    from robojac.loops import find_sidecar, load_sidecar
+
+    sidecar = Path(loops).expanduser() if loops is not None else find_sidecar(path)
+    if sidecar is not None:
+        robot.loops = load_sidecar(robot, sidecar)
+    return robot
 
 
 def _warning_text(file: str, problem: Any) -> str:

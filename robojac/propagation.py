@@ -456,6 +456,9 @@ def propagate_errors(
         InvalidArgument: bad errors, kind or sample count.
         FrameNotFound, InvalidConfiguration: bad frame or joint positions.
     """
+    from robojac.loops import require_open_chain
+
+    require_open_chain(robot, "error propagation")
     kind_ = str(kind).lower()
     if kind_ not in KINDS:
         raise InvalidArgument(f"unknown error kind {kind!r}; use one of: {', '.join(KINDS)}")

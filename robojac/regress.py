@@ -554,6 +554,9 @@ def snapshot(
     records: list[RobotSnapshot] = []
     for item in robots:
         robot = _as_robot(item, floating_base=floating_base, xacro_args=xacro_args)
+        from robojac.loops import require_open_chain
+
+        require_open_chain(robot, "snapshot")
         if any(r.name == robot.name for r in records):
             raise InvalidArgument(
                 f"two robots are named {robot.name!r} ({robot.source}); a snapshot keys robots "

@@ -118,10 +118,12 @@ def write_report(
     """
     from robojac import __version__
     from robojac.audit import audit
+    from robojac.loops import require_open_chain
     from robojac.propagation import propagate_errors
     from robojac.singularity import singularity
     from robojac.sweep import _positive_int, plot_histograms, plot_workspace, sweep
 
+    require_open_chain(robot, "the report")
     if not (joint_error > 0 and math.isfinite(joint_error)):
         raise InvalidArgument(f"joint error must be a positive number, got {joint_error}")
     sweep_samples = _positive_int(sweep_samples, "sweep samples")

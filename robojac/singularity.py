@@ -615,6 +615,9 @@ def singularity(
         InvalidArgument: bad reference, axes or tolerance.
         FrameNotFound, InvalidConfiguration: bad frame or joint positions.
     """
+    from robojac.loops import require_open_chain
+
+    require_open_chain(robot, "singularity")
     ref = check_reference(reference)
     rows, labels = task_rows(ref, axes)
     theta = robot.as_array(q)

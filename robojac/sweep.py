@@ -595,6 +595,9 @@ def sweep(
         FrameNotFound: unknown ``frame``.
         InvalidConfiguration: ``configurations`` of the wrong shape or not finite.
     """
+    from robojac.loops import require_open_chain
+
+    require_open_chain(robot, "sweep")
     start = time.perf_counter()
     if robot.dof == 0:
         raise InvalidArgument(f"robot {robot.name!r} has no degree of freedom to sweep")

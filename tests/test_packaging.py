@@ -28,11 +28,16 @@ def test_wheel_carries_the_bundled_robots(tmp_path):
         zf.extractall(site)
     expected = sorted(p.name for p in (ROOT / "robots").glob("*.urdf"))
     assert sorted(p.name for p in (site / "robojac" / "robots").glob("*.urdf")) == expected
+    sidecars = sorted(p.name for p in (ROOT / "robots").glob("*.loops.yaml"))
+    assert (
+        sidecars
+        and sorted(p.name for p in (site / "robojac" / "robots").glob("*.loops.yaml")) == sidecars
+    )
     code = (
         "import robojac, robojac.model as m; "
         "print(m.ROBOTS_DIR); print(robojac.__file__); "
         "print(' '.join(r.name for r in m.bundled_robots())); "
-        "print(robojac.load('puma560').dof)"
+        "print(robojac.load('puma560').dof); print(robojac.load('delta').loops.mobility)"
     )
     env = {**os.environ, "PYTHONPATH": str(site)}
     out = subprocess.run(
@@ -40,7 +45,7 @@ def test_wheel_carries_the_bundled_robots(tmp_path):
         timeout=120,
     )  # fmt: skip
     assert out.returncode == 0, out.stderr
-    robots_dir, init, names, dof = out.stdout.split("\n")[:4]
+    robots_dir, init, names, dof, mobility = out.stdout.split("\n")[:5]
     assert Path(init).is_relative_to(site) and Path(robots_dir) == site / "robojac" / "robots"
     assert names.split() == [Path(n).stem for n in expected]
-    assert dof == "6"
+    assert dof == "6" and mobility == "3"

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import BOOK_ROBOTS, ERD_ARMS, MIMIC, ROBOTS, ROOT
+from conftest import BOOK_ROBOTS, CLOSED_ROBOTS, ERD_ARMS, MIMIC, ROBOTS, ROOT
 
 import robojac
 from robojac.exceptions import InvalidArgument, SnapshotError
@@ -481,7 +481,9 @@ def test_project_snapshot(name):
 
 def test_every_bundled_robot_has_a_snapshot():
     bundled = {p.stem for p in ROBOTS.glob("*.urdf")}
-    assert bundled == set(BOOK_ROBOTS)
+    # the closed chains are guarded by their closed-form tests (tests/test_loops.py): a
+    # snapshot records tree kinematics, which snapshot() refuses for a closed chain
+    assert bundled == set(BOOK_ROBOTS + CLOSED_ROBOTS)
     assert {p.stem for p in SNAPSHOTS.glob("*.json")} == set(BOOK_ROBOTS + ERD_ARMS)
 
 

@@ -57,7 +57,17 @@ def load_robot(args: argparse.Namespace, **kwargs: Any):
 
 def joint_positions(robot, text: str | None):
     """``--q`` text -> user joint positions (dof,). ``None`` means the zero configuration.
-    Accepts ``0,pi/2,0`` and ``j1=0.1,j2=pi/3`` (others 0)."""
+    Accepts ``0,pi/2,0`` and ``j1=0.1,j2=pi/3`` (others 0).
+
+    For a closed-chain robot: a :class:`robojac.loops.ClosedConfiguration` from the actuated
+    joints (positional or by name) or every joint by name; ``None`` means the reference
+    assembly."""
+    if robot.loops is not None:
+        from robojac.loops import configuration
+
+        if text is None:
+            return configuration(robot, robot.loops.reference[robot.loops.actuated_index])
+        return configuration(robot, parse_joint_values(text))
     if text is None:
         return robot.neutral()
     return robot.as_array(parse_joint_values(text))
@@ -118,7 +128,9 @@ def add_q_arg(p: argparse.ArgumentParser) -> None:
         "--q",
         default=None,
         metavar="Q",
-        help="joint positions in `inspect` order, e.g. 0,pi/2,0 or j2=pi/2 (default: all zero)",
+        help="joint positions in `inspect` order, e.g. 0,pi/2,0 or j2=pi/2 (default: all zero); "
+        "for a closed chain the actuated joints, or every joint as name=value (default: the "
+        "reference assembly)",
     )
 
 

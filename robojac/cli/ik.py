@@ -88,6 +88,9 @@ def cmd_ik(args: argparse.Namespace) -> int:
     from robojac.ik import solve_ik, target_pose
 
     robot = load_robot(args)
+    from robojac.loops import require_open_chain
+
+    require_open_chain(robot, "ik")
     position = parse_vector(args.position, length=3, what="--position")
     rpy = parse_vector(args.rpy, length=3, what="--rpy") if args.rpy else None
     quat = parse_vector(args.quat, length=4, what="--quat") if args.quat else None

@@ -82,6 +82,11 @@ def cmd_jacobian(args: argparse.Namespace) -> int:
     J = jacobian(robot, q, frame, reference)
     rows = list(ROW_LABELS[reference])
     columns = robot.dof_names
+    closed = {}
+    if robot.loops is not None:  # q is the assembly: columns are the actuated joints
+        columns = list(robot.loops.actuated)
+        closed = {"joints": q.by_name, "closure_residual": q.residual}
+        q = q.actuated
     if args.json:
         print_json(
             {
@@ -92,6 +97,7 @@ def cmd_jacobian(args: argparse.Namespace) -> int:
                 "rows": rows,
                 "columns": columns,
                 "jacobian": J,
+                **closed,
             }
         )
         return 0

@@ -1,0 +1,344 @@
+"""Closed chains (robojac.loops): the sidecar file and its preflight, assembly, and the
+closed-chain Jacobian against closed forms (3-RPR inverse kinematics and inverse Jacobian,
+five-bar, delta) and against finite differences on the constraint manifold."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+
+import numpy as np
+import pytest
+from conftest import ROBOTS
+
+import robojac
+from robojac.cli import main
+from robojac.exceptions import InvalidConfiguration, URDFError
+from robojac.loops import (
+    AssemblyError,
+    assemble,
+    closure_residual,
+    configuration,
+    constraint_jacobian,
+    numerical_closed_jacobian,
+    rate_map,
+)
+
+CLOSED = ("planar_3rpr", "five_bar", "delta")
+
+# planar_3rpr (exercise 6.2): the issue's geometry
+A = np.array([[0.0, 0.0], [2.0, 0.0], [1.0, 1.5]])
+B = np.array([[-0.3, -0.2], [0.3, -0.2], [0.0, 0.3]])
+
+
+def rot2(phi: float) -> np.ndarray:
+    c, s = math.cos(phi), math.sin(phi)
+    return np.array([[c, -s], [s, c]])
+
+
+def rpr_lengths(p: np.ndarray, phi: float) -> np.ndarray:
+    """Closed-form inverse kinematics rho_i = |p + R(phi) B_i - A_i|."""
+    return np.linalg.norm(p + B @ rot2(phi).T - A, axis=1)
+
+
+def rpr_inverse_jacobian(p: np.ndarray, phi: float) -> np.ndarray:
+    """(3, 3) d rho / d(x, y, phi): row i = (n_i, (R B_i) x n_i), n_i the unit leg vector."""
+    RB = B @ rot2(phi).T
+    legs = p + RB - A
+    n = legs / np.linalg.norm(legs, axis=1, keepdims=True)
+    return np.column_stack([n, RB[:, 0] * n[:, 1] - RB[:, 1] * n[:, 0]])
+
+
+@pytest.fixture(scope="module")
+def rpr():
+    return robojac.load("planar_3rpr")
+
+
+def platform_pose(robot, theta) -> tuple[np.ndarray, float]:
+    T = robot.transform_frame_to_world(theta, "platform")
+    return T.translation[:2].copy(), math.atan2(T.rotation[1, 0], T.rotation[0, 0])
+
+
+# --------------------------------------------------------------------------------------------
+# the description
+
+
+@pytest.mark.parametrize("name", CLOSED)
+def test_bundled_closed_chains_load_with_their_sidecar(name):
+    robot = robojac.load(name)
+    loops = robot.loops
+    assert loops is not None and loops.source.endswith(f"{name}.loops.yaml")
+    assert loops.mobility == len(loops.actuated)
+    assert np.max(np.abs(closure_residual(robot, loops.reference))) < 1e-9
+
+
+def test_redundant_constraints_are_counted_by_rank():
+    """A planar loop closed in 3-D: the five-bar's point closure has 3 rows, rank 2 (its z row
+    is identically 0); the 3-RPR's two 6-D closures have 12 rows, rank 6."""
+    five = robojac.load("five_bar")
+    C = constraint_jacobian(five, five.loops.reference)
+    assert C.shape == (3, 4) and np.allclose(C[2], 0)
+    assert five.loops.constraint_rank == 2 and five.loops.mobility == 2
+    rpr = robojac.load("planar_3rpr")
+    assert rpr.loops.size == 12 and rpr.loops.constraint_rank == 6
+    assert rpr.loops.mobility == 3
+
+
+def test_inspect_json_lists_loops_actuated_and_mobility(capsys):
+    assert main(["inspect", "planar_3rpr", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["dof"] == 3 and out["tree_dof"] == 9
+    assert out["actuated"] == ["rho1", "rho2", "rho3"]
+    assert [lp["frames"] for lp in out["loops"]] == [
+        ["platform_b2", "leg2_end"],
+        ["platform_b3", "leg3_end"],
+    ]
+    assert out["loops"][0]["type"] == "6d"
+    assert set(out["loops"][0]["joints"]) == {"a1", "rho1", "b1", "a2", "rho2", "b2"}
+
+
+def test_an_open_chain_has_no_loop_keys(capsys):
+    assert main(["inspect", "planar_3r", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert "loops" not in out and out["dof"] == 3
+
+
+def _copy(tmp_path, name, sidecar: str):
+    shutil.copy(ROBOTS / f"{name}.urdf", tmp_path / f"{name}.urdf")
+    (tmp_path / f"{name}.loops.yaml").write_text(sidecar)
+    return tmp_path / f"{name}.urdf"
+
+
+GOOD_5BAR = (
+    "closed_loop: [[tool, distal2_end]]\n"
+    "type: [3d]\n"
+    "name_mot: [q1, q2]\n"
+    "reference: {q1: 1.7, p1: -1.06, q2: 1.2, p2: 1.24}\n"
+)
+
+
+@pytest.mark.parametrize(
+    "text, line, words",
+    [
+        (GOOD_5BAR.replace("[[tool,", "[[toool,"), 1, ["no frame 'toool'", "Did you mean: tool"]),
+        (GOOD_5BAR.replace("name_mot: [q1, q2]", "name_mot: []"), 3, ["no actuated joint"]),
+        (GOOD_5BAR.replace("[q1, q2]", "[q1, q2, p1]"), 3, ["3 actuated joints", "mobility 2"]),
+        (GOOD_5BAR.replace("[q1, q2]", "[q1]"), 3, ["fewer actuators", "mobility 2"]),
+        (GOOD_5BAR.replace("[q1, q2]", "[q1, q7]"), 3, ["no joint 'q7'"]),
+        (GOOD_5BAR.replace("[3d]", "[4d]"), 2, ["'4d' is not a closure type"]),
+        (GOOD_5BAR.replace("type:", "typo:"), 2, ["unknown key 'typo'"]),
+        (GOOD_5BAR.replace("p1: -1.06", "p1: abc"), 4, ["joint 'p1' has no finite number"]),
+        (GOOD_5BAR.replace("p1: -1.06", "p7: 1"), 4, ["no joint 'p7'"]),
+        ("closed_loop: [[tool, distal2_end]\n", 2, ["not valid YAML"]),
+        (
+            "closed_loop: [[tool, distal2_end], [distal1, tool]]\ntype: [3d, 3d]\n"
+            "name_mot: [q1, q2]\n",
+            1,
+            ["same body"],
+        ),
+    ],
+)
+def test_sidecar_preflight_names_file_and_line(tmp_path, text, line, words):
+    path = _copy(tmp_path, "five_bar", text)
+    with pytest.raises(URDFError) as info:
+        robojac.load(path)
+    message = str(info.value)
+    assert message.startswith(f"{tmp_path / 'five_bar.loops.yaml'}:{line}:"), message
+    for w in words:
+        assert w in message, message
+
+
+def test_a_loop_that_names_no_actuated_joint_is_refused(tmp_path):
+    """The delta's second loop closes leg 2 onto the platform carried by leg 1; with only
+    leg 3's hip actuated, neither hip of that loop's cycle is a motor."""
+    text = (
+        (ROBOTS / "delta.loops.yaml")
+        .read_text()
+        .replace("name_mot: [hip1, hip2, hip3]", "name_mot: [hip3, elbow3_x, wrist3_x]")
+    )
+    path = _copy(tmp_path, "delta", text)
+    with pytest.raises(URDFError, match=r"delta.loops.yaml:3: closed_loop: loop .* names no"):
+        robojac.load(path)
+
+
+def test_load_takes_an_explicit_loops_file(tmp_path):
+    shutil.copy(ROBOTS / "five_bar.urdf", tmp_path / "linkage.urdf")
+    (tmp_path / "my_loops.yaml").write_text(GOOD_5BAR)
+    assert robojac.load(tmp_path / "linkage.urdf").loops is None
+    robot = robojac.load(tmp_path / "linkage.urdf", loops=tmp_path / "my_loops.yaml")
+    assert robot.loops.actuated == ("q1", "q2")
+
+
+# --------------------------------------------------------------------------------------------
+# assembly
+
+
+def test_3rpr_assembly_matches_the_closed_form_inverse_kinematics(rpr):
+    """Poses around the reference (p = (1, 0.6), phi = 0.6): the leg lengths from
+    rho_i = |p + R(phi) B_i - A_i|, assembled, put the platform back at (p, phi)."""
+    rng = np.random.default_rng(1)
+    for _ in range(10):
+        p = np.array([1.0, 0.6]) + rng.uniform(-0.25, 0.25, 2)
+        phi = 0.6 + rng.uniform(-0.3, 0.3)
+        config = assemble(rpr, rpr_lengths(p, phi))
+        assert config.residual < 1e-9
+        p_got, phi_got = platform_pose(rpr, config.joints)
+        assert np.allclose(p_got, p, atol=1e-9) and abs(phi_got - phi) < 1e-9
+
+
+def test_assembly_out_of_reach_is_a_clear_error(rpr):
+    with pytest.raises(AssemblyError, match=r"cannot be assembled at rho1=2\.5, rho2=0\.2"):
+        assemble(rpr, [2.5, 0.2, 0.2])
+
+
+def test_assembly_continues_on_the_reference_branch():
+    """Two assemblies of the five-bar for the same motors: elbows out (the reference) and, from
+    a start on the other branch, elbows in; each continues to its own nearest solution."""
+    five = robojac.load("five_bar")
+    out = assemble(five, [1.6, 1.3])
+    P = five.frame_position(out.joints)
+    # the other circle intersection: mirror P across the line through the two elbows
+    E = np.array(
+        [
+            [0.3 * math.cos(1.6), 0.3 * math.sin(1.6)],
+            [0.4 + 0.3 * math.cos(1.3), 0.3 * math.sin(1.3)],
+        ]
+    )
+    d = (E[1] - E[0]) / np.linalg.norm(E[1] - E[0])
+    rel = P[:2] - E[0]
+    mirror = E[0] + 2 * (rel @ d) * d - rel
+    # a start on the elbows-in branch: angles pointing at the mirrored point
+    start = np.array(
+        [
+            1.6,
+            math.atan2(*(mirror - E[0])[::-1]) - 1.6,
+            1.3,
+            math.atan2(*(mirror - E[1])[::-1]) - 1.3,
+        ]
+    )
+    inward = assemble(five, [1.6, 1.3], start=start)
+    assert np.allclose(five.frame_position(inward.joints)[:2], mirror, atol=1e-9)
+    assert np.all(np.abs(out.joints - inward.joints)[[1, 3]] > 1e-3)
+
+
+def test_configuration_takes_actuated_or_every_joint_by_name(rpr):
+    rho = rpr_lengths(np.array([1.0, 0.7]), 0.1)
+    by_position = configuration(rpr, rho)
+    by_name = configuration(rpr, dict(zip(("rho1", "rho2", "rho3"), rho)))
+    assert np.allclose(by_position.joints, by_name.joints)
+    full = configuration(rpr, by_position.by_name)
+    assert np.allclose(full.actuated, rho)
+    broken = dict(by_position.by_name, b3=by_position.by_name["b3"] + 0.01)
+    with pytest.raises(AssemblyError, match="leave loop platform_b3~leg3_end"):
+        configuration(rpr, broken)
+    with pytest.raises(InvalidConfiguration, match="missing rho3"):
+        configuration(rpr, {"rho1": 1.0, "rho2": 1.0})
+    with pytest.raises(InvalidConfiguration, match="3 actuated joints"):
+        configuration(rpr, [1.0, 1.0])
+
+
+# --------------------------------------------------------------------------------------------
+# the closed-chain Jacobian
+
+
+def test_3rpr_jacobian_inverts_the_closed_form_inverse_jacobian(rpr):
+    """Exercise 6.2: the platform Jacobian (rows vx, vy, wz; columns rho1..3) times the inverse
+    Jacobian d rho / d(x, y, phi) is the identity."""
+    rng = np.random.default_rng(2)
+    for _ in range(8):
+        p = np.array([1.0, 0.6]) + rng.uniform(-0.25, 0.25, 2)
+        phi = 0.6 + rng.uniform(-0.3, 0.3)
+        J = robojac.jacobian(rpr, rpr_lengths(p, phi), "platform")
+        assert J.shape == (6, 3)
+        assert np.allclose(J[[2, 3, 4]], 0, atol=1e-12)
+        K = rpr_inverse_jacobian(p, phi)
+        assert np.allclose(K @ J[[0, 1, 5]], np.eye(3), atol=1e-9)
+
+
+def test_five_bar_jacobian_matches_the_closed_form():
+    """|P - E_i| = l2 with E_i = O_i + l1 (cos q_i, sin q_i): (P - E_i).(dP - dE_i) = 0, so
+    A dP = B dq with A rows (P - E_i), B = diag((P - E_i) . l1 (-sin q_i, cos q_i))."""
+    five = robojac.load("five_bar")
+    O = np.array([[0.0, 0.0], [0.4, 0.0]])
+    for q in ([1.7, 1.2], [1.9, 1.0], [1.5, 0.7], [2.2, 1.4]):
+        J = robojac.jacobian(five, q)
+        P = five.frame_position(configuration(five, q).joints)[:2]
+        E = O + 0.3 * np.column_stack([np.cos(q), np.sin(q)])
+        dE = 0.3 * np.column_stack([-np.sin(q), np.cos(q)])
+        Amat = P - E
+        Bmat = np.diag(np.sum((P - E) * dE, axis=1))
+        assert np.allclose(J[:2], np.linalg.solve(Amat, Bmat), atol=1e-10)
+
+
+def test_delta_jacobian_matches_the_closed_form():
+    """Delta (3-RUU): in leg i's frame (the base turned by gamma_i = 0, 120, 240 deg) the wrist
+    point W_i = Rz(-gamma_i) p + (r, 0, 0) stays l_b from the elbow
+    E_i = (R + l_a cos t_i, 0, -l_a sin t_i): with n_i = W_i - E_i,
+    n_i . (Rz(-gamma_i) dp - dE_i/dt_i dt_i) = 0. The platform only translates."""
+    delta = robojac.load("delta")
+    R, r, la = 0.2, 0.05, 0.2
+    for t in ([0.4, 0.4, 0.4], [0.3, 0.5, 0.45], [0.6, 0.35, 0.2]):
+        config = configuration(delta, t)
+        J = robojac.jacobian(delta, config)
+        p = delta.frame_position(config.joints, "platform")
+        rows, diag = [], []
+        for i, ti in enumerate(t):
+            g = 2 * math.pi * i / 3
+            Rz = np.array(
+                [[math.cos(g), -math.sin(g), 0], [math.sin(g), math.cos(g), 0], [0, 0, 1]]
+            )
+            W = Rz.T @ p + np.array([r, 0, 0])
+            E = np.array([R + la * math.cos(ti), 0, -la * math.sin(ti)])
+            assert abs(np.linalg.norm(W - E) - 0.45) < 1e-9
+            n = W - E
+            rows.append(Rz @ n)
+            diag.append(n @ np.array([-la * math.sin(ti), 0, -la * math.cos(ti)]))
+        assert np.allclose(J[:3], np.linalg.solve(np.array(rows), np.diag(diag)), atol=1e-10)
+        assert np.allclose(J[3:], 0, atol=1e-10)
+
+
+@pytest.mark.parametrize("name", CLOSED)
+@pytest.mark.parametrize("reference", ["local_world_aligned", "world", "local", "screw"])
+def test_closed_jacobian_matches_differences_on_the_constraint_manifold(name, reference):
+    """Move one actuator by +-h, close the loops again (from the nearby assembly), difference
+    the tool pose: the columns of the closed-chain Jacobian."""
+    robot = robojac.load(name)
+    rng = np.random.default_rng(3)
+    base = robot.loops.reference[robot.loops.actuated_index]
+    q = base + rng.uniform(-0.05, 0.05, base.size)
+    J = robojac.jacobian(robot, q, reference=reference)
+    fd = numerical_closed_jacobian(robot, q, reference=reference)
+    assert np.allclose(J, fd, atol=1e-7)
+
+
+def test_rate_map_keeps_the_loops_closed(rpr):
+    config = configuration(rpr, rpr.loops.reference[rpr.loops.actuated_index])
+    S = rate_map(rpr, config)
+    C = constraint_jacobian(rpr, config.joints)
+    assert np.allclose(C @ S, 0, atol=1e-12)
+    assert np.allclose(S[rpr.loops.actuated_index], np.eye(3))
+
+
+def test_cli_jacobian_of_a_closed_chain(capsys):
+    assert main(["jacobian", "five_bar", "--q", "q2=1.0,q1=1.9", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["columns"] == ["q1", "q2"] and out["q"] == [1.9, 1.0]
+    assert set(out["joints"]) == {"q1", "p1", "q2", "p2"}
+    five = robojac.load("five_bar")
+    assert np.allclose(out["jacobian"], robojac.jacobian(five, [1.9, 1.0]))
+    # every joint by name, as the JSON gives them back
+    full = ",".join(f"{k}={v!r}" for k, v in out["joints"].items())
+    assert main(["jacobian", "five_bar", "--q", full, "--json"]) == 0
+    again = json.loads(capsys.readouterr().out)
+    assert np.allclose(again["jacobian"], out["jacobian"], atol=1e-12)
+    assert main(["jacobian", "five_bar", "--q", "pi,0"]) == 1  # elbows 1 m apart
+    assert "cannot be assembled" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "command", [["sweep"], ["errors", "--joint-error", "0.01"], ["snapshot", "-o", "x.json"]]
+)
+def test_analyses_without_closed_chain_support_refuse_by_name(capsys, command, tmp_path):
+    assert main([command[0], "planar_3rpr", *command[1:]]) == 1
+    assert "does not handle closed chains yet" in capsys.readouterr().err
