@@ -18,21 +18,21 @@
     <child link="elbow1"/>
     <origin xyz="0.2 0 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-3.14159265359" upper="3.14159265359" effort="10" velocity="1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="10" velocity="1"/>
   </joint>
   <joint name="elbow1_x" type="revolute">
     <parent link="elbow1"/>
     <child link="forearm1"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-3.14159265359" upper="3.14159265359" effort="10" velocity="1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="10" velocity="1"/>
   </joint>
   <joint name="wrist1_x" type="revolute">
     <parent link="forearm1"/>
     <child link="wrist1"/>
     <origin xyz="0 0 -0.45" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-3.14159265359" upper="3.14159265359" effort="10" velocity="1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="10" velocity="1"/>
   </joint>
   <link name="leg1_end"/>
   <joint name="wrist1_y" type="revolute">
@@ -40,7 +40,7 @@
     <child link="leg1_end"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-3.14159265359" upper="3.14159265359" effort="10" velocity="1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="10" velocity="1"/>
   </joint>
   <link name="upper_arm2"/>
   <link name="elbow2"/>
@@ -49,7 +49,7 @@
   <joint name="hip2" type="revolute">
     <parent link="base_link"/>
     <child link="upper_arm2"/>
-    <origin xyz="-0.1 0.173205080757 0" rpy="0 0 2.09439510239"/>
+    <origin xyz="-0.09999999999999996 0.17320508075688776 0" rpy="0 0 2.0943951023931953"/>
     <axis xyz="0 1 0"/>
     <limit lower="-1.5" upper="1.5" effort="10" velocity="1"/>
   </joint>
@@ -58,21 +58,21 @@
     <child link="elbow2"/>
     <origin xyz="0.2 0 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-3.14159265359" upper="3.14159265359" effort="10" velocity="1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="10" velocity="1"/>
   </joint>
   <joint name="elbow2_x" type="revolute">
     <parent link="elbow2"/>
     <child link="forearm2"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-3.14159265359" upper="3.14159265359" effort="10" velocity="1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="10" velocity="1"/>
   </joint>
   <joint name="wrist2_x" type="revolute">
     <parent link="forearm2"/>
     <child link="wrist2"/>
     <origin xyz="0 0 -0.45" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-3.14159265359" upper="3.14159265359" effort="10" velocity="1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="10" velocity="1"/>
   </joint>
   <link name="leg2_end"/>
   <joint name="wrist2_y" type="revolute">
@@ -80,7 +80,7 @@
     <child link="leg2_end"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-3.14159265359" upper="3.14159265359" effort="10" velocity="1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="10" velocity="1"/>
   </joint>
   <link name="upper_arm3"/>
   <link name="elbow3"/>
@@ -89,7 +89,7 @@
   <joint name="hip3" type="revolute">
     <parent link="base_link"/>
     <child link="upper_arm3"/>
-    <origin xyz="-0.1 -0.173205080757 0" rpy="0 0 4.18879020479"/>
+    <origin xyz="-0.10000000000000009 -0.17320508075688767 0" rpy="0 0 4.1887902047863905"/>
     <axis xyz="0 1 0"/>
     <limit lower="-1.5" upper="1.5" effort="10" velocity="1"/>
   </joint>
@@ -98,21 +98,21 @@
     <child link="elbow3"/>
     <origin xyz="0.2 0 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-3.14159265359" upper="3.14159265359" effort="10" velocity="1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="10" velocity="1"/>
   </joint>
   <joint name="elbow3_x" type="revolute">
     <parent link="elbow3"/>
     <child link="forearm3"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-3.14159265359" upper="3.14159265359" effort="10" velocity="1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="10" velocity="1"/>
   </joint>
   <joint name="wrist3_x" type="revolute">
     <parent link="forearm3"/>
     <child link="wrist3"/>
     <origin xyz="0 0 -0.45" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-3.14159265359" upper="3.14159265359" effort="10" velocity="1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="10" velocity="1"/>
   </joint>
   <link name="leg3_end"/>
   <joint name="wrist3_y" type="revolute">
@@ -120,7 +120,7 @@
     <child link="leg3_end"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-3.14159265359" upper="3.14159265359" effort="10" velocity="1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="10" velocity="1"/>
   </joint>
   <link name="platform"/>
   <joint name="platform_joint" type="fixed">
@@ -132,13 +132,13 @@
   <joint name="platform_b2_joint" type="fixed">
     <parent link="platform"/>
     <child link="platform_b2"/>
-    <origin xyz="-0.025 0.0433012701892 0" rpy="0 0 2.09439510239"/>
+    <origin xyz="-0.02499999999999999 0.04330127018922194 0" rpy="0 0 2.0943951023931953"/>
   </joint>
   <link name="platform_b3"/>
   <joint name="platform_b3_joint" type="fixed">
     <parent link="platform"/>
     <child link="platform_b3"/>
-    <origin xyz="-0.025 -0.0433012701892 0" rpy="0 0 4.18879020479"/>
+    <origin xyz="-0.025000000000000022 -0.04330127018922192 0" rpy="0 0 4.1887902047863905"/>
   </joint>
   <link name="tool"/>
   <joint name="tool_joint" type="fixed">

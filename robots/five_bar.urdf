@@ -9,14 +9,14 @@
     <child link="proximal1"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-3.14159265359" upper="3.14159265359" effort="10" velocity="1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="10" velocity="1"/>
   </joint>
   <joint name="p1" type="revolute">
     <parent link="proximal1"/>
     <child link="distal1"/>
     <origin xyz="0.3 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-3.14159265359" upper="3.14159265359" effort="10" velocity="1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="10" velocity="1"/>
   </joint>
   <link name="tool"/>
   <joint name="tool_joint" type="fixed">
@@ -31,14 +31,14 @@
     <child link="proximal2"/>
     <origin xyz="0.4 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-3.14159265359" upper="3.14159265359" effort="10" velocity="1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="10" velocity="1"/>
   </joint>
   <joint name="p2" type="revolute">
     <parent link="proximal2"/>
     <child link="distal2"/>
     <origin xyz="0.3 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-3.14159265359" upper="3.14159265359" effort="10" velocity="1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="10" velocity="1"/>
   </joint>
   <link name="distal2_end"/>
   <joint name="distal2_end_joint" type="fixed">

@@ -9,7 +9,7 @@
     <child link="leg1_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-6.28318530718" upper="6.28318530718" effort="10" velocity="1"/>
+    <limit lower="-6.283185307179586" upper="6.283185307179586" effort="10" velocity="1"/>
   </joint>
   <joint name="rho1" type="prismatic">
     <parent link="leg1_link"/>
@@ -24,7 +24,7 @@
     <child link="platform_b1"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-6.28318530718" upper="6.28318530718" effort="10" velocity="1"/>
+    <limit lower="-6.283185307179586" upper="6.283185307179586" effort="10" velocity="1"/>
   </joint>
   <link name="leg2_link"/>
   <link name="leg2_slider"/>
@@ -33,7 +33,7 @@
     <child link="leg2_link"/>
     <origin xyz="2 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-6.28318530718" upper="6.28318530718" effort="10" velocity="1"/>
+    <limit lower="-6.283185307179586" upper="6.283185307179586" effort="10" velocity="1"/>
   </joint>
   <joint name="rho2" type="prismatic">
     <parent link="leg2_link"/>
@@ -48,7 +48,7 @@
     <child link="leg2_end"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-6.28318530718" upper="6.28318530718" effort="10" velocity="1"/>
+    <limit lower="-6.283185307179586" upper="6.283185307179586" effort="10" velocity="1"/>
   </joint>
   <link name="leg3_link"/>
   <link name="leg3_slider"/>
@@ -57,7 +57,7 @@
     <child link="leg3_link"/>
     <origin xyz="1 1.5 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-6.28318530718" upper="6.28318530718" effort="10" velocity="1"/>
+    <limit lower="-6.283185307179586" upper="6.283185307179586" effort="10" velocity="1"/>
   </joint>
   <joint name="rho3" type="prismatic">
     <parent link="leg3_link"/>
@@ -72,7 +72,7 @@
     <child link="leg3_end"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-6.28318530718" upper="6.28318530718" effort="10" velocity="1"/>
+    <limit lower="-6.283185307179586" upper="6.283185307179586" effort="10" velocity="1"/>
   </joint>
   <link name="platform"/>
   <joint name="platform_joint" type="fixed">

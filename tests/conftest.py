@@ -21,7 +21,15 @@ ROOT = Path(__file__).resolve().parent.parent
 DATA = ROOT / "tests" / "data"
 ROBOTS = ROOT / "robots"
 
-BOOK_ROBOTS = ("planar_3r", "wrist_3r", "puma560", "torus_3r", "torus_3r_short", "rp_planar")
+BOOK_ROBOTS = (
+    "planar_3r",
+    "wrist_3r",
+    "puma560",
+    "torus_3r",
+    "torus_3r_short",
+    "rp_planar",
+    "t3_wrist",
+)
 CLOSED_ROBOTS = ("planar_3rpr", "five_bar", "delta")  # closed chains: URDF + ROBOT.loops.yaml
 ERD_ARMS = ("ur5", "panda", "kinova", "xarm7", "z1", "so100", "talos_arm")
 CONTINUOUS = str(DATA / "continuous_2r.urdf")

@@ -453,3 +453,59 @@ def test_kinova_spherical_wrist_with_axis_3_against_axis_2():
         c = singularity(robot, q).classification
         assert c.architecture == "spherical wrist"
         assert c.factorization_error < 1e-9
+
+
+# --------------------------------------------------------------------------------------------
+# t3_wrist (exercise 6.4): a three-roll wrist, successive axes inclined at alpha = 60 deg
+
+
+T3_ALPHA = math.radians(60)
+
+
+def _t3_axes(t1: float, t2: float) -> np.ndarray:
+    """(3, 3) columns w1, w2, w3: w1 = z, w2 = Rz(t1) Rx(a) z, w3 = Rz(t1) Rx(a) Rz(t2) Rx(a) z."""
+
+    def rz(t):
+        c, s = math.cos(t), math.sin(t)
+        return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+    def rx(t):
+        c, s = math.cos(t), math.sin(t)
+        return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+
+    z = np.array([0.0, 0.0, 1.0])
+    R1 = rz(t1) @ rx(T3_ALPHA)
+    return np.column_stack([z, R1 @ z, R1 @ rz(t2) @ rx(T3_ALPHA) @ z])
+
+
+def test_t3_wrist_jacobian_in_closed_form():
+    """The three axes meet at the origin: the angular rows are the axes w_i, the tool point p
+    (0.1 along the last axis) moves with w_i x p; det of the angular part is
+    w1 . (w2 x w3) = sin(alpha)^2 sin(theta2)."""
+    robot = cached_robot("t3_wrist")
+    for t in np.random.default_rng(5).uniform(-math.pi, math.pi, (10, 3)):
+        W = _t3_axes(t[0], t[1])
+        J = jacobian(robot, t)
+        p = robot.frame_position(t)
+        assert np.allclose(J[3:], W, atol=1e-12)
+        assert np.allclose(J[:3], np.cross(W.T, p).T, atol=1e-12)
+        assert np.allclose(p, 0.1 * W[:, 2], atol=1e-12)
+        det = np.linalg.det(J[3:])
+        assert det == pytest.approx(math.sin(T3_ALPHA) ** 2 * math.sin(t[1]), abs=1e-12)
+
+
+@pytest.mark.parametrize("t2", [0.0, math.pi, -math.pi])
+def test_t3_wrist_is_singular_where_its_axes_are_coplanar(t2):
+    """theta2 = 0 or pi puts the three axes in one plane (at pi, axes 1 and 3 coincide): the
+    orientation loses the direction normal to that plane."""
+    robot = cached_robot("t3_wrist")
+    q = [0.4, t2, -0.7]
+    r = singularity(robot, q, axes="rx,ry,rz")
+    assert r.singular and r.rank == 2
+    W = _t3_axes(0.4, t2)
+    normal = np.cross(W[:, 0], W[:, 1])
+    normal /= np.linalg.norm(normal)
+    assert abs(abs(r.lost_directions[0].vector @ normal) - 1) < 1e-9
+    assert abs(np.linalg.det(W)) < 1e-12
+    regular = singularity(robot, [0.4, 0.5, -0.7], axes="rx,ry,rz")
+    assert not regular.singular
