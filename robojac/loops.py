@@ -782,9 +782,12 @@ def build_loops(robot: Robot, spec: dict, source: str) -> Loops:
     a_idx = np.array([names.index(n) for n in actuated], dtype=int)
     p_idx = np.array([i for i in range(robot.dof) if names[i] not in actuated], dtype=int)
     closure = _Closure(robot, closures)
-    # the reference is approximate for every joint: close it by moving all of them (the
-    # minimum-norm steps stay near what the file gives)
-    theta, _ = _newton(closure, theta0, np.arange(robot.dof), max_iter=100)
+    # the reference is approximate: close it by moving the passive joints, else (more
+    # actuators than the mechanism can take, a rough reference) all of them; minimum-norm
+    # steps stay near what the file gives
+    theta, norm = _newton(closure, theta0, p_idx, max_iter=100)
+    if norm > CLOSURE_TOL:
+        theta, _ = _newton(closure, theta0, np.arange(robot.dof), max_iter=100)
     c, C = closure.residual(theta, jacobian=True)
     where = spec["reference_line"] or spec["actuated_line"]
     if float(np.max(np.abs(c))) > CLOSURE_TOL:

@@ -609,15 +609,20 @@ def singularity(
         geometry_tol: tolerance of the 6R classification's normalised measures.
 
     Returns:
-        A :class:`SingularityReport`.
+        A :class:`SingularityReport`. For a closed-chain robot (``robot.loops``): over the
+        actuated joints, ``q`` the actuated joints or every joint by name, classified as
+        ``serial`` / ``parallel`` (Gosselin-Angeles; see :mod:`robojac.parallel`).
 
     Raises:
         InvalidArgument: bad reference, axes or tolerance.
         FrameNotFound, InvalidConfiguration: bad frame or joint positions.
     """
-    from robojac.loops import require_open_chain
+    if robot.loops is not None:  # a parallel mechanism: Gosselin-Angeles kinds
+        from robojac.parallel import closed_singularity
 
-    require_open_chain(robot, "singularity")
+        return closed_singularity(
+            robot, q, frame, reference, axes, rtol=rtol, geometry_tol=geometry_tol
+        )
     ref = check_reference(reference)
     rows, labels = task_rows(ref, axes)
     theta = robot.as_array(q)

@@ -342,3 +342,109 @@ def test_cli_jacobian_of_a_closed_chain(capsys):
 def test_analyses_without_closed_chain_support_refuse_by_name(capsys, command, tmp_path):
     assert main([command[0], "planar_3rpr", *command[1:]]) == 1
     assert "does not handle closed chains yet" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------------------------
+# singularities (Gosselin-Angeles)
+
+
+def _rpr_joints(p, phi) -> dict:
+    """Every joint of planar_3rpr for the platform at (p, phi), in closed form."""
+    RB = B @ rot2(phi).T
+    out = {}
+    for i in range(3):
+        leg = p + RB[i] - A[i]
+        a = math.atan2(leg[1], leg[0])
+        out.update(
+            {f"a{i + 1}": a, f"rho{i + 1}": float(np.linalg.norm(leg)), f"b{i + 1}": phi - a}
+        )
+    return out
+
+
+def test_3rpr_parallel_singularity_where_the_legs_meet(rpr):
+    """At phi = 0, p = (1, 0.5) the three leg lines meet at c = (1, 3/7): with the actuators
+    locked the platform turns about c, so its twist (vx, vy, wz) is along
+    (-(p_y - c_y), p_x - c_x, 1) (type II, Gosselin-Angeles)."""
+    p = np.array([1.0, 0.5])
+    report = robojac.singularity(rpr, _rpr_joints(p, 0.0), axes="x,y,rz")
+    c = report.classification
+    assert c.architecture == "parallel mechanism" and c.kinds == ("parallel",)
+    assert report.singular and len(report.lost_directions) == 1
+    centre = np.array([1.0, 3 / 7])
+    expected = np.array([-(p[1] - centre[1]), p[0] - centre[0], 1.0])
+    expected /= np.linalg.norm(expected)
+    assert abs(abs(report.lost_directions[0].vector @ expected) - 1) < 1e-9
+    assert "actuators locked" in report.lost_directions[0].text
+    regular = robojac.singularity(rpr, _rpr_joints(np.array([1.0, 0.6]), 0.6), axes="x,y,rz")
+    assert not regular.singular and regular.classification.kinds == ()
+
+
+def _five_bar_joints(q1: float, p1: float, *, aligned: bool = False) -> dict:
+    """Every joint of five_bar with leg 1 at (q1, p1); leg 2 solved in closed form (its elbow on
+    the circle of radius l1 about O2 at distance l2 from P; ``aligned``: the elbow on the
+    line E1 P instead, distal links collinear, p1 then chosen by the solve)."""
+    l1, l2 = 0.3, 0.35
+    O2 = np.array([0.4, 0.0])
+    E1 = l1 * np.array([math.cos(q1), math.sin(q1)])
+    if aligned:
+        # E2 = E1 + 2 l2 u(psi) with |E2 - O2| = l1: scan psi for the root, then bisect
+        def g(psi):
+            return np.linalg.norm(E1 + 2 * l2 * np.array([math.cos(psi), math.sin(psi)]) - O2) - l1
+
+        lo = math.atan2(*(O2 - E1)[::-1])  # E2 nearest O2: inside the circle
+        hi = lo + 1.5
+        assert g(lo) < 0 < g(hi)
+        for _ in range(200):
+            mid = (lo + hi) / 2
+            lo, hi = (mid, hi) if g(lo) * g(mid) > 0 else (lo, mid)
+        psi = (lo + hi) / 2
+        p1 = psi - q1
+    P = E1 + l2 * np.array([math.cos(q1 + p1), math.sin(q1 + p1)])
+    d = P - O2
+    # E2 = O2 + l1 u(q2) with |P - E2| = l2: the angle of d minus the triangle's angle
+    cos_beta = (l1**2 + d @ d - l2**2) / (2 * l1 * np.linalg.norm(d))
+    q2 = math.atan2(d[1], d[0]) - math.acos(np.clip(cos_beta, -1, 1))
+    E2 = O2 + l1 * np.array([math.cos(q2), math.sin(q2)])
+    p2 = math.atan2(*(P - E2)[::-1]) - q2
+    return {"q1": q1, "p1": p1, "q2": q2, "p2": p2}
+
+
+def test_five_bar_serial_singularity_with_leg_1_stretched():
+    """p1 = 0: the tool is at full reach of leg 1: it cannot move along the leg, and turning
+    q1 alone (with p1 following) does not move it (type I)."""
+    five = robojac.load("five_bar")
+    q1 = 1.0
+    report = robojac.singularity(five, _five_bar_joints(q1, 0.0), axes="x,y")
+    assert report.classification.kinds == ("serial",)
+    (lost,) = report.lost_directions
+    assert abs(abs(lost.vector @ [math.cos(q1), math.sin(q1)]) - 1) < 1e-9
+    (null,) = report.null_space
+    assert null.dominant == ("q1",)
+
+
+def test_five_bar_parallel_singularity_with_the_distal_links_aligned():
+    """E1, P, E2 on one line: with both motors locked the tool moves across that line."""
+    five = robojac.load("five_bar")
+    joints = _five_bar_joints(2.0, 0.0, aligned=True)
+    report = robojac.singularity(five, joints, axes="x,y")
+    assert report.classification.kinds == ("parallel",)
+    psi = joints["q1"] + joints["p1"]
+    (lost,) = report.lost_directions
+    assert abs(abs(lost.vector @ [-math.sin(psi), math.cos(psi)]) - 1) < 1e-9
+    assert set(report.classification.details[1].joints) <= {"p1", "p2"}
+
+
+def test_singularity_json_of_a_closed_chain(capsys):
+    assert main(["singularity", "five_bar", "--axes", "x,y", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["classification"]["architecture"] == "parallel mechanism"
+    assert [d["kind"] for d in out["classification"]["details"]] == ["serial", "parallel"]
+    assert out["q"] == [1.7, 1.2]
+
+
+def test_3rpr_inverse_jacobian_in_closed_form(rpr):
+    from robojac.parallel import inverse_jacobian
+
+    p, phi = np.array([0.9, 0.7]), 0.5
+    K = inverse_jacobian(rpr, rpr_lengths(p, phi), axes="x,y,rz")
+    assert np.allclose(K, rpr_inverse_jacobian(p, phi), atol=1e-10)
