@@ -61,6 +61,10 @@ __all__ = [
 ]
 
 PAIRS: tuple[str, ...] = ("screw_vs_pinocchio", "finite_difference_vs_pinocchio")
+CLOSED_PAIR = "closed_chain_vs_manifold"
+"""The extra pair of a closed-chain robot: its closed-chain Jacobian (one column per actuator)
+against central differences on the constraint manifold (move an actuator, re-close the loops,
+difference the frame pose), tolerance ``fd_tol``."""
 """The compared pairs, as named in :class:`AuditResult` and the JSON output."""
 
 _ROUNDING = 1e-12  # [-] relative size of differences that are rounding, not convention
@@ -466,6 +470,10 @@ class AuditResult:
         per_frame: ``{frame: {pair: largest difference}}``.
         worst: ``{pair: Worst}``, with a diagnosis where the tolerance is exceeded.
         dof_names: the column labels (user DoFs).
+        closed_chain_vs_manifold: for a closed-chain robot, the largest difference between
+            the closed-chain Jacobian and differences on the constraint manifold (then every
+            configuration is an assembly: the reference and ``samples`` assemblies near it,
+            and the two tree pairs check each serial path there); None for an open tree.
     """
 
     robot: str
@@ -481,11 +489,15 @@ class AuditResult:
     per_frame: dict[str, dict[str, float]] = field(default_factory=dict)
     worst: dict[str, Worst] = field(default_factory=dict)
     dof_names: tuple[str, ...] = ()
+    closed_chain_vs_manifold: float | None = None
 
     @property
     def tolerances(self) -> dict[str, float]:
         """``{pair: tolerance}``."""
-        return _tolerances(self.screw_tol, self.fd_tol)
+        out = _tolerances(self.screw_tol, self.fd_tol)
+        if self.closed_chain_vs_manifold is not None:
+            out[CLOSED_PAIR] = self.fd_tol
+        return out
 
     @property
     def passed(self) -> dict[str, bool]:
@@ -501,10 +513,13 @@ class AuditResult:
     @property
     def max_error(self) -> dict[str, float]:
         """``{pair: largest difference}``."""
-        return {
+        out = {
             "screw_vs_pinocchio": self.screw_vs_pinocchio,
             "finite_difference_vs_pinocchio": self.finite_difference_vs_pinocchio,
         }
+        if self.closed_chain_vs_manifold is not None:
+            out[CLOSED_PAIR] = self.closed_chain_vs_manifold
+        return out
 
     def to_dict(self) -> dict:
         return {
@@ -579,19 +594,29 @@ def audit(
     """
     if not isinstance(robot, Robot):
         robot = load(robot)
-    from robojac.loops import require_open_chain
-
-    require_open_chain(robot, "audit")
     if int(samples) != samples or samples < 0:
         raise InvalidArgument(f"audit: samples must be a whole number >= 0, got {samples!r}")
     for name, tol in (("screw_tol", screw_tol), ("fd_tol", fd_tol)):
         if not np.isfinite(tol) or tol < 0:
             raise InvalidArgument(f"audit: {name} must be a number >= 0, got {tol!r}")
     names = _frames(robot, frames)
-    configs = np.vstack([robot.neutral()[None, :], robot.random_configurations(int(samples), seed)])
+    closed = robot.loops is not None
+    pairs = (*PAIRS, CLOSED_PAIR) if closed else PAIRS
+    if closed:  # assemblies: the tree pairs check each serial path of the mechanism there
+        from robojac.loops import (
+            closed_all_references,
+            numerical_closed_all_references,
+            sample_assemblies,
+        )
+
+        configs = sample_assemblies(robot, int(samples), seed)
+    else:
+        configs = np.vstack(
+            [robot.neutral()[None, :], robot.random_configurations(int(samples), seed)]
+        )
     states = [_state(robot, q) for q in configs]
-    per_ref = {r: dict.fromkeys(PAIRS, 0.0) for r in REFERENCES}
-    per_frame = {f: dict.fromkeys(PAIRS, 0.0) for f in names}
+    per_ref = {r: dict.fromkeys(pairs, 0.0) for r in REFERENCES}
+    per_frame = {f: dict.fromkeys(pairs, 0.0) for f in names}
     best: dict[str, tuple] = {}  # pair -> (error, frame, ref, c, expected, actual)
 
     def record(pair: str, e: float, frame: str, ref: str, c: int, expected, actual) -> None:
@@ -619,15 +644,25 @@ def audit(
                 record("screw_vs_pinocchio", e, frame, ref, c, expected, P)
                 N = fd_J[ref]
                 record("finite_difference_vs_pinocchio", _max_abs(N - P), frame, ref, c, N, P)
+            if closed:
+                named = dict(zip(robot.dof_names, q))
+                Jc = closed_all_references(robot, named, frame)
+                Nc = numerical_closed_all_references(robot, named, frame)
+                for ref in REFERENCES:
+                    e = _max_abs(Nc[ref] - Jc[ref])
+                    record(CLOSED_PAIR, e, frame, ref, c, Nc[ref], Jc[ref])
 
     worst: dict[str, Worst] = {}
     tols = _tolerances(screw_tol, fd_tol)
     dof_names = robot.dof_names
+    if closed:
+        tols[CLOSED_PAIR] = fd_tol
     for pair, (e, frame, ref, c, exp, act) in best.items():
         col = np.abs(act - exp).max(axis=0) if exp.size else np.zeros(0)
-        joint = dof_names[int(np.argmax(col))] if col.size and e > 0 else None
+        columns = robot.loops.actuated if pair == CLOSED_PAIR else dof_names
+        joint = columns[int(np.argmax(col))] if col.size and e > 0 else None
         diag = None
-        if e > tols[pair]:
+        if e > tols[pair] and pair != CLOSED_PAIR:  # the diagnosis knows trees only
             diag = diagnose(exp, act, robot, configs[c], frame, reference=ref, tol=tols[pair])
         worst[pair] = Worst(pair, e, frame, ref, c, configs[c].copy(), joint, diag)
     return AuditResult(
@@ -646,6 +681,9 @@ def audit(
         per_frame=per_frame,
         worst=worst,
         dof_names=tuple(dof_names),
+        closed_chain_vs_manifold=(
+            max(v[CLOSED_PAIR] for v in per_ref.values()) if closed else None
+        ),
     )
 
 

@@ -245,7 +245,7 @@ def _newton(
     theta: np.ndarray,
     free: np.ndarray,
     *,
-    tol: float = CLOSURE_TOL * 1e-3,
+    tol: float = 1e-14,
     max_iter: int = 30,
 ) -> tuple[np.ndarray, float]:
     """Gauss-Newton on the coordinates ``free`` (others fixed) with rank-revealing steps and
@@ -865,9 +865,19 @@ def numerical_closed_jacobian(
     Returns:
         (6, n_a) array in the layout of :func:`closed_jacobian`.
     """
-    from robojac.jacobian import _fd_columns, check_reference, twist_to_screw
+    from robojac.jacobian import check_reference
 
     ref = check_reference(reference)
+    return numerical_closed_all_references(robot, q, frame, eps=eps)[ref]
+
+
+def numerical_closed_all_references(
+    robot: Robot, q: Any, frame: str | None = None, *, eps: float = 1e-6
+) -> dict[str, np.ndarray]:
+    """All four references of :func:`numerical_closed_jacobian` from one set of re-assembled
+    poses: ``{reference: (6, n_a)}``."""
+    from robojac.jacobian import _PIN_REFERENCE, _fd_columns, twist_to_screw
+
     config = configuration(robot, q)
     fid = robot.frame_id(frame)
     model = robot.model
@@ -884,9 +894,49 @@ def numerical_closed_jacobian(
         plus.append(pose(assemble(robot, config.actuated + step, start=config.joints).joints))
         minus.append(pose(assemble(robot, config.actuated - step, start=config.joints).joints))
     T0 = pose(config.joints)
-    if ref == "screw":
-        return twist_to_screw(_fd_columns(T0, plus, minus, "world", eps))
-    return _fd_columns(T0, plus, minus, ref, eps)
+    out = {ref: _fd_columns(T0, plus, minus, ref, eps) for ref in _PIN_REFERENCE}
+    out["screw"] = twist_to_screw(out["world"])
+    return out
+
+
+def closed_all_references(robot: Robot, q: Any, frame: str | None = None) -> dict[str, np.ndarray]:
+    """:func:`closed_jacobian` in all four references at once: ``{reference: (6, n_a)}``."""
+    from robojac.jacobian import all_references
+
+    config = configuration(robot, q)
+    S = rate_map(robot, config)
+    return {ref: J @ S for ref, J in all_references(robot, config.joints, frame).items()}
+
+
+def sample_assemblies(
+    robot: Robot, samples: int, seed: int | None = 0, *, spread: float = 0.1
+) -> np.ndarray:
+    """(samples + 1, dof) assembled tree configurations: the reference assembly, then seeded
+    random ones with each actuator within ``spread`` [rad or m] (clipped to its limits) of the
+    reference, each continued from the reference (draws that cannot be assembled, or that sit
+    at a parallel singularity, are drawn again, up to 20 times per sample)."""
+    loops = _loops_of(robot)
+    rng = np.random.default_rng(seed)
+    a_idx = loops.actuated_index
+    base = loops.reference[a_idx]
+    lo, hi = robot.lower[a_idx], robot.upper[a_idx]
+    out = [loops.reference.copy()]
+    for _ in range(int(samples)):
+        for _attempt in range(20):
+            qa = np.clip(base + rng.uniform(-spread, spread, base.size), lo, hi)
+            try:
+                config = assemble(robot, qa)
+                rate_map(robot, config)
+            except AssemblyError:
+                continue
+            out.append(config.joints)
+            break
+        else:
+            raise AssemblyError(
+                f"robot {robot.name!r}: no assembly found within {spread:g} of the reference "
+                "actuator positions in 20 draws"
+            )
+    return np.array(out)
 
 
 def require_open_chain(robot: Robot, what: str) -> None:

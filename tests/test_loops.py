@@ -448,3 +448,46 @@ def test_3rpr_inverse_jacobian_in_closed_form(rpr):
     p, phi = np.array([0.9, 0.7]), 0.5
     K = inverse_jacobian(rpr, rpr_lengths(p, phi), axes="x,y,rz")
     assert np.allclose(K, rpr_inverse_jacobian(p, phi), atol=1e-10)
+
+
+# --------------------------------------------------------------------------------------------
+# the audit on loops
+
+
+@pytest.mark.parametrize("name", CLOSED)
+def test_audit_passes_on_every_bundled_closed_chain(name):
+    result = robojac.audit(name, samples=6, seed=4)
+    assert result.ok, result.max_error
+    assert result.closed_chain_vs_manifold is not None
+    assert result.closed_chain_vs_manifold < 1e-8
+    assert set(result.max_error) == {
+        "screw_vs_pinocchio",
+        "finite_difference_vs_pinocchio",
+        "closed_chain_vs_manifold",
+    }
+    assert result.worst["closed_chain_vs_manifold"].joint in robojac.load(name).loops.actuated
+
+
+def test_audit_catches_a_closed_chain_jacobian_that_ignores_the_passive_joints(monkeypatch):
+    """A rate map without its passive rows (every passive joint still) is the tree's actuated
+    columns: the manifold differences disagree by O(1)."""
+    import robojac.loops as loops
+
+    real = loops.rate_map
+
+    def broken(robot, config):
+        S = real(robot, config)
+        S[robot.loops.passive_index] = 0
+        return S
+
+    monkeypatch.setattr(loops, "rate_map", broken)
+    result = robojac.audit("five_bar", samples=2)
+    assert not result.ok and result.passed["closed_chain_vs_manifold"] is False
+    assert result.passed["screw_vs_pinocchio"] and result.closed_chain_vs_manifold > 0.01
+
+
+def test_cli_audit_of_a_closed_chain(capsys):
+    assert main(["audit", "delta", "--samples", "3"]) == 0
+    out = capsys.readouterr().out
+    assert "closed chain vs manifold differences" in out
+    assert "the reference assembly + 3 assemblies near it" in out

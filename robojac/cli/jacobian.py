@@ -116,6 +116,7 @@ def cmd_jacobian(args: argparse.Namespace) -> int:
 _PAIR_HEADERS = {
     "screw_vs_pinocchio": "screw vs pinocchio",
     "finite_difference_vs_pinocchio": "finite differences vs pinocchio",
+    "closed_chain_vs_manifold": "closed chain vs manifold differences",
 }
 
 
@@ -124,7 +125,7 @@ def _sci(x: float) -> str:
 
 
 def cmd_audit(args: argparse.Namespace) -> int:
-    from robojac.audit import PAIRS, audit
+    from robojac.audit import audit
 
     if args.all_frames and args.frame is not None:
         raise InvalidArgument("give --frame F or --all-frames, not both")
@@ -153,10 +154,15 @@ def cmd_audit(args: argparse.Namespace) -> int:
     )
     print(
         f"audit {result.robot}: {frame_text}, {result.configurations} configurations "
-        f"(zero + {result.samples} random, seed {result.seed})"
+        + (
+            f"(the reference assembly + {result.samples} assemblies near it, seed {result.seed})"
+            if result.closed_chain_vs_manifold is not None
+            else f"(zero + {result.samples} random, seed {result.seed})"
+        )
     )
     print()
     tols = result.tolerances
+    PAIRS = tuple(result.max_error)  # a closed chain adds its manifold pair
     rows = [[ref, *(_sci(v[p]) for p in PAIRS)] for ref, v in result.per_reference.items()]
     rows.append(["largest", *(_sci(result.max_error[p]) for p in PAIRS)])
     rows.append(["tolerance", *(f"{tols[p]:g}" for p in PAIRS)])
