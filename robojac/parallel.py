@@ -24,7 +24,7 @@ motion) and the lost directions are the type II ones.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -37,7 +37,7 @@ from robojac.loops import (
 )
 from robojac.model import Robot
 
-__all__ = ["closed_singularity", "inverse_jacobian"]
+__all__ = ["ClosedIKResult", "closed_singularity", "inverse_jacobian", "solve_closed_ik"]
 
 
 def _svd_measure(A: np.ndarray) -> tuple[float, np.ndarray]:
@@ -202,3 +202,204 @@ def inverse_jacobian(
     D = np.vstack([C, Jt])
     rhs = np.vstack([np.zeros((C.shape[0], len(rows))), np.eye(len(rows))])
     return _lstsq(D, rhs)[robot.loops.actuated_index]
+
+
+# --------------------------------------------------------------------------------------------
+# Inverse kinematics of a parallel robot
+
+
+@dataclass(frozen=True)
+class ClosedIKResult:
+    """Inverse kinematics of a closed-chain robot.
+
+    Attributes:
+        robot: robot name.
+        frame: the solved frame.
+        axes: the task axes (``x y z rx ry rz`` subset).
+        success: the re-assembled mechanism (the actuators alone, loops closed again from the
+            solution) puts the frame within both tolerances of the target, and the actuators
+            are within their limits.
+        status: ``"converged"``, ``"max_iterations"``, ``"stalled"`` (the error stopped falling:
+            out of reach or at a singularity) or ``"outside_limits"``.
+        q: (n_a,) actuated joint positions [rad or m], ``loops.actuated`` order.
+        joints: ``{joint name: position}`` of every tree joint (accepted back by ``--q``).
+        iterations: damped least-squares steps taken.
+        position_error: |p - p_target| [m] over the task's linear axes (None if none).
+        orientation_error: angle of R R_target^T [rad] if a rotational axis is in the task.
+        within_limits: every joint within its limits.
+        inverse_jacobian: (n_a, m) actuator rates per task rate at the solution
+            (:func:`inverse_jacobian` over ``axes``).
+    """
+
+    robot: str
+    frame: str
+    axes: tuple[str, ...]
+    success: bool
+    status: str
+    q: np.ndarray
+    joints: dict[str, float]
+    iterations: int
+    position_error: float | None
+    orientation_error: float | None
+    within_limits: bool
+    inverse_jacobian: np.ndarray
+
+    def to_dict(self) -> dict:
+        return {
+            "robot": self.robot,
+            "frame": self.frame,
+            "axes": list(self.axes),
+            "success": self.success,
+            "status": self.status,
+            "q": self.q.tolist(),
+            "joints": dict(self.joints),
+            "iterations": self.iterations,
+            "position_error": self.position_error,
+            "orientation_error": self.orientation_error,
+            "within_limits": self.within_limits,
+            "inverse_jacobian": self.inverse_jacobian.tolist(),
+        }
+
+
+def _task_error(T, target, rows: list[int]) -> tuple[np.ndarray, np.ndarray]:
+    """-> (error (m,) over the task rows of (p - p*; log3(R R*^T)), the (6, 6) map from the
+    local-world-aligned twist (v; omega) to the error's rate)."""
+    import pinocchio as pin
+
+    E = T.rotation @ target.rotation.T
+    err = np.concatenate([T.translation - target.translation, pin.log3(E)])
+    D = np.eye(6)
+    D[3:, 3:] = pin.Jlog3(E) @ E.T  # d log3(E) = Jlog3(E) E^T omega (omega in world axes)
+    return err[rows], D[rows]
+
+
+def solve_closed_ik(
+    robot: Robot,
+    target: Any,
+    *,
+    frame: str | None = None,
+    axes: str | Sequence[str] | None = None,
+    q0: Any = None,
+    max_iterations: int = 200,
+    tol: float = 1e-12,
+    position_tolerance: float = 1e-6,
+    orientation_tolerance: float = 1e-6,
+) -> ClosedIKResult:
+    """Actuator positions that put ``frame`` at ``target``, the loops closed.
+
+    Damped least squares in the actuators' space: each step solves the closed-chain Jacobian's
+    task rows for the actuator change, and the loops are closed again from the previous
+    assembly (:func:`robojac.loops.assemble`), so every iterate is an assembly on the same
+    branch as ``q0``. The answer is checked by re-assembling the actuators alone and running
+    the forward kinematics.
+
+    Args:
+        robot: a closed-chain robot.
+        target: a (3,) position [m] or a ``pin.SE3`` pose.
+        frame: the frame (default: the tool).
+        axes: task axes, default all six for a pose, ``x y z`` for a position.
+        q0: start (anything :func:`robojac.loops.configuration` accepts; default the
+            reference assembly).
+        max_iterations: step budget.
+        tol: stop when the task error's norm is below this.
+        position_tolerance, orientation_tolerance: success thresholds [m], [rad].
+
+    Raises:
+        InvalidArgument: bad axes or target; AssemblyError: ``q0`` cannot be assembled.
+    """
+    import pinocchio as pin
+
+    from robojac.exceptions import InvalidArgument
+    from robojac.jacobian import tree_jacobian
+    from robojac.loops import AssemblyError, assemble
+    from robojac.singularity import AXES, task_rows
+
+    loops = robot.loops
+    if isinstance(target, pin.SE3):
+        goal, default_axes = pin.SE3(target), None
+    else:
+        p = np.asarray(target, dtype=float).reshape(-1)
+        if p.size != 3 or not np.all(np.isfinite(p)):
+            raise InvalidArgument(f"target position: expected 3 finite numbers, got {target!r}")
+        goal, default_axes = pin.SE3(np.eye(3), p), "x,y,z"
+    rows, _ = task_rows("local_world_aligned", axes if axes is not None else default_axes)
+    names = tuple(AXES[i] for i in rows)
+    frame_name = robot.tool_frame if frame is None else frame
+    config = configuration(robot, q0 if q0 is not None else loops.reference[loops.actuated_index])
+    a_idx, p_idx = loops.actuated_index, loops.passive_index
+    lo, hi = robot.lower[a_idx], robot.upper[a_idx]
+
+    def error(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return _task_error(robot.transform_frame_to_world(theta, frame_name), goal, rows)
+
+    e, D = error(config.joints)
+    norm = float(np.linalg.norm(e))
+    damping = 1e-6
+    slow = 0
+    status = "max_iterations"
+    iterations = 0
+    for iterations in range(1, max_iterations + 1):
+        if norm <= tol:
+            status = "converged"
+            iterations -= 1
+            break
+        C = constraint_jacobian(robot, config.joints)
+        S = np.zeros((robot.dof, a_idx.size))
+        S[a_idx] = np.eye(a_idx.size)
+        S[p_idx] = -_lstsq(C[:, p_idx], C[:, a_idx])
+        J = D @ tree_jacobian(robot, config.joints, frame_name) @ S
+        accepted = False
+        for _ in range(12):
+            A = J.T @ J + damping * np.eye(a_idx.size)
+            step = -np.linalg.solve(A, J.T @ e)
+            qa = np.clip(config.actuated + step, lo, hi)
+            try:
+                trial = assemble(robot, qa, start=config.joints)
+            except AssemblyError:
+                damping *= 10
+                continue
+            e_t, D_t = error(trial.joints)
+            n_t = float(np.linalg.norm(e_t))
+            if n_t < norm:
+                slow = slow + 1 if norm - n_t <= 1e-9 * norm else 0
+                config, e, D, norm = trial, e_t, D_t, n_t
+                damping = max(damping / 10, 1e-12)
+                accepted = True
+                break
+            damping *= 10
+        if not accepted or slow >= 3:  # no descent, or three steps in a row that barely help
+            status = "stalled"
+            break
+    else:
+        if norm <= tol:
+            status = "converged"
+    # the independent check: the actuators alone, the loops closed again, forward kinematics
+    check = assemble(robot, config.actuated, start=config.joints)
+    T = robot.transform_frame_to_world(check.joints, frame_name)
+    lin = [i for i in rows if i < 3]
+    ang = [i for i in rows if i >= 3]
+    pos_err = float(np.linalg.norm((T.translation - goal.translation)[lin])) if lin else None
+    rot_err = float(np.linalg.norm(pin.log3(T.rotation @ goal.rotation.T))) if ang else None
+    within = robot.within_limits(check.joints, tol=1e-12)
+    ok = (pos_err is None or pos_err <= position_tolerance) and (
+        rot_err is None or rot_err <= orientation_tolerance
+    )
+    if ok and not within:
+        status = "outside_limits"
+    if ok and status != "outside_limits":
+        status = "converged"
+    K = inverse_jacobian(robot, check, frame_name, axes=names)
+    return ClosedIKResult(
+        robot=robot.name,
+        frame=frame_name,
+        axes=names,
+        success=bool(ok and within),
+        status=status,
+        q=check.actuated.copy(),
+        joints=check.by_name,
+        iterations=iterations,
+        position_error=pos_err,
+        orientation_error=rot_err,
+        within_limits=bool(within),
+        inverse_jacobian=K,
+    )

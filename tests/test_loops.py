@@ -491,3 +491,59 @@ def test_cli_audit_of_a_closed_chain(capsys):
     out = capsys.readouterr().out
     assert "closed chain vs manifold differences" in out
     assert "the reference assembly + 3 assemblies near it" in out
+
+
+# --------------------------------------------------------------------------------------------
+# inverse kinematics of a parallel robot (exercise 6.2's route)
+
+
+def test_3rpr_ik_returns_the_closed_form_leg_lengths(rpr):
+    import pinocchio as pin
+
+    from robojac.parallel import solve_closed_ik
+
+    rng = np.random.default_rng(6)
+    for _ in range(5):
+        p = np.array([1.0, 0.6]) + rng.uniform(-0.2, 0.2, 2)
+        phi = 0.6 + rng.uniform(-0.25, 0.25)
+        target = pin.SE3(pin.rpy.rpyToMatrix(0, 0, phi), np.array([*p, 0.0]))
+        result = solve_closed_ik(rpr, target, axes="x,y,rz")
+        assert result.success, result.status
+        assert np.allclose(result.q, rpr_lengths(p, phi), atol=1e-9)
+        assert np.allclose(result.inverse_jacobian, rpr_inverse_jacobian(p, phi), atol=1e-9)
+        assert set(result.joints) == set(rpr.dof_names)
+
+
+def test_delta_ik_satisfies_the_closed_form_leg_equations():
+    """|Rz(-gamma_i) p + (r, 0, 0) - E_i(t_i)| = l_b for the target p and the returned hips."""
+    from robojac.parallel import solve_closed_ik
+
+    delta = robojac.load("delta")
+    for p in ([0.05, -0.03, -0.4], [-0.06, 0.04, -0.33], [0.0, 0.08, -0.45]):
+        result = solve_closed_ik(delta, p)
+        assert result.success, result.status
+        for i, t in enumerate(result.q):
+            g = 2 * math.pi * i / 3
+            c, sn = math.cos(g), math.sin(g)
+            W = np.array([c * p[0] + sn * p[1] + 0.05, -sn * p[0] + c * p[1], p[2]])
+            E = np.array([0.2 + 0.2 * math.cos(t), 0, -0.2 * math.sin(t)])
+            assert abs(np.linalg.norm(W - E) - 0.45) < 1e-9
+
+
+def test_cli_ik_of_a_closed_chain_round_trips_through_q(capsys):
+    argv = ["ik", "planar_3rpr", "--position", "0.95,0.65,0", "--rpy", "0,0,0.45"]
+    assert main([*argv, "--axes", "x,y,rz", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["success"] and len(out["q"]) == 3 and len(out["joints"]) == 9
+    assert np.allclose(out["q"], rpr_lengths(np.array([0.95, 0.65]), 0.45), atol=1e-9)
+    full = ",".join(f"{k}={v!r}" for k, v in out["joints"].items())
+    assert main(["jacobian", "planar_3rpr", "--q", full, "--json"]) == 0
+    J = np.array(json.loads(capsys.readouterr().out)["jacobian"])
+    assert np.allclose(np.array(out["inverse_jacobian"]) @ J[[0, 1, 5]], np.eye(3), atol=1e-9)
+    # the full configuration is also a start
+    assert main([*argv, "--q0", full]) == 0
+    assert "rho1" in capsys.readouterr().out
+    assert main(["ik", "delta", "--position", "0.5,0,-0.4"]) == 1
+    assert "no solution found" in capsys.readouterr().err
+    assert main(["ik", "delta", "--position", "0,0,-0.4", "--trace"]) == 1
+    assert "--trace is not available" in capsys.readouterr().err

@@ -88,9 +88,10 @@ def cmd_ik(args: argparse.Namespace) -> int:
     from robojac.ik import solve_ik, target_pose
 
     robot = load_robot(args)
-    from robojac.loops import require_open_chain
+    if robot.loops is not None:  # a parallel robot: robojac.parallel's solver
+        from robojac.cli.parallel import cmd_closed_ik
 
-    require_open_chain(robot, "ik")
+        return cmd_closed_ik(args, robot)
     position = parse_vector(args.position, length=3, what="--position")
     rpy = parse_vector(args.rpy, length=3, what="--rpy") if args.rpy else None
     quat = parse_vector(args.quat, length=4, what="--quat") if args.quat else None
