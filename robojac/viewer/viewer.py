@@ -1,0 +1,168 @@
+"""The Python ``Viewer``: a robot served to browsers, with the analyses as overlays."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import time
+import warnings
+import weakref
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from robojac._io import atomic_write_text
+from robojac.model import JointPositions, Robot
+from robojac.viewer.geometry import _build_visual_model
+from robojac.viewer.overlays import _Overlays
+from robojac.viewer.scene import ROOT_NODE, CameraView
+from robojac.viewer.server import (
+    DEFAULT_HOST,
+    DEFAULT_PORT,
+    MeshcatServer,
+    _connect_window,
+    _import_meshcat,
+)
+
+
+class Viewer(_Overlays):
+    """A robot in meshcat, served to browsers, with the analyses as overlays.
+
+    Attributes:
+        robot: the robot shown.
+        frame: the frame the tool overlays (ellipsoid, lost directions) are drawn at.
+        server: the :class:`MeshcatServer`.
+        warnings: what loading the geometry noticed (missing meshes, unsupported files).
+        camera: where the camera was placed (see :meth:`frame_camera`).
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        *,
+        host: str = DEFAULT_HOST,
+        port: int = DEFAULT_PORT,
+        strict_port: bool = False,
+        frame: str | None = None,
+        q: JointPositions | None = None,
+    ) -> None:
+        """Starts the server, loads the geometry and shows the robot at ``q``.
+
+        Args:
+            robot: the robot.
+            host: interface the web server listens on; the default serves this machine only
+                (use SSH port forwarding from elsewhere, see the README).
+            port: web port; 0 picks a free one. A busy port moves to the next free one
+                (``viewer.port`` says which) unless ``strict_port``.
+            strict_port: raise :class:`RobojacError` when ``port`` is busy.
+            frame: frame for the tool overlays; default ``robot.tool_frame``.
+            q: the configuration to show first; default the zero configuration.
+
+        Raises:
+            RobojacError: the port cannot be bound; FrameNotFound: unknown ``frame``.
+        """
+        self.robot = robot
+        self.frame = robot.tool_frame if frame is None else frame
+        robot.frame_id(self.frame)
+        self.warnings: list[str] = []
+        self.camera: CameraView | None = None
+        # overlay name -> the options display() redraws it with (the trace is not redrawn)
+        self._overlays: dict[str, dict[str, Any]] = {}
+        # (N, 3) world points bounding each overlay drawn, for the camera framing
+        self._extents: dict[str, np.ndarray] = {}
+        self._subject: np.ndarray | None = None  # (N, 3) robot points the camera frames
+        self._direction: np.ndarray | None = None  # towards the camera; None: the default
+        self._robot_radius: float | None = None  # [m] the robot's size, fixed at first framing
+        self._ellipsoid_scale: float | None = None
+        self._q = robot.neutral() if q is None else robot.as_array(q)
+
+        self.server = MeshcatServer(host, port, strict_port=strict_port)
+        self._finalizer = weakref.finalize(self, self.server.close)
+        try:
+            meshcat = _import_meshcat()
+            self._window = _connect_window(self.server)
+            self._vis = meshcat.Visualizer(window=self._window)
+            self._root = self._vis[ROOT_NODE]
+            self._visual_model, messages = _build_visual_model(robot)
+            self.warnings += messages
+            self._visual_data = self._visual_model.createData()
+            self._load_geometry()
+            self._style_scene()
+            self.display(self._q)
+        except BaseException:
+            self.close()
+            raise
+        for message in self.warnings:
+            warnings.warn(message, UserWarning, stacklevel=2)
+
+    # -- lifecycle ------------------------------------------------------------------------------
+
+    @property
+    def url(self) -> str:
+        """The address to open in a browser."""
+        return self.server.url
+
+    @property
+    def host(self) -> str:
+        return self.server.host
+
+    @property
+    def port(self) -> int:
+        """The web port served (may differ from the one asked for, see ``requested_port``)."""
+        return self.server.port
+
+    @property
+    def requested_port(self) -> int:
+        return self.server.requested_port
+
+    @property
+    def meshcat(self) -> Any:
+        """The underlying ``meshcat.Visualizer`` (root of the scene), for custom drawing."""
+        return self._vis
+
+    @property
+    def q(self) -> np.ndarray:
+        """The configuration shown (user joint positions)."""
+        return self._q.copy()
+
+    def close(self) -> None:
+        """Stop the server and close every socket. Safe to call twice."""
+        window = getattr(self, "_window", None)
+        if window is not None:
+            with contextlib.suppress(Exception):
+                window.zmq_socket.close(linger=0)
+            self._window = None
+        server = getattr(self, "server", None)
+        if server is not None:
+            server.close()
+
+    def __enter__(self) -> Viewer:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        return f"<Viewer {self.robot.name!r} at {self.url}>"
+
+    def wait_for_browser(self, timeout: float | None = None) -> bool:
+        """Block until a browser has connected (True) or ``timeout`` [s] passed (False)."""
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while self.server.browsers == 0:
+            if deadline is not None and time.monotonic() >= deadline:
+                return False
+            time.sleep(0.05)
+        return True
+
+    # -- export ---------------------------------------------------------------------------------
+
+    def static_html(self) -> str:
+        """A self-contained HTML page of the current scene (opens without a server)."""
+        return self._send(self._vis.static_html)
+
+    def export(self, path: str | os.PathLike) -> Path:
+        """Write :meth:`static_html` to ``path`` atomically; returns the path."""
+        target = Path(path)
+        atomic_write_text(target, self.static_html())
+        return target
