@@ -26,6 +26,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 from test_browser import (  # noqa: E402
     CHROMEDRIVER,
     CHROMIUM,
+    scene_only,
     settled_screenshot,
     start_chromium,
 )
@@ -70,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
             for name, (source, q, overlays, caption) in SCENES.items():
                 with robojac.Viewer(robojac.load(source), port=0, q=q) as viewer:
                     viewer.show(overlays)
-                    driver.get(viewer.url)
+                    driver.get(scene_only(viewer.url))
                     pixels = settled_screenshot(driver, viewer._visual_model.ngeoms)
                 target = args.out / f"{name}.png"
                 png = io.BytesIO()

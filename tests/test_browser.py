@@ -70,6 +70,11 @@ pytestmark = pytest.mark.browser
 # helpers (scripts/make_screenshots.py uses them too)
 
 
+def scene_only(url: str) -> str:
+    """The served page without its control panel (``?panel=0``): the scene, full-size."""
+    return url + ("&" if "?" in url else "?") + "panel=0"
+
+
 def start_chromium(profile: Path):
     """A headless Chromium with an 800x600 view, driven by selenium."""
     from selenium import webdriver
@@ -158,7 +163,8 @@ class Scene:
         self.driver = driver
         self.viewer = viewer
         self.meshes = viewer._visual_model.ngeoms
-        self.driver.get(viewer.url)
+        self.url = scene_only(viewer.url)
+        self.driver.get(self.url)
         self.base = self.shot()
         viewer.set_visible("robot", False)
         self.empty = self.shot()
@@ -166,8 +172,8 @@ class Scene:
         assert changed(self.shot(), self.base).mean() < 0.0001
 
     def shot(self) -> np.ndarray:
-        if self.driver.current_url != self.viewer.url:
-            self.driver.get(self.viewer.url)
+        if self.driver.current_url != self.url:
+            self.driver.get(self.url)
         return settled_screenshot(self.driver, self.meshes)
 
 
@@ -240,8 +246,7 @@ def test_trace_path_is_drawn(scene):
 
 def test_static_export_renders_offline(browser, tmp_path):
     with Viewer(robojac.load("puma560"), port=0, q=Q1) as viewer:
-        served_url = viewer.url
-        browser.get(served_url)
+        browser.get(scene_only(viewer.url))
         served = settled_screenshot(browser, viewer._visual_model.ngeoms)
         path = viewer.export(tmp_path / "scene.html")
         meshes = viewer._visual_model.ngeoms
@@ -257,7 +262,7 @@ def test_static_export_renders_offline(browser, tmp_path):
 def test_serve_command_serves_the_same_scene_until_sigterm(browser, scene):
     q = ",".join(str(x) for x in Q1)
     with serving("puma560", "--q", q, "--port", "0") as (proc, info):
-        browser.get(info["url"])
+        browser.get(scene_only(info["url"]))
         served = settled_screenshot(browser, scene.meshes)
         assert changed(served, scene.base).mean() < 0.01
         proc.send_signal(signal.SIGTERM)

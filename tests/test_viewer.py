@@ -654,7 +654,8 @@ def test_serve_busy_port_message_and_strict_error(capsys):
 def test_serve_runs_until_signalled_then_stops_cleanly(sig):
     with serving("planar_3r", "--port", "0") as (proc, info):
         status, body = http_get(info["url"])
-        assert status == 200 and b"MeshCat" in body
+        assert status == 200 and b"robojac-panel" in body and b"/static/main.min.js" in body
+        assert b"MeshCat" in http_get(info["url"] + "main.min.js")[1]
         assert child_processes(proc.pid) == set()  # the server is a thread, not a process
         time.sleep(0.3)
         assert proc.poll() is None  # still serving

@@ -33,6 +33,7 @@ from robojac.viewer.scene import (
     ScrewAxis,
     _configurations,
     _homogeneous,
+    _locked,
     _Scene,
 )
 
@@ -45,6 +46,7 @@ class _Overlays(_Scene):
 
     # -- overlays -------------------------------------------------------------------------------
 
+    @_locked
     def set_visible(self, name: str, visible: bool = True) -> None:
         """Show or hide ``robot`` or an overlay (``screws``, ``ellipsoid``, ``frames``,
         ``lost``, ``trace``) without recomputing it."""
@@ -54,16 +56,29 @@ class _Overlays(_Scene):
             )
         self._send(self._node(name).set_property, "visible", bool(visible))
 
+    @_locked
     def hide(self, name: str) -> None:
         """Remove overlay ``name`` (it is no longer redrawn by :meth:`display`) and refit the
         camera to what remains."""
         if name not in OVERLAYS:
             raise InvalidArgument(f"unknown overlay {name!r}; use one of: {', '.join(OVERLAYS)}")
+        framed = name in self._extents
+        self._hide_quietly(name)
+        if framed:
+            self._refit()
+        self._changed({name: False})
+
+    def _hide_quietly(self, name: str) -> None:
+        """Remove overlay ``name`` without moving the camera or telling the pages."""
         self._overlays.pop(name, None)
         self._delete(name)
-        if self._extents.pop(name, None) is not None:
-            self._refit()
+        self._extents.pop(name, None)
 
+    def _show_quietly(self, name: str) -> None:
+        """Draw overlay ``name`` without moving the camera or telling the pages."""
+        getattr(self, _DRAW_METHODS[name])()
+
+    @_locked
     def show(self, names: str | Iterable[str]) -> dict[str, Any]:
         """Show overlays by name (``--show`` on the command line): one name (``"screws"``) or
         several. Not ``trace``: :meth:`animate` draws it from the configurations. The camera
@@ -85,8 +100,10 @@ class _Overlays(_Scene):
                 raise InvalidArgument(f"unknown overlay {name!r}; use one of: {valid}")
         drawn = {name: getattr(self, _DRAW_METHODS[name])() for name in names}
         self._refit()
+        self._changed(dict.fromkeys(names, True))
         return drawn
 
+    @_locked
     def screw_axes(self, q: JointPositions | None = None) -> list[ScrewAxis]:
         """Every 1-DoF joint's screw axis at ``q`` (default: shown), mimic followers included.
 
@@ -125,6 +142,7 @@ class _Overlays(_Scene):
         self._back_to_shown()
         return out
 
+    @_locked
     def show_screws(self, length: float | None = None) -> list[ScrewAxis]:
         """Draw each joint's screw axis: a line through ``u_i`` along ``v_i`` (revolute; drawn
         centred on the point nearest the joint) or an arrow along ``v_i`` (prismatic). A mimic
@@ -139,6 +157,7 @@ class _Overlays(_Scene):
         """
         axes = self._draw_screws(length)
         self._refit()
+        self._changed({"screws": True})
         return axes
 
     def _draw_screws(self, length: float | None = None) -> list[ScrewAxis]:
@@ -166,6 +185,7 @@ class _Overlays(_Scene):
         self._set_extent("screws", ends)
         return axes
 
+    @_locked
     def show_frames(self, frames: Sequence[str] | None = None, length: float | None = None) -> None:
         """Draw frames as red/green/blue (x/y/z) axes; default the viewer's tool frame. The
         camera is refitted to include them.
@@ -176,6 +196,7 @@ class _Overlays(_Scene):
         """
         self._draw_frames(frames, length)
         self._refit()
+        self._changed({"frames": True})
 
     def _draw_frames(
         self, frames: Sequence[str] | None = None, length: float | None = None
@@ -203,6 +224,7 @@ class _Overlays(_Scene):
                 ends.append(M.translation + M.rotation[:, k] * length)
         self._set_extent("frames", ends)
 
+    @_locked
     def ellipsoid(self, q: JointPositions | None = None) -> Ellipsoid:
         """The translational manipulability ellipsoid of the viewer's frame at ``q``."""
         theta = self._q if q is None else self.robot.as_array(q)
@@ -220,6 +242,7 @@ class _Overlays(_Scene):
         self._back_to_shown()
         return Ellipsoid(self.frame, centre, U, radii, self._ellipsoid_scale)
 
+    @_locked
     def show_ellipsoid(self, opacity: float = 0.45) -> Ellipsoid:
         """Draw the translational manipulability (velocity) ellipsoid at the tool frame.
 
@@ -230,6 +253,7 @@ class _Overlays(_Scene):
         """
         e = self._draw_ellipsoid(opacity)
         self._refit()
+        self._changed({"ellipsoid": True})
         return e
 
     def _draw_ellipsoid(self, opacity: float = 0.45) -> Ellipsoid:
@@ -247,6 +271,7 @@ class _Overlays(_Scene):
         self._set_extent("ellipsoid", e.centre + (_SPHERE_POINTS * drawn) @ e.axes.T)
         return e
 
+    @_locked
     def lost_directions(self, q: JointPositions | None = None, tol: float = 1e-6) -> LostDirections:
         """The twist directions the viewer's frame loses at ``q`` (see :class:`LostDirections`).
 
@@ -278,6 +303,7 @@ class _Overlays(_Scene):
         self._back_to_shown()
         return LostDirections(self.frame, directions, S, rank, max(generic, rank))
 
+    @_locked
     def show_lost_directions(self, tol: float = 1e-6) -> LostDirections:
         """Draw, at the tool, the directions lost at the shown (singular) configuration: the
         linear part of each lost twist as a pink arrow, the angular part (an axis of rotation)
@@ -285,6 +311,7 @@ class _Overlays(_Scene):
         include the arrows."""
         lost = self._draw_lost_directions(tol)
         self._refit()
+        self._changed({"lost": True})
         return lost
 
     def _draw_lost_directions(self, tol: float = 1e-6) -> LostDirections:
@@ -308,6 +335,7 @@ class _Overlays(_Scene):
         self._set_extent("lost", ends)
         return lost
 
+    @_locked
     def animate(
         self, trace: Any, fps: float = 4.0, repetitions: int = 1, *, frame_camera: bool = True
     ) -> list[np.ndarray]:

@@ -11,11 +11,12 @@ an overlay refits the camera (to the robot as it was framed, plus what is shown 
 
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 import pinocchio as pin
@@ -25,6 +26,21 @@ from robojac.model import JointPositions
 from robojac.viewer.server import REQUEST_TIMEOUT_MS
 
 ROOT_NODE = "robojac"
+
+_F = TypeVar("_F")
+
+
+def _locked(method: _F) -> _F:
+    """Run a scene method holding the viewer's lock: the browsers' worker thread and the
+    caller's thread share the robot's data and the zmq socket."""
+
+    @functools.wraps(method)  # type: ignore[arg-type]
+    def wrapper(self: Any, *args: Any, **kwargs: Any) -> Any:
+        with self._lock:
+            return method(self, *args, **kwargs)  # type: ignore[operator]
+
+    return wrapper  # type: ignore[return-value]
+
 
 # The default view: from the front right, above (world axes, z up). Normalised in use.
 _VIEW_DIRECTION = np.array([0.6, -1.0, 0.6])
@@ -418,18 +434,30 @@ class _Scene:
 
     # -- posing and the camera ------------------------------------------------------------------
 
+    @_locked
     def display(self, q: JointPositions | Any) -> None:
         """Pose the robot at ``q`` (user joint positions, or an object with ``.q``) and redraw
         the overlays that are shown. The first call points the camera at the robot; later
-        calls leave the camera where it is (see :meth:`frame_camera`)."""
+        calls leave the camera where it is (see :meth:`frame_camera`). The pages' control
+        panels follow."""
         q = getattr(q, "q", q)
-        self._q = self.robot.as_array(q)
+        self._pose(self.robot.as_array(q))
+        self._changed()
+
+    def _changed(self, overlays: dict[str, bool] | None = None) -> None:
+        """The scene changed from Python (the pose, or ``overlays`` shown or hidden): the
+        :class:`Viewer` tells the pages."""
+
+    def _pose(self, q: np.ndarray) -> None:
+        """Pose the robot at user ``q`` (validated) and redraw the overlays shown."""
+        self._q = q
         for path, T in self._visual_transforms(self._q).items():
             self._set_transform(path, T)
         if self.camera is None:
             self.frame_camera()
         self._redraw_overlays()
 
+    @_locked
     def frame_camera(
         self, q: JointPositions | None = None, direction: Sequence[float] | None = None
     ) -> CameraView:

@@ -5,6 +5,22 @@ session, so it survives its parent being killed) and binds the web server on eve
 :class:`MeshcatServer` instead runs the same bridge (``meshcat.servers.zmqserver``) on a thread
 of *this* process: the HTTP/websocket socket is bound to ``host`` only, the zmq socket to an
 ephemeral port on 127.0.0.1, and nothing outlives the process.
+
+Routes of the web server (one tornado application, on the server thread):
+
+* ``/static/`` — the page: robojac's control page when a ``page`` is given (the meshcat scene
+  and the control panel, :mod:`robojac.viewer.page`), else meshcat's own; ``/static/*`` the
+  files of meshcat's viewer (``main.min.js``: three.js and meshcat);
+* ``/robojac/*`` — the control page's script and style (``robojac/viewer/static/``);
+* ``/`` — the scene's websocket (meshcat's: scene commands to the browser);
+* ``/control`` — the control channel's websocket (browser <-> Python, JSON text messages,
+  handled by a ``control`` object, :class:`robojac.viewer.control.ControlChannel`).
+
+With a ``token``, every route refuses a request without it (HTTP 403): the token is taken from
+the ``token`` query argument or from the cookie the page sets. The control channel also refuses
+a browser whose ``Origin`` is not the page's own (a page of another site cannot drive the
+robot). A browser that leaves is dropped quietly: writes to a closed websocket are skipped, and
+a write that fails as the connection closes is not left as an unretrieved task exception.
 """
 
 from __future__ import annotations
@@ -12,10 +28,15 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import errno
+import hmac
+import ipaddress
 import os
+import secrets
 import socket
 import threading
 import warnings
+from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 from robojac.exceptions import InvalidArgument, RobojacError
@@ -29,6 +50,53 @@ PORT_SEARCH = 50
 
 REQUEST_TIMEOUT_MS = 30_000
 """How long a scene command waits for the server's answer [ms]."""
+
+STATIC_ROOT = Path(__file__).resolve().parent / "static"
+"""The control page's script and style."""
+
+MAX_MESSAGE_BYTES = 64 * 1024
+"""The largest websocket message a browser may send (a pose or a target is ~1 kB)."""
+
+TOKEN_COOKIE = "robojac_token"
+
+
+def needs_token(host: str) -> bool:
+    """Whether serving on ``host`` needs an access token: any interface but the loopback
+    (``127.0.0.1``, ``::1``, ``localhost``), which only this machine reaches."""
+    if host == "localhost":
+        return False
+    try:
+        return not ipaddress.ip_address(host).is_loopback
+    except ValueError:  # a host name, or "" (every interface)
+        return True
+
+
+def new_token() -> str:
+    """A fresh random access token (URL-safe text, 128 bits)."""
+    return secrets.token_urlsafe(16)
+
+
+def write_quietly(websocket: Any, message: str | bytes, binary: bool = False) -> bool:
+    """Send ``message`` on ``websocket`` unless it is closing; a write that fails because the
+    browser left meanwhile is dropped (its exception retrieved, so asyncio does not print
+    ``Task exception was never retrieved``). Returns whether the message was queued. Loop
+    thread only."""
+    import tornado.websocket
+
+    connection = websocket.ws_connection
+    if connection is None or connection.is_closing():
+        return False
+    try:
+        future = websocket.write_message(message, binary=binary)
+    except tornado.websocket.WebSocketClosedError:
+        return False
+    future.add_done_callback(_retrieve)
+    return True
+
+
+def _retrieve(future: Any) -> None:
+    if not future.cancelled():
+        future.exception()
 
 
 def _listen(host: str, port: int) -> list[socket.socket]:
@@ -99,6 +167,7 @@ def _bridge_class() -> type:
     import zmq
 
     _import_meshcat()
+    import tornado.websocket
     from meshcat.servers.tree import SceneTree
     from meshcat.servers.zmqserver import (
         VIEWER_HTML,
@@ -106,23 +175,88 @@ def _bridge_class() -> type:
         StaticFileHandlerNoCache,
         WebSocketHandler,
         ZMQWebSocketBridge,
+        walk,
     )
 
-    class _QuietWebSocketHandler(WebSocketHandler):
+    class _TokenCheck:
+        # with a token (the application's ``robojac_token`` setting) a request must carry it,
+        # as the ``token`` query argument or the page's cookie: else 403, before any handler
+        # (and before a websocket upgrade)
+        def prepare(self) -> None:
+            expected = self.settings.get("robojac_token")
+            if expected is None:
+                return
+            given = self.get_query_argument("token", None) or self.get_cookie(TOKEN_COOKIE)
+            if not given or not hmac.compare_digest(given.encode(), expected.encode()):
+                raise tornado.web.HTTPError(403)
+
+    class _QuietWebSocketHandler(_TokenCheck, WebSocketHandler):
         # meshcat's handler prints "opened: <WebSocketHandler ...>" and "closed: ..." to
         # stderr for every browser tab: the same bookkeeping, without the prints
         def open(self) -> None:
             self.bridge.websocket_pool.add(self)
             self.bridge.send_scene(self)
 
+        def on_message(self, message: str | bytes) -> None:
+            # meshcat's page sends only captured images (capture_image, unused by robojac);
+            # anything else is dropped instead of raising on the server's loop
+            with contextlib.suppress(Exception):
+                super().on_message(message)
+
         def on_close(self) -> None:
             self.bridge.websocket_pool.discard(self)
+
+    class _StaticFiles(_TokenCheck, StaticFileHandlerNoCache):
+        pass
+
+    class _Page(_TokenCheck, tornado.web.RequestHandler):
+        def initialize(self, page: Callable[[], str]) -> None:
+            self.page = page
+
+        def get(self) -> None:
+            token = self.settings.get("robojac_token")
+            if token is not None:  # the scripts' requests carry it as a cookie too
+                self.set_cookie(TOKEN_COOKIE, token, httponly=True, samesite="Strict")
+            self.set_header("Content-Type", "text/html; charset=utf-8")
+            self.set_header("Cache-Control", "no-store")
+            self.write(self.page())
+
+    class _Control(_TokenCheck, tornado.websocket.WebSocketHandler):
+        def initialize(self, control: Any) -> None:
+            self.control = control
+
+        def check_origin(self, origin: str) -> bool:
+            # only the page this server served: the Origin's host:port is the request's Host
+            from urllib.parse import urlparse
+
+            host = self.request.headers.get("Host", "")
+            return bool(host) and urlparse(origin).netloc.lower() == host.lower()
+
+        def open(self) -> None:
+            self.control.opened(self)
+
+        def on_message(self, message: str | bytes) -> None:
+            self.control.received(self, message)
+
+        def on_close(self) -> None:
+            self.control.closed(self)
 
     class _Bridge(ZMQWebSocketBridge):
         # ZMQWebSocketBridge.__init__ listens on every interface (tornado's default address)
         # and picks its own ports; this one binds ``host`` and the ports it is given.
-        def __init__(self, host: str, port: int, search: int) -> None:
+        def __init__(
+            self,
+            host: str,
+            port: int,
+            search: int,
+            token: str | None = None,
+            page: Callable[[], str] | None = None,
+            control: Any = None,
+        ) -> None:
             self.host = host
+            self.token = token
+            self.page = page
+            self.control = control
             self.websocket_pool = set()
             self.app = self.make_app()
             self.ioloop = tornado.ioloop.IOLoop.current()
@@ -136,24 +270,49 @@ def _bridge_class() -> type:
             self.http_server = tornado.httpserver.HTTPServer(self.app)
             self.http_server.add_sockets(self.sockets)
             self.web_url = f"http://{_url_host(host)}:{self.fileserver_port}/static/"
+            if token is not None:
+                self.web_url += f"?token={token}"
             self.tree = SceneTree()
 
         def make_app(self) -> tornado.web.Application:
-            # meshcat's routes; no access log (tornado logs every 404, such as each browser's
-            # /favicon.ico, as a warning that reaches the terminal) and no prints
+            # meshcat's routes and robojac's; no access log (tornado logs every 404, such as
+            # each browser's /favicon.ico, as a warning that reaches the terminal), no prints
             static = {"path": VIEWER_ROOT, "default_filename": VIEWER_HTML}
+            routes: list[Any] = []
+            if self.page is not None:
+                routes.append((r"/static/(?:index\.html)?", _Page, {"page": self.page}))
+            routes += [
+                (r"/static/(.*)", _StaticFiles, static),
+                (r"/robojac/(.*)", _StaticFiles, {"path": str(STATIC_ROOT)}),
+                (r"/", _QuietWebSocketHandler, {"bridge": self}),
+            ]
+            if self.control is not None:
+                routes.append((r"/control", _Control, {"control": self.control}))
             return tornado.web.Application(
-                [
-                    (r"/static/(.*)", StaticFileHandlerNoCache, static),
-                    (r"/", _QuietWebSocketHandler, {"bridge": self}),
-                ],
+                routes,
                 log_function=lambda handler: None,
+                robojac_token=self.token,
+                websocket_max_message_size=MAX_MESSAGE_BYTES,
             )
+
+        def forward_to_websockets(self, frames: list[bytes]) -> None:
+            _, _, data = frames
+            for websocket in list(self.websocket_pool):
+                write_quietly(websocket, data, binary=True)
+
+        def send_scene(self, websocket: Any) -> None:
+            for node in walk(self.tree):
+                for data in (node.object, *node.properties, node.transform, node.animation):
+                    if data is not None and not write_quietly(websocket, data, binary=True):
+                        return
 
         def shutdown(self) -> None:
             """Stop listening, drop the browsers, close zmq, stop the loop (loop thread)."""
             self.http_server.stop()
-            for ws in list(self.websocket_pool):
+            sockets = list(self.websocket_pool)
+            if self.control is not None:
+                sockets += self.control.shutdown()
+            for ws in sockets:
                 with contextlib.suppress(Exception):
                     ws.close()
             self.websocket_pool.clear()
@@ -176,12 +335,20 @@ class MeshcatServer:
         host: the interface the web server listens on.
         requested_port: the port asked for (0: any free port).
         port: the port it listens on.
-        url: the viewer's address, ``http://host:port/static/``.
+        url: the viewer's address, ``http://host:port/static/`` (``?token=...`` with a token).
         zmq_url: where commands go (an ephemeral port on 127.0.0.1).
+        token: the access token every request must carry, or None.
     """
 
     def __init__(
-        self, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, *, strict_port: bool = False
+        self,
+        host: str = DEFAULT_HOST,
+        port: int = DEFAULT_PORT,
+        *,
+        strict_port: bool = False,
+        token: str | None = None,
+        page: Callable[[], str] | None = None,
+        control: Any = None,
     ) -> None:
         """Starts serving; returns once the sockets are bound.
 
@@ -189,6 +356,11 @@ class MeshcatServer:
             host: interface to listen on (``127.0.0.1``: this machine only).
             port: web port; 0 picks a free one.
             strict_port: raise when ``port`` is busy instead of trying the next ones.
+            token: access token required of every request (None: none required).
+            page: returns the HTML of the page at ``/static/`` (default: meshcat's own).
+            control: handles the control channel ``/control`` (``opened(ws)``,
+                ``received(ws, message)``, ``closed(ws)`` and ``shutdown() -> sockets``, all
+                called on the server thread); None: no control channel.
 
         Raises:
             RobojacError: the port (and the next :data:`PORT_SEARCH`) cannot be bound.
@@ -197,6 +369,9 @@ class MeshcatServer:
             raise InvalidArgument(f"port must be an integer in 0..65535, got {port!r}")
         self.host = host
         self.requested_port = port
+        self.token = token
+        self._page = page
+        self._control = control
         self._search = 0 if strict_port else PORT_SEARCH
         self._bridge: Any = None
         self._error: BaseException | None = None
@@ -220,7 +395,14 @@ class MeshcatServer:
         loop = asyncio.new_event_loop()
         asyncio.set_event_loop(loop)
         try:
-            self._bridge = _bridge_class()(self.host, self.requested_port, self._search)
+            self._bridge = _bridge_class()(
+                self.host,
+                self.requested_port,
+                self._search,
+                token=self.token,
+                page=self._page,
+                control=self._control,
+            )
         except BaseException as exc:
             self._error = exc
             self._ready.set()
@@ -242,6 +424,11 @@ class MeshcatServer:
     def browsers(self) -> int:
         """Number of browser tabs connected now."""
         return len(self._bridge.websocket_pool) if self._bridge is not None else 0
+
+    def call_soon(self, fn: Callable[..., Any], *args: Any) -> None:
+        """Run ``fn(*args)`` on the server thread (from any thread); nothing once closed."""
+        if self.running:
+            self._bridge.ioloop.add_callback(fn, *args)
 
     def close(self, timeout: float = 10.0) -> None:
         """Stop serving and close every socket. Safe to call twice."""

@@ -1,12 +1,20 @@
-"""The Python ``Viewer``: a robot served to browsers, with the analyses as overlays."""
+"""The Python ``Viewer``: a robot served to browsers, with the analyses as overlays.
+
+The page it serves (``viewer.url``) is the meshcat scene with a control panel
+(:mod:`robojac.viewer.page`): sliders, live readouts, overlay toggles, an IK target. Every
+page of one viewer shows the same pose; Python sees the pose the browsers set (:attr:`Viewer.q`)
+and may be told of each change (:meth:`Viewer.on_change`).
+"""
 
 from __future__ import annotations
 
 import contextlib
 import os
+import threading
 import time
 import warnings
 import weakref
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -14,15 +22,19 @@ import numpy as np
 
 from robojac._io import atomic_write_text
 from robojac.model import JointPositions, Robot
+from robojac.viewer.control import ControlChannel
 from robojac.viewer.geometry import _build_visual_model
 from robojac.viewer.overlays import _Overlays
-from robojac.viewer.scene import ROOT_NODE, CameraView
+from robojac.viewer.page import control_page
+from robojac.viewer.scene import ROOT_NODE, CameraView, _locked
 from robojac.viewer.server import (
     DEFAULT_HOST,
     DEFAULT_PORT,
     MeshcatServer,
     _connect_window,
     _import_meshcat,
+    needs_token,
+    new_token,
 )
 
 
@@ -46,6 +58,7 @@ class Viewer(_Overlays):
         strict_port: bool = False,
         frame: str | None = None,
         q: JointPositions | None = None,
+        token: str | None = None,
     ) -> None:
         """Starts the server, loads the geometry and shows the robot at ``q``.
 
@@ -57,7 +70,10 @@ class Viewer(_Overlays):
                 (``viewer.port`` says which) unless ``strict_port``.
             strict_port: raise :class:`RobojacError` when ``port`` is busy.
             frame: frame for the tool overlays; default ``robot.tool_frame``.
-            q: the configuration to show first; default the zero configuration.
+            q: the configuration to show first (and the panel's reset); default the zero
+                configuration.
+            token: the access token every request must carry (in ``viewer.url``); default a
+                new random one when ``host`` is not the loopback, none on the loopback.
 
         Raises:
             RobojacError: the port cannot be bound; FrameNotFound: unknown ``frame``.
@@ -76,9 +92,25 @@ class Viewer(_Overlays):
         self._robot_radius: float | None = None  # [m] the robot's size, fixed at first framing
         self._ellipsoid_scale: float | None = None
         self._q = robot.neutral() if q is None else robot.as_array(q)
+        self._lock = threading.RLock()  # the browsers' worker and the caller share the scene
+        self._window = None
+        if token is None and needs_token(host):
+            token = new_token()
 
-        self.server = MeshcatServer(host, port, strict_port=strict_port)
-        self._finalizer = weakref.finalize(self, self.server.close)
+        self._control = ControlChannel(self, self._q)
+        try:
+            self.server = MeshcatServer(
+                host,
+                port,
+                strict_port=strict_port,
+                token=token,
+                page=_page_of(weakref.ref(self)),
+                control=self._control,
+            )
+        except BaseException:
+            self._control.stop()
+            raise
+        self._finalizer = weakref.finalize(self, _close, self._control, self.server)
         try:
             meshcat = _import_meshcat()
             self._window = _connect_window(self.server)
@@ -122,12 +154,48 @@ class Viewer(_Overlays):
         return self._vis
 
     @property
+    def token(self) -> str | None:
+        """The access token requests must carry (it is in :attr:`url`), or None."""
+        return self.server.token
+
+    @property
     def q(self) -> np.ndarray:
-        """The configuration shown (user joint positions)."""
+        """The configuration shown (user joint positions): the last one set from Python or
+        from a browser's panel."""
         return self._q.copy()
+
+    @property
+    def pages(self) -> int:
+        """Number of pages whose control panel is connected now."""
+        return self._control.pages
+
+    def on_change(self, callback: Callable[[np.ndarray], None]) -> Callable[[np.ndarray], None]:
+        """Call ``callback(q)`` after each pose a browser sets (a slider, an IK solve, reset),
+        once the robot is shown there; ``q`` is the (dof,) user joint positions. It runs on
+        the viewer's worker thread (a slow callback delays the next pose; poses asked for
+        meanwhile are dropped but the newest); an exception it raises is printed and the
+        viewer goes on. Returns ``callback``, so it can be used as a decorator."""
+        self._control.on_change(callback)
+        return callback
+
+    def remove_callback(self, callback: Callable[[np.ndarray], None]) -> None:
+        """Stop calling a callback registered with :meth:`on_change`."""
+        self._control.remove_callback(callback)
+
+    def _changed(self, overlays: dict[str, bool] | None = None) -> None:
+        control = getattr(self, "_control", None)
+        if control is not None:
+            control.refresh(overlays)
+
+    def _display_quietly(self, q: np.ndarray) -> None:
+        """Pose the robot (the browsers' worker: it tells the pages itself)."""
+        self._pose(q)
 
     def close(self) -> None:
         """Stop the server and close every socket. Safe to call twice."""
+        control = getattr(self, "_control", None)
+        if control is not None:
+            control.stop()
         window = getattr(self, "_window", None)
         if window is not None:
             with contextlib.suppress(Exception):
@@ -157,6 +225,7 @@ class Viewer(_Overlays):
 
     # -- export ---------------------------------------------------------------------------------
 
+    @_locked
     def static_html(self) -> str:
         """A self-contained HTML page of the current scene (opens without a server)."""
         return self._send(self._vis.static_html)
@@ -166,3 +235,19 @@ class Viewer(_Overlays):
         target = Path(path)
         atomic_write_text(target, self.static_html())
         return target
+
+
+def _close(control: ControlChannel, server: MeshcatServer) -> None:
+    """What garbage collection of a viewer still open stops."""
+    control.stop()
+    server.close()
+
+
+def _page_of(viewer: weakref.ref) -> Callable[[], str]:
+    """The page's HTML for the server (a weak reference: the server keeps no viewer alive)."""
+
+    def page() -> str:
+        shown = viewer()
+        return control_page(shown) if shown is not None else "<!DOCTYPE html><p>closed</p>"
+
+    return page
