@@ -923,12 +923,10 @@ def _load_checked(
     )
     from robojac.loops import find_sidecar, load_sidecar
 
-    try:
-        sidecar = Path(loops).expanduser() if loops is not None else find_sidecar(path)
-        if sidecar is not None:
-            robot.loops = load_sidecar(robot, sidecar)
-    except URDFError as exc:  # the loops file's own errors name it, with its line
-        return refused(str(exc))
+    # the loops file's errors are URDFErrors naming that file and its line: raised as they are
+    sidecar = Path(loops).expanduser() if loops is not None else find_sidecar(path)
+    if sidecar is not None:
+        robot.loops = load_sidecar(robot, sidecar)
     return robot, result
 
 

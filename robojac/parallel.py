@@ -74,12 +74,12 @@ def closed_singularity(
         architecture ``"parallel mechanism"``, kinds among ``serial`` / ``parallel``, and both
         measures in ``details``.
     """
+    from robojac._ties import canonical_sign
     from robojac.jacobian import tree_jacobian
     from robojac.singularity import (
         Classification,
         LostDirection,
         SingularKind,
-        _canonical_sign,
         analyse_jacobian,
         check_reference,
         direction_words,
@@ -126,7 +126,7 @@ def closed_singularity(
         norm = float(np.linalg.norm(twist))
         if norm <= 1e-12 * max(1.0, float(np.max(np.abs(Jt)))):
             continue  # a self-motion of the passive joints that does not move the tool
-        vec = _canonical_sign(twist / norm)
+        vec = canonical_sign(twist / norm)
         words = direction_words(vec, labels).replace("no ", "", 1)
         parallel_lost.append(
             LostDirection(vec, labels, 0.0, f"uncontrolled {words} (actuators locked)")

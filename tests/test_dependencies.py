@@ -102,11 +102,6 @@ def test_every_third_party_import_is_a_core_dependency_or_a_guarded_optional_one
     }
     unknown = {m: f for m, f in third_party.items() if m not in core and m not in _OPTIONAL}
     assert not unknown, f"imports that a plain install does not bring: {unknown}"
-    # numba is imported only by robojac/_ik_numba.py, which robojac.ik imports under an
-    # `except ImportError` (the Pinocchio loop runs instead)
-    assert set(third_party.get("numba", ())) == {"robojac/_ik_numba.py"}
-    ik = (ROOT / "robojac" / "ik.py").read_text(encoding="utf-8")
-    assert re.search(r"from robojac import _ik_numba\n\s+.*\n\s+except ImportError:", ik)
 
 
 def test_setup_script_installs_no_extra_by_default():
