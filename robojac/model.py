@@ -12,6 +12,7 @@ Data flows one way: source -> preflight -> Robot -> analyses.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 import os
 import re
@@ -832,10 +833,20 @@ def _load_checked(
     package_dirs = _check_load_arguments(source, floating_base, package_dirs, tool, xacro_args)
     if isinstance(source, bytes):
         source = _decoded(source, "<bytes>")
-    text, path, label = _read_source(source, xacro_args)
+    text, path, label, unused_args = _read_source(source, xacro_args)
     result, parsed = _check(
         path if path is not None else label, text=text, package_dirs=package_dirs
     )
+    if unused_args:
+        if path is not None and path.suffix == ".xacro":
+            why = f"{path.name} neither declares it (<xacro:arg>) nor reads it ($(arg ...))"
+        else:
+            why = f"{label} is not a .xacro file"
+        notes = tuple(
+            Problem(f"xacro argument {name!r} is ignored: {why}", None, None)
+            for name in unused_args
+        )
+        result = dataclasses.replace(result, warnings=notes + result.warnings)
     if not result.ok or parsed is None:
         return None, result
     warnings = [_warning_text(result.file, w) for w in result.warnings]
@@ -944,10 +955,11 @@ def _warning_text(file: str, problem: Any) -> str:
 
 def _read_source(
     source: str | os.PathLike, xacro_args: Mapping[str, str] | None
-) -> tuple[str, Path | None, str]:
-    """-> (URDF text, file path or None, label for messages)."""
+) -> tuple[str, Path | None, str, list[str]]:
+    """-> (URDF text, file path or None, label for messages, ``xacro_args`` names the
+    source does not declare)."""
     if isinstance(source, str) and source.lstrip().startswith("<"):
-        return source, None, "<string>"
+        return source, None, "<string>", sorted(xacro_args or {})
     p = Path(source).expanduser()
     looks_like_path = isinstance(source, os.PathLike) or any(
         s in str(source) for s in ("/", "\\", ".urdf", ".xacro", ".xml")
@@ -955,9 +967,10 @@ def _read_source(
     if p.is_file():
         p = p.resolve()
         if p.suffix == ".xacro":
-            return _expand_xacro(p, xacro_args), p, str(p)
+            text, unused = _expand_xacro(p, xacro_args)
+            return text, p, str(p), unused
         try:
-            return p.read_text(encoding="utf-8"), p, str(p)
+            return p.read_text(encoding="utf-8"), p, str(p), sorted(xacro_args or {})
         except UnicodeDecodeError as exc:
             raise URDFError(f"{p}: not a text file ({exc})", file=str(p)) from None
         except OSError as exc:
@@ -967,24 +980,49 @@ def _read_source(
     if looks_like_path:
         raise RobotNotFound(f"{source}: no such file")
     found = _find_named(str(source))
-    return found.path.read_text(encoding="utf-8"), found.path, found.name
+    return found.path.read_text(encoding="utf-8"), found.path, found.name, sorted(xacro_args or {})
 
 
-def _expand_xacro(path: Path, args: Mapping[str, str] | None) -> str:
+class _ArgsSeen(dict):
+    """xacro's argument table, recording every name xacro asks about: each ``<xacro:arg>``
+    (``name not in args``) and each ``$(arg name)``, in the file and the files it includes."""
+
+    def __init__(self, values: Mapping[str, str]):
+        super().__init__(values)
+        self.asked: set[str] = set()
+
+    def __contains__(self, key: object) -> bool:
+        self.asked.add(str(key))
+        return super().__contains__(key)
+
+    def __getitem__(self, key: str) -> str:
+        self.asked.add(str(key))
+        return super().__getitem__(key)
+
+    def get(self, key: str, default: Any = None) -> Any:
+        self.asked.add(str(key))
+        return super().get(key, default)
+
+
+def _expand_xacro(path: Path, args: Mapping[str, str] | None) -> tuple[str, list[str]]:
+    """The expanded document, and the names of ``args`` the file neither declares with
+    ``<xacro:arg>`` nor reads with ``$(arg ...)`` (xacro ignores them silently)."""
     try:
         import xacro
     except ImportError:  # pragma: no cover - a core dependency
         raise RobojacError("expanding .xacro files needs the 'xacro' package") from None
+    mappings = _ArgsSeen(args or {})
     try:
         with _capture_stderr() as err:
-            doc = xacro.process_file(str(path), mappings=dict(args or {}))
+            doc = xacro.process_file(str(path), mappings=mappings)
     except Exception as exc:  # xacro raises XacroException and friends
         reason = err.text().strip()
         raise URDFError(
             f"{path}: xacro expansion failed: {exc}" + (f" ({reason})" if reason else ""),
             file=str(path),
         ) from None
-    return doc.toprettyxml(indent="  ")
+    unused = sorted(name for name in mappings if name not in mappings.asked)
+    return doc.toprettyxml(indent="  "), unused
 
 
 class _Captured:

@@ -94,6 +94,24 @@ def test_xacro_with_arguments(tmp_path):
     assert robojac.load(xacro).frame_position([0])[0] == pytest.approx(1.0)
     robot = robojac.load(xacro, xacro_args={"length": "2.5"})
     assert robot.frame_position([0])[0] == pytest.approx(2.5)
+    assert not any("xacro argument" in w for w in robot.warnings)
+    # an argument the file does not declare: xacro ignores it, robojac says so
+    robot = robojac.load(xacro, xacro_args={"lenght": "2.5", "length": "3"})
+    assert robot.frame_position([0])[0] == pytest.approx(3.0)
+    (note,) = [w for w in robot.warnings if "xacro argument" in w]
+    assert note == (
+        f"{xacro}: xacro argument 'lenght' is ignored: arm.urdf.xacro neither declares it "
+        "(<xacro:arg>) nor reads it ($(arg ...))"
+    )
+    # an argument read with $(arg) but not declared counts as known
+    used = tmp_path / "used.xacro"
+    used.write_text(xacro.read_text().replace('<xacro:arg name="length" default="1.0"/>', ""))
+    robot = robojac.load(used, xacro_args={"length": "2"})
+    assert robot.frame_position([0])[0] == pytest.approx(2.0)
+    assert not any("xacro argument" in w for w in robot.warnings)
+    # on a plain URDF every xacro argument is ignored
+    plain = robojac.load(ROBOTS / "planar_3r.urdf", xacro_args={"length": "2"})
+    assert any("xacro argument 'length' is ignored" in w for w in plain.warnings)
 
 
 def test_bad_xacro_names_the_file(tmp_path):
