@@ -837,6 +837,10 @@ def _load_checked(
     result, parsed = _check(
         path if path is not None else label, text=text, package_dirs=package_dirs
     )
+    if path is not None and path.suffix == ".xacro":
+        from robojac.preflight import _map_xacro_lines
+
+        result = _map_xacro_lines(result, text, path.read_text(encoding="utf-8", errors="replace"))
     if unused_args:
         if path is not None and path.suffix == ".xacro":
             why = f"{path.name} neither declares it (<xacro:arg>) nor reads it ($(arg ...))"

@@ -17,6 +17,7 @@ cannot hang the check and a 5000-link chain cannot overflow the stack.
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import math
 import os
@@ -287,6 +288,88 @@ def _without_undeclared(parsed: _Parsed) -> str:
         for child in [c for c in element if isinstance(c.tag, str) and c.tag.startswith(foreign)]:
             element.remove(child)
     return ET.tostring(root, encoding="unicode")
+
+
+_NAMED_ELEMENT = re.compile(
+    r"<(link|joint|robot)\b[^>]*?\bname\s*=\s*(['\"])(.*?)\2[^>]*?(/?)>", re.S
+)
+
+
+def _named_spans(text: str) -> list[tuple[str, str, int, int]]:
+    """``(kind, name, start, end)`` of every <link>, <joint> and <robot> with a literal name
+    (none computed by xacro: ``${...}``, ``$(...)``), as offsets into ``text``."""
+    out = []
+    for m in _NAMED_ELEMENT.finditer(text):
+        kind, name = m.group(1), m.group(3)
+        if "${" in name or "$(" in name:
+            continue
+        if m.group(4):  # <link name="x"/>
+            end = m.end()
+        elif kind == "robot":
+            end = len(text)
+        else:  # links do not hold links, nor joints joints
+            close = text.find(f"</{kind}>", m.end())
+            end = len(text) if close < 0 else close
+        out.append((kind, name, m.start(), end))
+    return out
+
+
+def _map_xacro_lines(result: CheckResult, expanded: str, source: str) -> CheckResult:
+    """Moves each problem's line from the expanded document to the user's .xacro file.
+
+    A problem is placed by the element it is in: the innermost <link>, <joint> or <robot> of
+    the expanded document around its line, found by name in the .xacro (written there
+    literally, once), and then the same occurrence of the problem line's own tag inside it (the
+    third <origin> of the joint's expansion is the third of its source). A problem whose element
+    xacro made (a macro, an included file) keeps no line and says which line of the expanded
+    document it is on.
+    """
+    line_starts = [0]
+    for m in re.finditer("\n", expanded):
+        line_starts.append(m.end())
+    expanded_spans = _named_spans(expanded)
+    source_spans: dict[tuple[str, str], list[tuple[int, int]]] = {}
+    for kind, name, start, end in _named_spans(source):
+        source_spans.setdefault((kind, name), []).append((start, end))
+
+    def line_of(text: str, offset: int) -> int:
+        return text.count("\n", 0, offset) + 1
+
+    def moved(problem: Problem) -> Problem:
+        if problem.line is None or not 1 <= problem.line <= len(line_starts):
+            return problem
+        at = line_starts[problem.line - 1]
+        stop = expanded.find("\n", at)
+        line_text = expanded[at : stop if stop >= 0 else len(expanded)]
+        own = [sp for sp in expanded_spans if at <= sp[2] < at + len(line_text)]
+        inner = own or [sp for sp in expanded_spans if sp[2] <= at < sp[3]]
+        inner.sort(key=lambda sp: (sp[0] == "robot", -sp[2]))
+        if inner:
+            kind, name, start, _ = inner[0]
+            places = source_spans.get((kind, name), [])
+            if len(places) == 1:
+                src_start, src_end = places[0]
+                if own:
+                    return dataclasses.replace(problem, line=line_of(source, src_start))
+                tag = re.search(r"<([\w:.-]+)", line_text)
+                if tag is not None:
+                    pattern = re.compile(rf"<{re.escape(tag.group(1))}\b")
+                    k = len(pattern.findall(expanded, start, at))
+                    found = list(pattern.finditer(source, src_start, src_end))
+                    if k < len(found):
+                        return dataclasses.replace(problem, line=line_of(source, found[k].start()))
+                return dataclasses.replace(problem, line=line_of(source, src_start))
+        return dataclasses.replace(
+            problem,
+            line=None,
+            message=f"{problem.message} (line {problem.line} of the expanded xacro document)",
+        )
+
+    return dataclasses.replace(
+        result,
+        errors=tuple(moved(p) for p in result.errors),
+        warnings=tuple(moved(p) for p in result.warnings),
+    )
 
 
 def _python_float(text: str) -> float | None:

@@ -537,3 +537,54 @@ def test_a_name_built_in_python_is_refused_with_the_reason(capsys):
     entries = {e["name"]: e for e in __import__("json").loads(capsys.readouterr().out)}
     assert "in Python" in entries["talos_legs"]["refused"]
     assert entries["ur3"]["refused"] is None and entries["ur3"]["path"].endswith("ur3_robot.urdf")
+
+
+XACRO_WITH_PROBLEMS = """<?xml version="1.0"?>
+<robot name="arm" xmlns:xacro="http://www.ros.org/wiki/xacro">
+  <xacro:property name="l" value="0.5"/>
+  <xacro:macro name="plain_link" params="name">
+    <link name="${name}"/>
+  </xacro:macro>
+  <link name="base"/>
+  <xacro:plain_link name="tip"/>
+  <joint name="j1" type="revolute"><parent link="base"/>
+    <child link="tipp"/><origin xyz="${l} 0 0"/><axis xyz="0 0 2"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+</robot>
+"""
+
+
+def test_xacro_problems_point_into_the_xacro_file(tmp_path):
+    """issue 12, item 4: a 12-line .xacro reported lines of the expanded document (past its
+    end). Each problem now names a line of the user's file holding the culprit's tag, or, for
+    an element a macro made, says its line is in the expanded document."""
+    path = tmp_path / "arm.urdf.xacro"
+    path.write_text(XACRO_WITH_PROBLEMS)
+    lines = XACRO_WITH_PROBLEMS.splitlines()
+    with pytest.raises(URDFError) as info:
+        robojac.load(path)
+    cause, consequence = info.value.problems
+    assert "child link 'tipp' does not exist" in cause.message
+    assert '<child link="tipp"/>' in lines[cause.line - 1]
+    assert str(info.value).startswith(f"{path}:{cause.line}: joint 'j1'")
+    # link 'tip' comes from the macro: no line of the .xacro is its own
+    assert consequence.element == "link 'tip'" and consequence.line is None
+    assert "of the expanded xacro document" in consequence.message
+    from robojac.model import _expand_xacro
+
+    expanded = _expand_xacro(path, None)[0].splitlines()
+    n = int(consequence.message.split("(line ")[-1].split()[0])
+    assert '<link name="tip"/>' in expanded[n - 1]
+
+    from robojac.preflight import check_urdf
+
+    fixed = XACRO_WITH_PROBLEMS.replace('"tipp"', '"tip"')
+    path.write_text(fixed)
+    robot = robojac.load(path)
+    axis = next(w for w in robot.warnings if "norm 2" in w)
+    inertial = next(w for w in robot.warnings if "no <inertial>" in w)
+    assert "<axis" in fixed.splitlines()[int(axis.split(":")[1]) - 1]
+    assert '<link name="base"/>' in fixed.splitlines()[int(inertial.split(":")[1]) - 1]
+    # check_urdf on the expanded text alone still speaks of the expanded lines
+    raw = check_urdf(path, text=_expand_xacro(path, None)[0])
+    assert any(w.line > len(fixed.splitlines()) for w in raw.warnings)
