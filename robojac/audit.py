@@ -534,6 +534,10 @@ def _frames(robot: Robot, frames: str | Sequence[str] | None) -> list[str]:
         if frames == "all":
             return robot.frame_names
         frames = [frames]
+    if not isinstance(frames, Sequence) or not all(isinstance(f, str) for f in frames):
+        raise InvalidArgument(
+            f"audit: frames must be a frame name or a list of names, got {frames!r}"
+        )
     out = list(dict.fromkeys(frames))
     for f in out:
         robot.frame_id(f)  # FrameNotFound with close matches
@@ -579,7 +583,11 @@ def audit(
     """
     if not isinstance(robot, Robot):
         robot = load(robot)
-    if int(samples) != samples or samples < 0:
+    try:
+        whole = not isinstance(samples, bool) and int(samples) == samples
+    except (TypeError, ValueError, OverflowError):
+        whole = False
+    if not whole or samples < 0:
         raise InvalidArgument(f"audit: samples must be a whole number >= 0, got {samples!r}")
     for name, tol in (("screw_tol", screw_tol), ("fd_tol", fd_tol)):
         if not np.isfinite(tol) or tol < 0:

@@ -446,7 +446,10 @@ def _as_target(target: Any) -> tuple[pin.SE3, bool]:
                 "(R R^T = I and det R = +1 within 1e-6)"
             )
         return target, True  # read only: the problem copies its position and rotation
-    arr = np.asarray(target, dtype=float) if not isinstance(target, str) else None
+    try:
+        arr = np.asarray(target, dtype=float) if not isinstance(target, str | bytes) else None
+    except (TypeError, ValueError):
+        arr = None
     if arr is not None and arr.shape == (4, 4):
         _finite(arr, (4, 4), "target pose")
         return target_pose(arr[:3, 3], rotation=arr[:3, :3]), True

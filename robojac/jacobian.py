@@ -205,7 +205,10 @@ def jacobian_time_variation(
     """
     ref = check_reference(reference)
     fid = robot.frame_id(frame)
-    dq = np.asarray(dq, dtype=float).reshape(-1)
+    try:
+        dq = np.asarray(dq, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise InvalidArgument(f"joint velocities must be numbers, got {dq!r}") from None
     if dq.size != robot.dof:
         raise InvalidArgument(f"joint velocities: expected {robot.dof} numbers, got {dq.size}")
     robot.require_motion()

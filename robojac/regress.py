@@ -550,6 +550,10 @@ def snapshot(
     """
     if isinstance(robots, (Robot, str, os.PathLike)):
         robots = [robots]
+    if not isinstance(robots, Sequence):
+        raise InvalidArgument(
+            f"snapshot: robots must be a robot, a source or a list, got {robots!r}"
+        )
     samples = _check_count(samples)
     records: list[RobotSnapshot] = []
     for item in robots:
@@ -681,6 +685,8 @@ def regress(
             names a robot the file does not have.
         RobotNotFound, URDFError: a robot cannot be reloaded.
     """
+    if not isinstance(path, str | os.PathLike):
+        raise InvalidArgument(f"regress: path must be a snapshot file path, got {path!r}")
     p = Path(path)
     snap = read_snapshot(p)
     overrides = dict(robots or {})

@@ -122,6 +122,8 @@ def write_report(
     from robojac.singularity import singularity
     from robojac.sweep import _positive_int, plot_histograms, plot_workspace, sweep
 
+    if not isinstance(out_dir, str | os.PathLike):
+        raise InvalidArgument(f"write_report: out_dir must be a folder path, got {out_dir!r}")
     if not (joint_error > 0 and math.isfinite(joint_error)):
         raise InvalidArgument(f"joint error must be a positive number, got {joint_error}")
     sweep_samples = _positive_int(sweep_samples, "sweep samples")

@@ -26,6 +26,7 @@ import re
 import signal
 from pathlib import Path
 
+import numpy as np
 import pytest
 from conftest import CONTINUOUS, MIMIC, ROBOTS
 
@@ -281,3 +282,53 @@ def test_the_mutations_cover_every_kind():
         "truncate",
         "doctype_entities",
     }
+
+
+# -- public functions with arguments of the wrong kind ----------------------------------------
+
+_BAD_ARGUMENTS = (None, 123, 1.5, b"<robot/>", "", "nope", "1,2,3", [], {}, object(), -1, True)
+_BAD_ARGUMENTS += (float("nan"), [1, 2], np.full(3, np.nan))
+_NOT_PATHS = (None, 123, 1.5, [], {}, object(), True, float("nan"), [1, 2])
+
+_CALLS = {
+    "load": lambda r, a: robojac.load(a),
+    "load(package_dirs)": lambda r, a: robojac.load("planar_3r", package_dirs=a),
+    "load(tool)": lambda r, a: robojac.load("planar_3r", tool=a),
+    "load(xacro_args)": lambda r, a: robojac.load("planar_3r", xacro_args=a),
+    "check_urdf": lambda r, a: robojac.check_urdf(a),
+    "check_urdf(text)": lambda r, a: robojac.check_urdf("x.urdf", text=a),
+    "jacobian": lambda r, a: robojac.jacobian(r, a),
+    "jacobian(frame)": lambda r, a: robojac.jacobian(r, [0, 0, 0], frame=a),
+    "jacobian(reference)": lambda r, a: robojac.jacobian(r, [0, 0, 0], reference=a),
+    "jacobian_time_variation": lambda r, a: robojac.jacobian_time_variation(r, [0, 0, 0], a),
+    "screw_jacobian": lambda r, a: robojac.screw_jacobian(r, a),
+    "singularity": lambda r, a: robojac.singularity(r, a),
+    "audit(frames)": lambda r, a: robojac.audit(r, a, samples=1),
+    "audit(samples)": lambda r, a: robojac.audit(r, samples=a),
+    "solve_ik": lambda r, a: robojac.solve_ik(r, a),
+    "propagate_errors": lambda r, a: robojac.propagate_errors(r, a, [1e-3] * 3),
+    "snapshot": lambda r, a: robojac.snapshot(a, samples=1),
+    "regress": lambda r, a: robojac.regress(a),
+    "Robot.joint": lambda r, a: r.joint(a),
+    "Robot.random_configurations": lambda r, a: r.random_configurations(a),
+    "Robot.from_pinocchio": lambda r, a: r.from_pinocchio(a),
+}
+
+
+@pytest.mark.parametrize("call", sorted(_CALLS))
+def test_public_functions_raise_robojac_errors_for_bad_arguments(call, tmp_path, monkeypatch):
+    """Found by a sweep of the public functions (issue 12, item 2): a TypeError or ValueError
+    escaped from each of these for some argument of the wrong kind."""
+    monkeypatch.chdir(tmp_path)  # a string argument taken for a path stays in here
+    robot = robojac.load("planar_3r")
+    for value in _BAD_ARGUMENTS:
+        try:
+            _CALLS[call](robot, value)
+        except RobojacError:
+            pass
+
+
+@pytest.mark.parametrize("value", _NOT_PATHS, ids=lambda v: type(v).__name__)
+def test_write_report_refuses_a_folder_that_is_not_a_path(value):
+    with pytest.raises(robojac.InvalidArgument):
+        robojac.write_report(robojac.load("planar_3r"), value)
