@@ -962,13 +962,23 @@ def _read_source(
 ) -> tuple[str, Path | None, str, list[str]]:
     """-> (URDF text, file path or None, label for messages, ``xacro_args`` names the
     source does not declare)."""
-    if isinstance(source, str) and source.lstrip().startswith("<"):
+    if isinstance(source, str) and source.lstrip("\ufeff \t\r\n").startswith("<"):
         return source, None, "<string>", sorted(xacro_args or {})
-    p = Path(source).expanduser()
+    p = Path(source)
+    with contextlib.suppress(RuntimeError):  # "~user" of no user: the name as written
+        p = p.expanduser()
     looks_like_path = isinstance(source, os.PathLike) or any(
         s in str(source) for s in ("/", "\\", ".urdf", ".xacro", ".xml")
     )
-    if p.is_file():
+    try:
+        is_file, is_dir = p.is_file(), p.is_dir()
+    except OSError as exc:  # a name too long for a path, ...
+        shown = str(source) if len(str(source)) <= 80 else f"{str(source)[:77]}..."
+        raise RobotNotFound(
+            f"{shown!r} is neither a URDF string (it does not start with '<') nor a file "
+            f"({exc.strerror or exc})"
+        ) from None
+    if is_file:
         p = p.resolve()
         if p.suffix == ".xacro":
             text, unused = _expand_xacro(p, xacro_args)
@@ -979,7 +989,7 @@ def _read_source(
             raise URDFError(f"{p}: not a text file ({exc})", file=str(p)) from None
         except OSError as exc:
             raise RobotNotFound(f"{p}: cannot read: {exc.strerror}") from None
-    if p.is_dir():
+    if is_dir:
         raise RobotNotFound(f"{p} is a folder, not a URDF file")
     if looks_like_path:
         raise RobotNotFound(f"{source}: no such file")

@@ -588,3 +588,15 @@ def test_xacro_problems_point_into_the_xacro_file(tmp_path):
     # check_urdf on the expanded text alone still speaks of the expanded lines
     raw = check_urdf(path, text=_expand_xacro(path, None)[0])
     assert any(w.line > len(fixed.splitlines()) for w in raw.warnings)
+
+
+def test_string_sources_never_escape_as_os_errors():
+    """Found while fuzzing string sources: a URDF string with a byte-order mark was taken for a
+    path (OSError 'File name too long'), as was any long non-XML string; '~nouser/x.urdf'
+    raised RuntimeError from expanduser."""
+    text = (ROBOTS / "planar_3r.urdf").read_text(encoding="utf-8")
+    assert robojac.load("\ufeff" + text.replace("\n", "\r\n")).dof == 3
+    with pytest.raises(RobotNotFound, match="neither a URDF string"):
+        robojac.load("x" * 5000)
+    with pytest.raises(RobotNotFound, match="no such file"):
+        robojac.load("~no_such_user_robojac/x.urdf")
