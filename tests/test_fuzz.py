@@ -10,7 +10,8 @@ small ``<!DOCTYPE>`` with entities. Each mutant is written to a file and must
 - finish within a few seconds (a SIGALRM guard per case, and a faulthandler watchdog that ends
   the run with a traceback should C++ code hang where no signal is delivered);
 - make ``robojac check FILE`` exit 0 exactly when ``load`` succeeded, and ``robojac inspect
-  FILE`` exit 0 or 1 (never raise).
+  FILE`` exit 0 or 1 (never raise);
+- given as a string instead of a file, load or fail alike.
 
 The default suite runs a few hundred cases; the ``slow`` part runs more seeds of the bigger
 robots.
@@ -35,7 +36,7 @@ from robojac.cli import main
 from robojac.exceptions import RobojacError
 from robojac.model import available_robots
 
-CASE_SECONDS = 10  # [s] generous: the machine is shared; a case takes ~10-100 ms
+CASE_SECONDS = 15  # [s] a hang guard: a case takes ~10-100 ms (up to 4 s seen on a loaded machine)
 _ERD = ("ur5", "panda", "kinova", "so100", "xarm7", "talos_arm", "double_pendulum_continuous")
 _BAD_NUMBERS = ("nan", "inf", "-inf", "1e400", "abc", "", "  ", "1 2", "0x10", "-1", "0")
 _ATTR = re.compile(r'(\s)([A-Za-z_:][\w:.-]*)="([^"]*)"')
@@ -222,6 +223,15 @@ def run_case(source: str, seed: int, folder: Path) -> str | None:
                 pass
             except Exception as exc:
                 return f"{label}: {type(exc).__name__} escaped an analysis: {exc}"
+        try:  # the same text as a string source: the same verdict
+            robojac.load(mutant)
+            string_loaded = True
+        except RobojacError:
+            string_loaded = False
+        except Exception as exc:
+            return f"{label}: {type(exc).__name__} escaped load of the text: {exc}"
+        if string_loaded != loaded:
+            return f"{label}: the file {'loads' if loaded else 'fails'}, its text does not"
         try:
             code, output = _cli("check", str(target))
             if code != (0 if loaded else 1):
