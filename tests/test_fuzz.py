@@ -10,7 +10,8 @@ small ``<!DOCTYPE>`` with entities. Each mutant is written to a file and must
 - finish within a few seconds (a SIGALRM guard per case, and a faulthandler watchdog that ends
   the run with a traceback should C++ code hang where no signal is delivered);
 - make ``robojac check FILE`` exit 0 exactly when ``load`` succeeded, and ``robojac inspect
-  FILE`` exit 0 or 1 (never raise).
+  FILE`` exit 0 or 1 (never raise);
+- given as a string instead of a file, load or fail alike.
 
 The default suite runs a few hundred cases; the ``slow`` part runs more seeds of the bigger
 robots.
@@ -26,6 +27,7 @@ import re
 import signal
 from pathlib import Path
 
+import numpy as np
 import pytest
 from conftest import CONTINUOUS, MIMIC, ROBOTS
 
@@ -34,7 +36,7 @@ from robojac.cli import main
 from robojac.exceptions import RobojacError
 from robojac.model import available_robots
 
-CASE_SECONDS = 10  # [s] generous: the machine is shared; a case takes ~10-100 ms
+CASE_SECONDS = 15  # [s] a hang guard: a case takes ~10-100 ms (up to 4 s seen on a loaded machine)
 _ERD = ("ur5", "panda", "kinova", "so100", "xarm7", "talos_arm", "double_pendulum_continuous")
 _BAD_NUMBERS = ("nan", "inf", "-inf", "1e400", "abc", "", "  ", "1 2", "0x10", "-1", "0")
 _ATTR = re.compile(r'(\s)([A-Za-z_:][\w:.-]*)="([^"]*)"')
@@ -221,6 +223,15 @@ def run_case(source: str, seed: int, folder: Path) -> str | None:
                 pass
             except Exception as exc:
                 return f"{label}: {type(exc).__name__} escaped an analysis: {exc}"
+        try:  # the same text as a string source: the same verdict
+            robojac.load(mutant)
+            string_loaded = True
+        except RobojacError:
+            string_loaded = False
+        except Exception as exc:
+            return f"{label}: {type(exc).__name__} escaped load of the text: {exc}"
+        if string_loaded != loaded:
+            return f"{label}: the file {'loads' if loaded else 'fails'}, its text does not"
         try:
             code, output = _cli("check", str(target))
             if code != (0 if loaded else 1):
@@ -281,3 +292,53 @@ def test_the_mutations_cover_every_kind():
         "truncate",
         "doctype_entities",
     }
+
+
+# -- public functions with arguments of the wrong kind ----------------------------------------
+
+_BAD_ARGUMENTS = (None, 123, 1.5, b"<robot/>", "", "nope", "1,2,3", [], {}, object(), -1, True)
+_BAD_ARGUMENTS += (float("nan"), [1, 2], np.full(3, np.nan))
+_NOT_PATHS = (None, 123, 1.5, [], {}, object(), True, float("nan"), [1, 2])
+
+_CALLS = {
+    "load": lambda r, a: robojac.load(a),
+    "load(package_dirs)": lambda r, a: robojac.load("planar_3r", package_dirs=a),
+    "load(tool)": lambda r, a: robojac.load("planar_3r", tool=a),
+    "load(xacro_args)": lambda r, a: robojac.load("planar_3r", xacro_args=a),
+    "check_urdf": lambda r, a: robojac.check_urdf(a),
+    "check_urdf(text)": lambda r, a: robojac.check_urdf("x.urdf", text=a),
+    "jacobian": lambda r, a: robojac.jacobian(r, a),
+    "jacobian(frame)": lambda r, a: robojac.jacobian(r, [0, 0, 0], frame=a),
+    "jacobian(reference)": lambda r, a: robojac.jacobian(r, [0, 0, 0], reference=a),
+    "jacobian_time_variation": lambda r, a: robojac.jacobian_time_variation(r, [0, 0, 0], a),
+    "screw_jacobian": lambda r, a: robojac.screw_jacobian(r, a),
+    "singularity": lambda r, a: robojac.singularity(r, a),
+    "audit(frames)": lambda r, a: robojac.audit(r, a, samples=1),
+    "audit(samples)": lambda r, a: robojac.audit(r, samples=a),
+    "solve_ik": lambda r, a: robojac.solve_ik(r, a),
+    "propagate_errors": lambda r, a: robojac.propagate_errors(r, a, [1e-3] * 3),
+    "snapshot": lambda r, a: robojac.snapshot(a, samples=1),
+    "regress": lambda r, a: robojac.regress(a),
+    "Robot.joint": lambda r, a: r.joint(a),
+    "Robot.random_configurations": lambda r, a: r.random_configurations(a),
+    "Robot.from_pinocchio": lambda r, a: r.from_pinocchio(a),
+}
+
+
+@pytest.mark.parametrize("call", sorted(_CALLS))
+def test_public_functions_raise_robojac_errors_for_bad_arguments(call, tmp_path, monkeypatch):
+    """Found by a sweep of the public functions (issue 12, item 2): a TypeError or ValueError
+    escaped from each of these for some argument of the wrong kind."""
+    monkeypatch.chdir(tmp_path)  # a string argument taken for a path stays in here
+    robot = robojac.load("planar_3r")
+    for value in _BAD_ARGUMENTS:
+        try:
+            _CALLS[call](robot, value)
+        except RobojacError:
+            pass
+
+
+@pytest.mark.parametrize("value", _NOT_PATHS, ids=lambda v: type(v).__name__)
+def test_write_report_refuses_a_folder_that_is_not_a_path(value):
+    with pytest.raises(robojac.InvalidArgument):
+        robojac.write_report(robojac.load("planar_3r"), value)

@@ -94,6 +94,24 @@ def test_xacro_with_arguments(tmp_path):
     assert robojac.load(xacro).frame_position([0])[0] == pytest.approx(1.0)
     robot = robojac.load(xacro, xacro_args={"length": "2.5"})
     assert robot.frame_position([0])[0] == pytest.approx(2.5)
+    assert not any("xacro argument" in w for w in robot.warnings)
+    # an argument the file does not declare: xacro ignores it, robojac says so
+    robot = robojac.load(xacro, xacro_args={"lenght": "2.5", "length": "3"})
+    assert robot.frame_position([0])[0] == pytest.approx(3.0)
+    (note,) = [w for w in robot.warnings if "xacro argument" in w]
+    assert note == (
+        f"{xacro}: xacro argument 'lenght' is ignored: arm.urdf.xacro neither declares it "
+        "(<xacro:arg>) nor reads it ($(arg ...))"
+    )
+    # an argument read with $(arg) but not declared counts as known
+    used = tmp_path / "used.xacro"
+    used.write_text(xacro.read_text().replace('<xacro:arg name="length" default="1.0"/>', ""))
+    robot = robojac.load(used, xacro_args={"length": "2"})
+    assert robot.frame_position([0])[0] == pytest.approx(2.0)
+    assert not any("xacro argument" in w for w in robot.warnings)
+    # on a plain URDF every xacro argument is ignored
+    plain = robojac.load(ROBOTS / "planar_3r.urdf", xacro_args={"length": "2"})
+    assert any("xacro argument 'length' is ignored" in w for w in plain.warnings)
 
 
 def test_bad_xacro_names_the_file(tmp_path):
@@ -520,3 +538,66 @@ def test_a_name_built_in_python_is_refused_with_the_reason(capsys):
     entries = {e["name"]: e for e in __import__("json").loads(capsys.readouterr().out)}
     assert "in Python" in entries["talos_legs"]["refused"]
     assert entries["ur3"]["refused"] is None and entries["ur3"]["path"].endswith("ur3_robot.urdf")
+
+
+XACRO_WITH_PROBLEMS = """<?xml version="1.0"?>
+<robot name="arm" xmlns:xacro="http://www.ros.org/wiki/xacro">
+  <xacro:property name="l" value="0.5"/>
+  <xacro:macro name="plain_link" params="name">
+    <link name="${name}"/>
+  </xacro:macro>
+  <link name="base"/>
+  <xacro:plain_link name="tip"/>
+  <joint name="j1" type="revolute"><parent link="base"/>
+    <child link="tipp"/><origin xyz="${l} 0 0"/><axis xyz="0 0 2"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+</robot>
+"""
+
+
+def test_xacro_problems_point_into_the_xacro_file(tmp_path):
+    """issue 12, item 4: a 12-line .xacro reported lines of the expanded document (past its
+    end). Each problem now names a line of the user's file holding the culprit's tag, or, for
+    an element a macro made, says its line is in the expanded document."""
+    path = tmp_path / "arm.urdf.xacro"
+    path.write_text(XACRO_WITH_PROBLEMS)
+    lines = XACRO_WITH_PROBLEMS.splitlines()
+    with pytest.raises(URDFError) as info:
+        robojac.load(path)
+    cause, consequence = info.value.problems
+    assert "child link 'tipp' does not exist" in cause.message
+    assert '<child link="tipp"/>' in lines[cause.line - 1]
+    assert str(info.value).startswith(f"{path}:{cause.line}: joint 'j1'")
+    # link 'tip' comes from the macro: no line of the .xacro is its own
+    assert consequence.element == "link 'tip'" and consequence.line is None
+    assert "of the expanded xacro document" in consequence.message
+    from robojac.model import _expand_xacro
+
+    expanded = _expand_xacro(path, None)[0].splitlines()
+    n = int(consequence.message.split("(line ")[-1].split()[0])
+    assert '<link name="tip"/>' in expanded[n - 1]
+
+    from robojac.preflight import check_urdf
+
+    fixed = XACRO_WITH_PROBLEMS.replace('"tipp"', '"tip"')
+    path.write_text(fixed)
+    robot = robojac.load(path)
+    axis = next(w for w in robot.warnings if "norm 2" in w)
+    inertial = next(w for w in robot.warnings if "no <inertial>" in w)
+    assert "<axis" in fixed.splitlines()[int(axis.split(":")[1]) - 1]
+    assert '<link name="base"/>' in fixed.splitlines()[int(inertial.split(":")[1]) - 1]
+    # check_urdf on the expanded text alone still speaks of the expanded lines
+    raw = check_urdf(path, text=_expand_xacro(path, None)[0])
+    assert any(w.line > len(fixed.splitlines()) for w in raw.warnings)
+
+
+def test_string_sources_never_escape_as_os_errors():
+    """Found while fuzzing string sources: a URDF string with a byte-order mark was taken for a
+    path (OSError 'File name too long'), as was any long non-XML string; '~nouser/x.urdf'
+    raised RuntimeError from expanduser."""
+    text = (ROBOTS / "planar_3r.urdf").read_text(encoding="utf-8")
+    assert robojac.load("\ufeff" + text.replace("\n", "\r\n")).dof == 3
+    with pytest.raises(RobotNotFound, match="neither a URDF string"):
+        robojac.load("x" * 5000)
+    with pytest.raises(RobotNotFound, match="no such file"):
+        robojac.load("~no_such_user_robojac/x.urdf")
