@@ -31,6 +31,7 @@ from robojac.exceptions import (
 )
 from robojac.jacobian import jacobian, jacobian_time_variation, numerical_jacobian
 from robojac.model import Joint, Mimic, Robot, available_robots, load
+from robojac.planar import Plane, detect_plane
 from robojac.preflight import CheckResult, Problem, check_urdf
 from robojac.propagation import ErrorReport, propagate_errors
 from robojac.regress import diff_robots, regress, snapshot
@@ -59,6 +60,7 @@ __all__ = [
     "Joint",
     "JointNotFound",
     "Mimic",
+    "Plane",
     "Problem",
     "RobojacError",
     "Robot",
@@ -73,6 +75,7 @@ __all__ = [
     "audit",
     "available_robots",
     "check_urdf",
+    "detect_plane",
     "diff_robots",
     "jacobian",
     "jacobian_time_variation",

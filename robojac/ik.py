@@ -84,6 +84,7 @@ import pinocchio as pin
 
 from robojac.exceptions import InvalidArgument
 from robojac.model import JointPositions, Robot
+from robojac.planar import default_ik_axes, square_ik_axes
 from robojac.screws import skew
 
 Method = Literal["newton", "lm", "dls"]
@@ -1318,6 +1319,8 @@ def solve_ik(
     """
     method = _check_method(method)
     pose, has_rotation = _as_target(target)
+    if axes is None:  # a planar mechanism and a target in its plane: the planar task
+        axes = default_ik_axes(robot, frame, pose.translation, pose.rotation, has_rotation)
     task_axes = parse_axes(axes, has_rotation=has_rotation)
     prob = _Problem(robot, frame, task_axes, pose)
     if method == "newton" and prob.m != prob.dof:
@@ -1331,9 +1334,18 @@ def solve_ik(
                 square + f"a task has at most {len(AXES)} axes, so use method 'lm' or 'dls' "
                 "for a redundant robot"
             )
+        hint = square_ik_axes(robot, frame, has_rotation=has_rotation)
+        rotated = None if has_rotation else square_ik_axes(robot, frame, has_rotation=True)
         raise InvalidArgument(
-            square + f"choose {prob.dof} of x,y,z,rx,ry,rz (e.g. axes x,y,rz for a planar 3R "
-            "arm) or use method 'lm' or 'dls'"
+            square
+            + (f"axes {hint} (--axes {hint}) would make it square; " if hint else "")
+            + (
+                f"axes {rotated} with a target rotation would make it square; "
+                if rotated and not hint
+                else ""
+            )
+            + (f"choose {prob.dof} of x,y,z,rx,ry,rz " if not (hint or rotated) else "")
+            + "or use method 'lm' or 'dls'"
         )
     _check_budgets(
         tol, max_iterations, max_time, restarts, position_tolerance, orientation_tolerance
@@ -2003,6 +2015,8 @@ def solve_ik_batch(
         tol, max_iterations, max_time, restarts, position_tolerance, orientation_tolerance
     )
     P, Rt, has_rotation = _as_targets(targets)
+    if axes is None:  # a planar mechanism and targets in its plane: the planar task
+        axes = default_ik_axes(robot, frame, P, Rt, has_rotation)
     task_axes = parse_axes(axes, has_rotation=has_rotation)
     st = _static(robot, frame)
     N = len(P)

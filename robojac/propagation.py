@@ -49,6 +49,7 @@ from robojac._ties import canonical_sign, first_max_index, order_descending
 from robojac.exceptions import InvalidArgument
 from robojac.jacobian import jacobian
 from robojac.model import JointPositions, Robot
+from robojac.planar import Plane
 
 __all__ = [
     "ErrorEffect",
@@ -68,6 +69,8 @@ LABELS: tuple[str, ...] = ("dx", "dy", "dz", "drx", "dry", "drz")
 
 _MAX_VERTEX_JOINTS = 16
 _CHI2_95_3DOF = 2.7954834829151074  # sqrt of the 95 % chi-square quantile, 3 degrees of freedom
+# the same for 1, 2 and 3 degrees of freedom (sqrt(-2 ln 0.05) for 2)
+SCALE_95 = {1: 1.959963984540054, 2: 2.447746830680816, 3: _CHI2_95_3DOF}
 
 JointErrors = float | Sequence[float] | np.ndarray | Mapping[str, float]
 
@@ -78,22 +81,29 @@ JointErrors = float | Sequence[float] | np.ndarray | Mapping[str, float]
 
 @dataclass(frozen=True)
 class ErrorEllipsoid:
-    """A 1-sigma error ellipsoid ``{x : x^T C^-1 x <= 1}`` of a (3, 3) covariance block ``C``.
+    """A 1-sigma error ellipsoid ``{x : x^T C^-1 x <= 1}`` of a (k, k) covariance block ``C``
+    (k = 3 for a full task; 2 for the position of a planar task, 1 for its rotation).
 
     Attributes:
-        semi_axes: (3,) semi-axis lengths, descending [m or rad] (square roots of the
-            eigenvalues of C). Multiply by 2.7955 for the 95 % ellipsoid of a normal error.
-        axes: (3, 3) unit principal directions as columns, in world axes.
+        semi_axes: (k,) semi-axis lengths, descending [m or rad] (square roots of the
+            eigenvalues of C). Multiply by :attr:`scale_95` (2.7955 in 3-D, 2.4477 in 2-D,
+            1.96 in 1-D) for the 95 % ellipsoid of a normal error.
+        axes: (3, k) unit principal directions as columns, in world axes.
     """
 
     semi_axes: np.ndarray
     axes: np.ndarray
 
+    @property
+    def scale_95(self) -> float:
+        """Factor of the 95 % ellipsoid of a normal error of this dimension."""
+        return SCALE_95.get(self.semi_axes.size, float("nan"))
+
     def to_dict(self) -> dict:
         return {
             "semi_axes": self.semi_axes.tolist(),
             "axes": self.axes.T.tolist(),  # one list per principal direction
-            "scale_95": _CHI2_95_3DOF,
+            "scale_95": self.scale_95,
         }
 
 
@@ -144,10 +154,10 @@ class MonteCarloCheck:
         relative_deviation: largest ``|dx_true - J dtheta|`` over the largest ``|J dtheta|``,
             position and orientation each, the larger of the two [-]: how far first order
             holds (about ``|dtheta| * curvature``; it shrinks linearly with the errors).
-        worst_case_excess: (6,) by how much the largest true per-axis deviation exceeds the
+        worst_case_excess: (m,) per task row, by how much the largest true deviation exceeds the
             first-order ``worst_case`` [m, rad] (``bound`` only, else None): second-order
             terms, e.g. the x error of ``planar_3r`` at home that first order says is 0.
-        covariance: (6, 6) sample covariance of the true deviations (``sigma`` only).
+        covariance: (m, m) sample covariance of the true deviations (``sigma`` only).
         covariance_relative_error: ``||cov_true - J Sigma J^T||_F / ||J Sigma J^T||_F``
             (``sigma`` only; includes the sampling error, about ``sqrt(2 / samples)``).
     """
@@ -165,7 +175,7 @@ class MonteCarloCheck:
     covariance: np.ndarray | None = None
     covariance_relative_error: float | None = None
 
-    def to_dict(self) -> dict:
+    def to_dict(self, labels: Sequence[str] = LABELS) -> dict:
         return {
             "samples": self.samples,
             "seed": self.seed,
@@ -178,7 +188,7 @@ class MonteCarloCheck:
             "relative_deviation": self.relative_deviation,
             "worst_case_excess": None
             if self.worst_case_excess is None
-            else dict(zip(LABELS, self.worst_case_excess.tolist())),
+            else dict(zip(labels, self.worst_case_excess.tolist())),
             "covariance": None if self.covariance is None else self.covariance.tolist(),
             "covariance_relative_error": self.covariance_relative_error,
         }
@@ -194,15 +204,19 @@ class ErrorReport:
         kind: ``"bound"`` or ``"sigma"``.
         joint_names: (n,) degree-of-freedom names.
         joint_errors: (n,) bounds or standard deviations [rad or m].
-        jacobian: (6, n) ``local_world_aligned`` Jacobian, rows ``dx dy dz drx dry drz``.
-        worst_case: (6,) ``sum_j |J_ij| e_j`` [m, m, m, rad, rad, rad].
+        jacobian: (m, n) task rows of the ``local_world_aligned`` Jacobian (``labels``).
+        labels: (m,) the task rows: ``dx dy dz drx dry drz`` (all six), a subset, or for a
+            planar mechanism its planar task (``dx dy drz`` for the xy plane; ``du dv drn``
+            along the plane axes of a tilted plane, see ``plane``).
+        plane: the plane of a planar mechanism when its planar task was chosen by default.
+        worst_case: (m,) ``sum_j |J_ij| e_j`` [m or rad per row].
         position_error: worst-case ``|dp|`` over the box (``bound``) or RMS ``|dp|``
             (``sigma``), first order [m].
         orientation_error: the same for the rotation ``|dr|`` [rad].
         worst_position_joint_errors: (n,) a box vertex giving ``position_error`` (``bound``,
             when found by vertex enumeration), else None.
         exact: False when ``position_error`` is the stack-up bound (more than 16 joints).
-        covariance: (6, 6) ``J Sigma J^T`` [m^2, m rad, rad^2] (``sigma`` only).
+        covariance: (m, m) ``J Sigma J^T`` [m^2, m rad, rad^2] (``sigma`` only).
         ellipsoid_position, ellipsoid_orientation: 1-sigma ellipsoids (``sigma`` only).
         sensitivity: one :class:`JointSensitivity` per joint.
         most_influential_position, most_influential_orientation: joint names.
@@ -228,6 +242,8 @@ class ErrorReport:
     most_influential_position: str
     most_influential_orientation: str
     monte_carlo: MonteCarloCheck | None
+    labels: tuple[str, ...] = LABELS
+    plane: Plane | None = None
 
     def to_dict(self) -> dict:
         """What ``robojac errors --json`` prints."""
@@ -261,7 +277,9 @@ class ErrorReport:
             "worst_position_joint_errors": None
             if self.worst_position_joint_errors is None
             else dict(zip(self.joint_names, self.worst_position_joint_errors.tolist())),
-            "worst_case": dict(zip(LABELS, self.worst_case.tolist())),
+            "axes": list(self.labels),
+            "planar": self.plane.to_dict() if self.plane is not None else None,
+            "worst_case": dict(zip(self.labels, self.worst_case.tolist())),
             "covariance": None if self.covariance is None else self.covariance.tolist(),
             "ellipsoid": ellipsoid,
             "sensitivity": {
@@ -271,7 +289,9 @@ class ErrorReport:
                     "orientation": self.most_influential_orientation,
                 },
             },
-            "monte_carlo": None if self.monte_carlo is None else self.monte_carlo.to_dict(),
+            "monte_carlo": None
+            if self.monte_carlo is None
+            else self.monte_carlo.to_dict(self.labels),
         }
 
 
@@ -436,6 +456,7 @@ def propagate_errors(
     *,
     monte_carlo: int = 1000,
     seed: int | None = 0,
+    axes: str | Sequence[str] | None = None,
 ) -> ErrorReport:
     """Propagate joint errors to the tool (see the module docstring).
 
@@ -449,6 +470,10 @@ def propagate_errors(
         monte_carlo: number of random joint errors pushed through the true forward
             kinematics (0: no check).
         seed: seed of the Monte Carlo generator (None: fresh entropy).
+        axes: task rows (``"x,y,z"``, ``"all"``, ...; see :func:`robojac.singularity`);
+            default: the planar task of a planar mechanism (``x, y, rz`` in its plane, or
+            ``x, y``), else all six. Position errors are measured on the linear task rows,
+            orientation errors on the angular ones.
 
     Returns:
         An :class:`ErrorReport`.
@@ -470,11 +495,17 @@ def propagate_errors(
     errors = parse_joint_errors(
         robot, joint_errors, "joint error" if kind_ == "bound" else "joint sigma"
     )
-    J = jacobian(robot, theta, frame_name, "local_world_aligned")  # (6, n)
-    Jp, Jr = J[:3], J[3:]
+    from robojac.singularity import task_for
+
+    task = task_for(robot, frame_name, "local_world_aligned", axes)
+    labels = tuple(_error_label(lab) for lab in task.labels)
+    lin = [i for i, lab in enumerate(task.labels) if lab[0] == "v"]
+    ang = [i for i, lab in enumerate(task.labels) if lab[0] == "w"]
+    J = task.apply(jacobian(robot, theta, frame_name, "local_world_aligned"))  # (m, n)
+    Jp, Jr = J[lin], J[ang]
     names = tuple(robot.dof_names)
 
-    worst_case = np.abs(J) @ errors  # (6,)
+    worst_case = np.abs(J) @ errors  # (m,)
     col_p = np.linalg.norm(Jp, axis=0) * errors  # (n,) [m]
     col_r = np.linalg.norm(Jr, axis=0) * errors  # (n,) [rad]
 
@@ -487,12 +518,15 @@ def propagate_errors(
         share_p = _shares(col_p)
         share_r = _shares(col_r)
     else:
-        covariance = (J * errors**2) @ J.T  # J diag(sigma^2) J^T, (6, 6)
+        covariance = (J * errors**2) @ J.T  # J diag(sigma^2) J^T, (m, m)
         covariance = (covariance + covariance.T) / 2
-        pos_err = math.sqrt(max(float(np.trace(covariance[:3, :3])), 0.0))
-        rot_err = math.sqrt(max(float(np.trace(covariance[3:, 3:])), 0.0))
-        ellipsoid_p = _ellipsoid(covariance[:3, :3])
-        ellipsoid_r = _ellipsoid(covariance[3:, 3:])
+        C_p = covariance[np.ix_(lin, lin)]
+        C_r = covariance[np.ix_(ang, ang)]
+        pos_err = math.sqrt(max(float(np.trace(C_p)), 0.0)) if lin else 0.0
+        rot_err = math.sqrt(max(float(np.trace(C_r)), 0.0)) if ang else 0.0
+        # principal directions back in world axes through the task rows' directions
+        ellipsoid_p = _ellipsoid(C_p, task.matrix[lin, :3]) if lin else None
+        ellipsoid_r = _ellipsoid(C_r, task.matrix[ang, 3:]) if ang else None
         share_p = _shares(col_p**2)
         share_r = _shares(col_r**2)
 
@@ -510,8 +544,9 @@ def propagate_errors(
     mc = None
     if monte_carlo > 0:
         mc = _monte_carlo(
-            robot, theta, fid, J, errors, kind_, worst_case, covariance, monte_carlo, seed
-        )
+            robot, theta, fid, J, task.matrix, (lin, ang), errors, kind_, worst_case,
+            covariance, monte_carlo, seed,
+        )  # fmt: skip
     return ErrorReport(
         robot=robot.name,
         frame=frame_name,
@@ -532,7 +567,14 @@ def propagate_errors(
         most_influential_position=names[first_max_index(col_p)] if names else "",
         most_influential_orientation=names[first_max_index(col_r)] if names else "",
         monte_carlo=mc,
+        labels=labels,
+        plane=task.plane,
     )
+
+
+def _error_label(row: str) -> str:
+    """Task row label -> error label: ``vx`` -> ``dx``, ``wz`` -> ``drz``, ``wn`` -> ``drn``."""
+    return ("d" if row[0] == "v" else "dr") + row[1:]
 
 
 def _shares(values: np.ndarray) -> np.ndarray:
@@ -560,11 +602,15 @@ def _box_maximum(A: np.ndarray, bounds: np.ndarray) -> tuple[float, np.ndarray |
     return float(norms[best]), vertex, True
 
 
-def _ellipsoid(C: np.ndarray) -> ErrorEllipsoid:
+def _ellipsoid(C: np.ndarray, directions: np.ndarray | None = None) -> ErrorEllipsoid:
+    """The ellipsoid of a (k, k) covariance block; ``directions`` (k, 3) are the world
+    directions of its rows (default: the world axes)."""
     w, V = np.linalg.eigh(C)
     order = order_descending(w)
     w = np.clip(w[order], 0.0, None)
     V = V[:, order]
+    if directions is not None:
+        V = directions.T @ V  # (3, k)
     for i in range(V.shape[1]):  # a deterministic sign: largest component positive
         V[:, i] = canonical_sign(V[:, i])
     return ErrorEllipsoid(semi_axes=np.sqrt(w), axes=V + 0.0)
@@ -575,6 +621,8 @@ def _monte_carlo(
     theta: np.ndarray,
     fid: int,
     J: np.ndarray,
+    task_matrix: np.ndarray,
+    blocks: tuple[list[int], list[int]],
     errors: np.ndarray,
     kind: str,
     worst_case: np.ndarray,
@@ -589,15 +637,16 @@ def _monte_carlo(
     else:
         D = rng.standard_normal(size=(samples, n)) * errors
     sampler = _PoseSampler(robot, theta, fid)
-    true = np.array([sampler.deviation(d) for d in D])  # (N, 6)
-    lin = D @ J.T  # (N, 6)
+    true = np.array([sampler.deviation(d) for d in D]) @ task_matrix.T  # (N, m)
+    lin = D @ J.T  # (N, m)
     dev = true - lin
-    tp = np.linalg.norm(true[:, :3], axis=1)
-    tr = np.linalg.norm(true[:, 3:], axis=1)
-    lp = np.linalg.norm(lin[:, :3], axis=1)
-    lr = np.linalg.norm(lin[:, 3:], axis=1)
-    dp = np.linalg.norm(dev[:, :3], axis=1)
-    dr = np.linalg.norm(dev[:, 3:], axis=1)
+    p, r = blocks
+    tp = np.linalg.norm(true[:, p], axis=1)
+    tr = np.linalg.norm(true[:, r], axis=1)
+    lp = np.linalg.norm(lin[:, p], axis=1)
+    lr = np.linalg.norm(lin[:, r], axis=1)
+    dp = np.linalg.norm(dev[:, p], axis=1)
+    dr = np.linalg.norm(dev[:, r], axis=1)
 
     def stat(x: np.ndarray) -> float:
         return float(np.max(x)) if kind == "bound" else float(np.sqrt(np.mean(x**2)))

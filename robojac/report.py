@@ -92,6 +92,7 @@ def write_report(
     sweep_samples: int = DEFAULT_SWEEP_SAMPLES,
     audit_samples: int = DEFAULT_AUDIT_SAMPLES,
     monte_carlo: int = DEFAULT_MONTE_CARLO,
+    axes: str | Sequence[str] | None = None,
     command: str | None = None,
 ) -> ReportResult:
     """Analyse ``robot`` and write ``index.html`` and ``report.json`` into ``out_dir``.
@@ -109,6 +110,8 @@ def write_report(
         sweep_samples: configurations of the workspace sweep.
         audit_samples: random configurations of the Jacobian audit.
         monte_carlo: Monte Carlo samples of each error report.
+        axes: task rows of the singularity and error reports and the sweep (``"x,y,rz"``,
+            ``"all"``, ...); default: the planar task of a planar mechanism, else all six.
         command: the command line that made the report (shown in it).
 
     Returns:
@@ -136,7 +139,7 @@ def write_report(
     configs = _configurations(robot, q, seed, random_configurations)
 
     audit_result = audit(robot, frame_name, samples=audit_samples, seed=seed)
-    singularity_reports = [singularity(robot, c.q, frame=frame_name) for c in configs]
+    singularity_reports = [singularity(robot, c.q, frame=frame_name, axes=axes) for c in configs]
     error_reports = [
         propagate_errors(
             robot,
@@ -146,10 +149,13 @@ def write_report(
             kind="bound",
             monte_carlo=monte_carlo,
             seed=seed,
+            axes=axes,
         )
         for c in configs
     ]
-    swept = sweep(robot, samples=sweep_samples, seed=seed, frame=frame_name, progress=False)
+    swept = sweep(
+        robot, samples=sweep_samples, seed=seed, frame=frame_name, progress=False, axes=axes
+    )
     sweep_summary = swept.summary()
     plots = {
         "workspace": plot_workspace(swept),
@@ -400,11 +406,16 @@ def _render(robot, content, audit_result, configs, sing, errs, summary, plots) -
     # -- configurations
     err_note = content["errors"]["note"]
     parts.append('<h2 id="configurations">Singularities and error propagation</h2>')
+    rows = f" Task rows: <code>{_e(' '.join(sing[0].labels))}</code>." if sing else ""
     parts.append(
         f"<p>At each configuration: the singular values of the "
         f"<code>local_world_aligned</code> Jacobian, rank, manipulability and what is lost; "
-        f"then the tool error when {_e(err_note)}.</p>"
+        f"then the tool error when {_e(err_note)}.{rows}</p>"
     )
+    if sing and sing[0].plane is not None:
+        from robojac.planar import planar_note
+
+        parts.append(f"<p><b>{_e(planar_note(sing[0].plane))}</b> (<code>--axes</code>).</p>")
     parts.append(_img(plots["sensitivity"], "per-joint position error"))
     for c, r, e in zip(configs, sing, errs):
         parts.append(_config_section(robot, c, r, e))
@@ -505,9 +516,11 @@ def _config_section(robot: Robot, c: _Configuration, r, e) -> str:
         f"joint for position <code>{_e(e.most_influential_position)}</code>, for orientation "
         f"<code>{_e(e.most_influential_orientation)}</code>.</p>"
     )
-    labels = ("dx [m]", "dy [m]", "dz [m]", "drx [rad]", "dry [rad]", "drz [rad]")
+    linear = [lab[1] != "r" for lab in e.labels]  # dx, du ... against drx, drn ...
+    labels = [f"{lab} [{'m' if lin else 'rad'}]" for lab, lin in zip(e.labels, linear)]
     wc = e.worst_case
-    block = [largest_magnitude(wc[:3])] * 3 + [largest_magnitude(wc[3:])] * 3
+    top = {k: largest_magnitude(v for v, lin in zip(wc, linear) if lin == k) for k in (1, 0)}
+    block = [top[lin] for lin in linear]
     parts.append(
         _table(["per axis (sum_j |J_ij| e_j)", *labels], [("worst case", *wc)], 3, [None, *block])
     )
@@ -544,6 +557,7 @@ def _sweep_section(summary, robot: Robot) -> str:
     parts = [
         f"<p>{summary.samples} configurations sampled uniformly within the joint limits "
         f"(seed {_e(summary.seed)}), frame <code>{_e(summary.frame)}</code>, "
+        f"task rows <code>{_e(' '.join(summary.rows))}</code>, "
         f"reference <code>{_e(summary.reference)}</code>, {summary.seconds:.2f} s. "
         f"Near singular (sigma_min / sigma_max &lt; {summary.near_singular_threshold:g}): "
         f"<b>{summary.near_singular_count}</b> "

@@ -5,6 +5,7 @@ tool cannot move in some direction. :func:`singularity` measures how close a con
 to that and says what is lost::
 
     report = robojac.singularity(robot, q)                 # full twist, local_world_aligned
+    report = robojac.singularity(planar, q)                # a planar arm: x, y, rz in its plane
     report = robojac.singularity(planar, q, axes="x,y")    # only the rows vx, vy
     report.rank, report.singular, report.singular_values, report.lost_directions[0].text
 
@@ -12,6 +13,10 @@ API (all results are frozen dataclasses with ``to_dict()``):
 
 * :func:`singularity` ``(robot, q, frame=None, reference="local_world_aligned", axes=None,
   rtol=1e-9, geometry_tol=1e-6) -> SingularityReport``.
+* :func:`task_for` ``(robot, frame, reference, axes) -> Task``: the task an analysis uses:
+  ``axes`` when given, else the planar task of a planar mechanism (:mod:`robojac.planar`: x, y
+  and the rotation about the normal, in the plane's axes; x, y below three degrees of freedom),
+  else all six rows. Every analysis (errors, sweep, report) takes its task from here.
 * :func:`task_rows` ``(reference, axes) -> (row indices, row labels)``: which rows of a
   :func:`robojac.jacobian` matrix a task keeps (``x y z`` the linear rows, ``rx ry rz`` the
   angular rows, whatever the row order of the reference).
@@ -86,12 +91,14 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+import pinocchio as _pin
 
 from robojac._io import zero_to_rounding
 from robojac._ties import canonical_sign, first_min_index, order_descending
 from robojac.exceptions import InvalidArgument
 from robojac.jacobian import ROW_LABELS, Reference, check_reference, jacobian
 from robojac.model import JointPositions, Robot
+from robojac.planar import Plane
 
 __all__ = [
     "AXES",
@@ -100,11 +107,13 @@ __all__ = [
     "NullMotion",
     "SingularKind",
     "SingularityReport",
+    "Task",
     "analyse_jacobian",
     "classify",
     "for_display",
     "rank_threshold",
     "singularity",
+    "task_for",
     "task_rows",
 ]
 
@@ -306,6 +315,8 @@ class SingularityReport:
         lost_directions: one per missing rank (k - rank of them).
         null_space: joint motions that do not move the tool (n - rank of them).
         classification: for 6R arms with a full 6-row task on the last link, else None.
+        plane: the plane of a planar mechanism when its planar task was chosen by default
+            (see :func:`task_for`), else None.
     """
 
     robot: str
@@ -329,6 +340,7 @@ class SingularityReport:
     lost_directions: tuple[LostDirection, ...] = ()
     null_space: tuple[NullMotion, ...] = ()
     classification: Classification | None = field(default=None)
+    plane: Plane | None = None
 
     def to_dict(self) -> dict:
         """What ``robojac singularity --json`` prints (an infinite condition number is null)."""
@@ -353,6 +365,7 @@ class SingularityReport:
             "lost_directions": [d.to_dict() for d in self.lost_directions],
             "null_space": [m.to_dict() for m in self.null_space],
             "classification": self.classification.to_dict() if self.classification else None,
+            "planar": self.plane.to_dict() if self.plane is not None else None,
         }
 
 
@@ -422,9 +435,9 @@ def task_rows(
 
     Args:
         reference: the Jacobian's reference (decides the row order).
-        axes: ``None`` (all six rows), a comma-separated string ``"x,y,rz"`` or a sequence of
-            names from ``x y z rx ry rz`` (aliases ``vx ... wz``, ``sx sy sz``), in the order
-            the rows should appear.
+        axes: ``None`` or ``"all"`` (all six rows), a comma-separated string ``"x,y,rz"`` or a
+            sequence of names from ``x y z rx ry rz`` (aliases ``vx ... wz``, ``sx sy sz``), in
+            the order the rows should appear.
 
     Returns:
         (row indices, row labels) — the labels are the reference's (``vx`` or ``sx`` ...).
@@ -438,7 +451,7 @@ def task_rows(
     angular0 = 0 if ref == "screw" else 3
     index = {"x": linear0, "y": linear0 + 1, "z": linear0 + 2}
     index |= {"rx": angular0, "ry": angular0 + 1, "rz": angular0 + 2}
-    if axes is None:
+    if axes is None or (isinstance(axes, str) and axes.strip().lower() == "all"):
         return list(range(6)), tuple(labels)
     names = [a.strip() for a in axes.split(",")] if isinstance(axes, str) else list(axes)
     rows: list[int] = []
@@ -457,6 +470,82 @@ def task_rows(
 
 def _is_linear(label: str) -> bool:
     return label[0] in "vs"
+
+
+@dataclass(frozen=True)
+class Task:
+    """Which combinations of a Jacobian's six rows an analysis keeps.
+
+    Attributes:
+        labels: (m,) row labels: the reference's (``vx ... wz`` or ``wx ... sz``) for a subset
+            of rows; for a planar mechanism whose plane is not along a world axis, ``vu vv wn``
+            (``su sv wn`` for the screw reference): the velocity along the plane axes ``e1``,
+            ``e2`` and the rotation rate about the normal ``n`` (see :attr:`plane`).
+        matrix: (m, 6) the task rows as combinations of the reference's rows [-].
+        rows: the row indices when the task is a subset of rows, else None.
+        plane: the detected plane when the planar task was chosen by default (no ``axes``
+            given), else None.
+    """
+
+    labels: tuple[str, ...]
+    matrix: np.ndarray
+    rows: tuple[int, ...] | None
+    plane: Plane | None = None
+
+    def apply(self, J: np.ndarray) -> np.ndarray:
+        """(6, n) Jacobian in the task's reference -> (m, n) task Jacobian."""
+        J = np.asarray(J)
+        return J[list(self.rows)] if self.rows is not None else self.matrix @ J
+
+    def to_dict(self) -> dict:
+        return {
+            "axes": list(self.labels),
+            "matrix": self.matrix.tolist(),
+            "planar": self.plane.to_dict() if self.plane is not None else None,
+        }
+
+
+def task_for(
+    robot: Robot,
+    frame: str | None = None,
+    reference: str = "local_world_aligned",
+    axes: str | Sequence[str] | None = None,
+) -> Task:
+    """The task of an analysis: ``axes`` when given (see :func:`task_rows`), else the planar
+    task of a planar mechanism (:func:`robojac.planar.detect_plane`: ``x, y, rz`` in its plane
+    with three or more degrees of freedom, ``x, y`` with fewer), else all six rows.
+
+    ``axes="all"`` asks for the six rows of any robot.
+    """
+    from robojac.planar import detect_plane
+
+    ref = check_reference(reference)
+    plane = detect_plane(robot, frame) if axes is None else None
+    if plane is None:
+        rows, labels = task_rows(ref, axes)
+        return Task(labels, np.eye(6)[rows], tuple(rows))
+    E = plane.axes
+    if ref == "local":  # the plane's axes in the frame's own axes (constant: it turns about n)
+        data = robot.model.createData()
+        fid = robot.frame_id(frame)
+        pin_q = robot.to_pinocchio(np.zeros(robot.dof))
+        _pin.framesForwardKinematics(robot.model, data, pin_q)
+        E = data.oMf[fid].rotation.T @ E
+    m = len(plane.task)
+    unit = [int(np.argmax(np.abs(E[:, i]))) for i in range(3)]
+    if all(abs(E[unit[i], i] - 1.0) <= 1e-12 for i in range(3)):  # along +x, +y or +z
+        names = ["xyz"[unit[0]], "xyz"[unit[1]], "r" + "xyz"[unit[2]]][:m]
+        rows, labels = task_rows(ref, names)
+        return Task(labels, np.eye(6)[rows], tuple(rows), plane)
+    lin0, ang0 = (3, 0) if ref == "screw" else (0, 3)
+    M = np.zeros((m, 6))
+    M[0, lin0 : lin0 + 3] = E[:, 0]
+    M[1, lin0 : lin0 + 3] = E[:, 1]
+    if m == 3:
+        M[2, ang0 : ang0 + 3] = E[:, 2]
+    p = ROW_LABELS[ref][lin0][0]
+    labels = (f"{p}u", f"{p}v", "wn")[:m]
+    return Task(labels, M, None, plane)
 
 
 # --------------------------------------------------------------------------------------------
@@ -646,8 +735,9 @@ def singularity(
         reference: Jacobian reference: ``"local_world_aligned"`` (default), ``"world"``,
             ``"local"`` or ``"screw"``. Singular values depend on it (units mix m and rad), the
             rank and ``det J`` (for a full 6-row task) do not.
-        axes: task rows, e.g. ``"x,y"`` or ``("x", "y", "rz")`` for a planar arm (default: all
-            six). See :func:`task_rows`.
+        axes: task rows, e.g. ``"x,y"`` or ``("x", "y", "rz")``, or ``"all"``. Default: the
+            planar task for a planar mechanism (:func:`task_for`; ``report.plane`` says so),
+            else all six rows. See :func:`task_rows`.
         rtol: relative rank tolerance: a singular value below ``rtol * sigma_1`` is zero.
         geometry_tol: tolerance of the 6R classification's normalised measures.
 
@@ -659,17 +749,18 @@ def singularity(
         FrameNotFound, InvalidConfiguration: bad frame or joint positions.
     """
     ref = check_reference(reference)
-    rows, labels = task_rows(ref, axes)
     theta = robot.as_array(q)
     frame_name = robot.tool_frame if frame is None else frame
-    J = jacobian(robot, theta, frame_name, ref)[rows]  # (m, dof)
+    task = task_for(robot, frame_name, ref, axes)
+    labels = task.labels
+    J = task.apply(jacobian(robot, theta, frame_name, ref))  # (m, dof)
     m, n = J.shape
     derivatives = None
     if m > n:
         # Only needed to choose among unreachable directions; cheap (2n Jacobians).
         s = np.linalg.svd(J, compute_uv=False)
         if s.size and np.sum(s > rank_threshold(s, rtol)) < min(m, n):
-            derivatives = _jacobian_derivatives(robot, theta, frame_name, ref, rows)
+            derivatives = _jacobian_derivatives(robot, theta, frame_name, ref, task)
     report = analyse_jacobian(
         J,
         labels=labels,
@@ -681,8 +772,9 @@ def singularity(
         reference=ref,
         q=theta,
     )
+    report = replace(report, plane=task.plane)
     classification = None
-    if len(rows) == 6 and _is_6r(robot):
+    if m == 6 and _is_6r(robot):
         classification = classify(
             robot, theta, frame_name, geometry_tol=geometry_tol, singular=report.singular
         )
@@ -692,14 +784,14 @@ def singularity(
 
 
 def _jacobian_derivatives(
-    robot: Robot, theta: np.ndarray, frame: str, ref: str, rows: list[int], h: float = 1e-6
+    robot: Robot, theta: np.ndarray, frame: str, ref: str, task: Task, h: float = 1e-6
 ) -> np.ndarray:
     out = []
     for k in range(robot.dof):
         dq = np.zeros(robot.dof)
         dq[k] = h
-        Jp = jacobian(robot, theta + dq, frame, ref)[rows]
-        Jm = jacobian(robot, theta - dq, frame, ref)[rows]
+        Jp = task.apply(jacobian(robot, theta + dq, frame, ref))
+        Jm = task.apply(jacobian(robot, theta - dq, frame, ref))
         out.append((Jp - Jm) / (2 * h))
     robot.update(theta)  # leave the robot's kinematics at q
     return np.array(out)  # (n, m, n)

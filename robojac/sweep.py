@@ -44,6 +44,7 @@ from robojac._ties import order_ascending
 from robojac.exceptions import InvalidArgument, InvalidConfiguration, RobojacError
 from robojac.jacobian import _PIN_REFERENCE, check_reference
 from robojac.model import Robot
+from robojac.planar import Plane
 
 DEFAULT_SAMPLES = 10_000
 DEFAULT_NEAR_SINGULAR = 1e-2
@@ -153,6 +154,7 @@ class SweepSummary:
         refined_fraction: share of configurations whose singular values were recomputed with
             an SVD for accuracy (see the module docstring).
         seconds: wall time of the sweep [s]; ``workers`` the processes used.
+        plane: the plane of a planar mechanism when its planar task was chosen by default.
     """
 
     robot: str
@@ -175,6 +177,7 @@ class SweepSummary:
     refined_fraction: float
     seconds: float
     workers: int = 1
+    plane: Plane | None = None
 
     @property
     def display_scales(self) -> dict[str, float]:
@@ -213,6 +216,7 @@ class SweepSummary:
             "refined_fraction": self.refined_fraction,
             "seconds": self.seconds,
             "workers": self.workers,
+            "planar": self.plane.to_dict() if self.plane is not None else None,
         }
 
 
@@ -235,6 +239,8 @@ class SweepResult:
         near_singular_threshold: threshold on ``sigma_min / sigma_max`` for the summary.
         seconds: wall time [s].
         workers: processes that computed the sweep (1: this one).
+        plane: the plane of a planar mechanism when its planar task was chosen by default
+            (``axes`` not given; ``rows`` are then its task rows), else None.
     """
 
     robot: str
@@ -253,6 +259,7 @@ class SweepResult:
     near_singular_threshold: float = DEFAULT_NEAR_SINGULAR
     seconds: float = 0.0
     workers: int = 1
+    plane: Plane | None = None
 
     @property
     def samples(self) -> int:
@@ -319,6 +326,7 @@ class SweepResult:
             refined_fraction=float(self.refined.mean()) if n else 0.0,
             seconds=self.seconds,
             workers=self.workers,
+            plane=self.plane,
         )
 
     def arrays(self) -> dict[str, np.ndarray]:
@@ -470,6 +478,7 @@ class _Plan:
     fid: int
     pin_ref: Any
     rows: np.ndarray | None  # indices into Pinocchio's (v; omega) rows; None = all, in order
+    selection: np.ndarray | None  # (m, 6) task rows as combinations of Pinocchio's; or None
     columns: np.ndarray | None  # nv indices forming the user columns; None = identity map
     mimic: tuple[tuple[int, int, float], ...]  # (user column, pin column, multiplier)
     m: int
@@ -482,15 +491,21 @@ class _Plan:
 
 
 def _plan(robot: Robot, frame: str | None, reference: str, axes: Any) -> tuple[_Plan, tuple]:
-    from robojac.singularity import task_rows  # one spelling of task axes across robojac
+    from robojac.singularity import task_for  # one spelling of task axes across robojac
 
     ref = check_reference(reference)
     fid = robot.frame_id(frame)
-    pin_rows, chosen = task_rows(ref, axes)
-    # Pinocchio rows are (v; omega); the book's screw order is (omega; s) of the WORLD twist
-    if ref == "screw":
-        pin_rows = [(i + 3) % 6 for i in pin_rows]
-    rows = None if pin_rows == list(range(6)) else np.array(pin_rows)
+    task = task_for(robot, frame, ref, axes)
+    chosen = task.labels
+    rows = selection = None
+    if task.rows is not None:
+        pin_rows = list(task.rows)
+        # Pinocchio rows are (v; omega); the book's screw order is (omega; s) of the WORLD twist
+        if ref == "screw":
+            pin_rows = [(i + 3) % 6 for i in pin_rows]
+        rows = None if pin_rows == list(range(6)) else np.array(pin_rows)
+    else:  # a tilted plane's task: combinations of rows (same swap of halves for screw)
+        selection = np.roll(task.matrix, 3, axis=1) if ref == "screw" else task.matrix
     M = robot.velocity_map
     nv, dof = M.shape
     columns: np.ndarray | None = None
@@ -509,8 +524,10 @@ def _plan(robot: Robot, frame: str | None, reference: str, axes: Any) -> tuple[_
     follower_moves_frame = any(j.mimic is not None and j.pin_id in support for j in robot.joints)
     direct = columns is None or (not follower_moves_frame and len(chosen) <= dof)
     pin_ref = _PIN_REFERENCE["world" if ref == "screw" else ref]
-    plan = _Plan(ref, fid, pin_ref, rows, columns, tuple(mimic), len(chosen), dof, nv, direct)
-    return plan, tuple(chosen)
+    plan = _Plan(
+        ref, fid, pin_ref, rows, selection, columns, tuple(mimic), len(chosen), dof, nv, direct
+    )
+    return plan, tuple(chosen), task.plane
 
 
 def _fill_block(
@@ -540,7 +557,7 @@ def _fill_block(
 def _user_jacobians(plan: _Plan, J_pin: np.ndarray) -> np.ndarray:
     """(n, 6, nv) Pinocchio frame Jacobians -> (n, m, dof) user Jacobians (rows selected,
     mimic followers folded into their leaders' columns: ``J_pin @ velocity_map``)."""
-    J = J_pin if plan.rows is None else J_pin[:, plan.rows, :]
+    J = _task_rows(plan, J_pin)
     if plan.columns is None:
         return J
     out = J[:, :, plan.columns]
@@ -549,14 +566,20 @@ def _user_jacobians(plan: _Plan, J_pin: np.ndarray) -> np.ndarray:
     return out
 
 
+def _task_rows(plan: _Plan, J_pin: np.ndarray) -> np.ndarray:
+    """(n, 6, nv) -> (n, m, nv): the task's rows."""
+    if plan.selection is not None:
+        return plan.selection @ J_pin
+    return J_pin if plan.rows is None else J_pin[:, plan.rows, :]
+
+
 def _run_block(model, data, plan: _Plan, QP, J_pin, P, keep: bool, accuracy: float):
     """One block: Jacobians and positions (into ``P``), then the batched linear algebra.
     Returns (singular values, refined, user Jacobians or None)."""
     Jb = J_pin[: QP.shape[0]]
     _fill_block(model, data, plan, QP, Jb, P)
     if plan.direct:
-        J_rows = Jb if plan.rows is None else Jb[:, plan.rows, :]
-        s, refined = batch_singular_values(J_rows, accuracy)
+        s, refined = batch_singular_values(_task_rows(plan, Jb), accuracy)
         return s, refined, (_user_jacobians(plan, Jb) if keep else None)
     J = _user_jacobians(plan, Jb)
     s, refined = batch_singular_values(J, accuracy)
@@ -598,7 +621,8 @@ def sweep(
             ``(done, total)``.
         configurations: (N, dof) user joint positions to analyse instead of sampling.
         axes: task rows to keep, spelled as in :func:`robojac.singularity`: ``"x,y,z"`` (the
-            position Jacobian), ``"rx,ry,rz"``, ``"x,y,rz"`` ...; default all six.
+            position Jacobian), ``"rx,ry,rz"``, ``"x,y,rz"``, ``"all"`` ...; default: the planar
+            task of a planar mechanism (``result.plane`` says so), else all six.
         near_singular: threshold on ``sigma_min / sigma_max`` for the summary.
         accuracy: relative accuracy of the singular values (module docstring).
         keep_jacobians: also return the (N, rows, dof) Jacobians.
@@ -619,7 +643,7 @@ def sweep(
         raise InvalidArgument(f"near_singular must be a finite number >= 0, got {near_singular}")
     if not accuracy >= 0:
         raise InvalidArgument(f"accuracy must be >= 0, got {accuracy}")
-    plan, rows = _plan(robot, frame, reference, axes)
+    plan, rows, plane = _plan(robot, frame, reference, axes)
     if configurations is None:
         samples = _positive_int(samples, "samples")
         Q = robot.random_configurations(samples, np.random.default_rng(seed))
@@ -691,6 +715,7 @@ def sweep(
         near_singular_threshold=float(near_singular),
         seconds=time.perf_counter() - start,
         workers=used,
+        plane=plane,
     )
 
 
@@ -751,7 +776,7 @@ def _worker_state(spec: dict, frame, reference, axes) -> dict:
             f"sweep worker: reloading {robot.name!r} gave nq={robot.nq}, nv={robot.nv}, "
             f"expected {spec['nq']}, {spec['nv']}"
         )
-    plan, _ = _plan(robot, frame, reference, axes)
+    plan, _, _ = _plan(robot, frame, reference, axes)
     return {
         "model": robot.model,
         "data": robot.model.createData(),

@@ -42,7 +42,11 @@ def test_one_joint_jacobian_is_the_pendulum_closed_form(pendulum, theta):
 def test_one_joint_analyses(pendulum, tmp_path):
     report = robojac.singularity(pendulum, [0.2], axes=["x", "y"])
     assert report.rank == 1
+    # a pendulum is planar: its task is the tip's position in its plane, |J| = |v| = 1
     result = robojac.sweep(pendulum, samples=20, seed=0)
+    assert result.rows == ("vx", "vy") and result.plane is not None
+    np.testing.assert_allclose(result.manipulability, 1.0, rtol=1e-9)
+    result = robojac.sweep(pendulum, samples=20, seed=0, axes="all")
     np.testing.assert_allclose(result.manipulability, 1.0 * np.sqrt(2), rtol=1e-9)  # |(v; w)|
     assert robojac.audit(pendulum, samples=3).ok
     assert main(["report", one_joint_file(tmp_path), "-o", str(tmp_path / "rep")]) == 0

@@ -183,7 +183,13 @@ def test_newton_refuses_a_non_square_task():
     robot = cached_robot("planar_3r")
     with pytest.raises(InvalidArgument, match="square") as info:
         solve_ik(robot, [0.5, 3.0, 0.0], axes="x,y", method="newton")
-    assert "choose 3 of x,y,z,rx,ry,rz" in str(info.value)
+    # issue 12, item 5: the message names the axes that would make it square
+    assert "axes x,y,rz with a target rotation would make it square" in str(info.value)
+    with pytest.raises(InvalidArgument, match="axes x,y,rz .--axes x,y,rz. would make it"):
+        solve_ik(robot, target_pose([0.5, 3.0, 0.0], rpy=[0, 0, 1]), axes="x,y", method="newton")
+    # a spherical wrist: its position Jacobian never has rank 3, its rotation one does
+    with pytest.raises(InvalidArgument, match="axes rx,ry,rz with a target rotation would"):
+        solve_ik(cached_robot("wrist_3r"), [0.5, 3.0, 0.0], axes="x,y", method="newton")
     # more joints than a task can have axes: no choice of axes helps, lm or dls does
     panda = cached_robot("panda")
     assert panda.dof > 6

@@ -65,8 +65,13 @@ def test_bent_error_in_theta2_gives_x_error_and_no_y_error():
 def test_bound_report_reproduces_the_chapter():
     robot = cached_robot("planar_3r")
     r = propagate_errors(robot, [0, 0, 0], [0, 0.1, 0], kind="bound", monte_carlo=200)
+    # planar_3r is planar: its task is the chapter's (x, y, Phi), rows dx dy drz
+    assert r.labels == ("dx", "dy", "drz") and r.plane is not None
     # |J| e with J(0,0,0) = [[0,0,0],[4,2,1]] (+ the angle row [1,1,1])
-    assert r.worst_case == pytest.approx([0, 0.2, 0, 0, 0, 0.1], abs=1e-14)
+    assert r.worst_case == pytest.approx([0, 0.2, 0.1], abs=1e-14)
+    full = propagate_errors(robot, [0, 0, 0], [0, 0.1, 0], monte_carlo=0, axes="all")
+    assert full.worst_case == pytest.approx([0, 0.2, 0, 0, 0, 0.1], abs=1e-14)
+    assert full.plane is None and full.position_error == pytest.approx(0.2, abs=1e-14)
     assert r.position_error == pytest.approx(0.2, abs=1e-14)
     assert r.orientation_error == pytest.approx(0.1, abs=1e-14)
     assert r.most_influential_position == "j2"
@@ -128,22 +133,28 @@ def test_sigma_covariance_and_ellipsoid_closed_form():
     sigma = 0.01
     r = propagate_errors(robot, [0, PI / 2, 0], sigma, kind="sigma", monte_carlo=0)
     # J_xy(0, pi/2, 0) = [[-2, -2, -1], [2, 0, 0]]: J J^T = [[9, -4], [-4, 4]]
-    C = r.covariance
+    C = r.covariance  # the planar task (x, y, rz)
+    assert C.shape == (3, 3)
     assert C[:2, :2] == pytest.approx(sigma**2 * np.array([[9, -4], [-4, 4]]), abs=1e-16)
-    assert C[5, 5] == pytest.approx(3 * sigma**2, abs=1e-16)  # angle row [1, 1, 1]
-    assert C[0, 5] == pytest.approx(-5 * sigma**2, abs=1e-16)
+    assert C[2, 2] == pytest.approx(3 * sigma**2, abs=1e-16)  # angle row [1, 1, 1]
+    assert C[0, 2] == pytest.approx(-5 * sigma**2, abs=1e-16)
+    full = propagate_errors(robot, [0, PI / 2, 0], sigma, kind="sigma", monte_carlo=0, axes="all")
+    assert full.covariance[5, 5] == pytest.approx(3 * sigma**2, abs=1e-16)
+    assert full.covariance[0, 5] == pytest.approx(-5 * sigma**2, abs=1e-16)
+    assert full.ellipsoid_position.semi_axes[2] == pytest.approx(0.0, abs=1e-12)
     assert r.position_error == pytest.approx(sigma * math.sqrt(13), rel=1e-12)
     assert r.orientation_error == pytest.approx(sigma * math.sqrt(3), rel=1e-12)
     # eigenvalues of [[9, -4], [-4, 4]]: (13 +- sqrt(89)) / 2
     big, small = (13 + math.sqrt(89)) / 2, (13 - math.sqrt(89)) / 2
     ell = r.ellipsoid_position
-    assert ell.semi_axes == pytest.approx(sigma * np.sqrt([big, small, 0.0]), abs=1e-12)
-    major = ell.axes[:, 0]
+    assert ell.semi_axes == pytest.approx(sigma * np.sqrt([big, small]), abs=1e-12)
+    assert ell.axes.shape == (3, 2) and ell.scale_95 == pytest.approx(2.4477468306808)
+    major = ell.axes[:, 0]  # in world axes, in the xy plane
+    assert major[2] == 0.0
     M = np.array([[9, -4], [-4, 4.0]])
     assert M @ major[:2] == pytest.approx(big * major[:2], abs=1e-9)
-    assert r.ellipsoid_orientation.semi_axes == pytest.approx(
-        [sigma * math.sqrt(3), 0, 0], abs=1e-12
-    )
+    assert r.ellipsoid_orientation.semi_axes == pytest.approx([sigma * math.sqrt(3)], abs=1e-12)
+    assert r.ellipsoid_orientation.axes[:, 0].tolist() == [0.0, 0.0, 1.0]
     # variance shares: column norms^2 = 8, 4, 1 (of 13)
     shares = [s.position_share for s in r.sensitivity]
     assert shares == pytest.approx([8 / 13, 4 / 13, 1 / 13], rel=1e-12)

@@ -28,6 +28,11 @@ from robojac.cli._common import (
     seed,
 )
 
+AXES_HELP = (
+    "task rows: a subset of x,y,z,rx,ry,rz, or all (default: for a planar mechanism its "
+    "planar task, x,y,rz in its plane (x,y with fewer than 3 degrees of freedom); else all six)"
+)
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``singularity`` and ``errors`` to ``robojac``."""
@@ -46,8 +51,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--axes",
         default=None,
         metavar="AXES",
-        help="task rows, a subset of x,y,z,rx,ry,rz (e.g. x,y,rz for a planar arm; "
-        "default: all six)",
+        help=AXES_HELP,
     )
     p.add_argument(
         "--rtol",
@@ -88,6 +92,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="samples through the true forward kinematics (0: none; default: 1000)",
     )
     p.add_argument("--seed", type=seed, default=0, help="Monte Carlo seed (default: 0)")
+    p.add_argument("--axes", default=None, metavar="AXES", help=AXES_HELP)
     add_json_arg(p)
     p.set_defaults(handler=cmd_errors)
 
@@ -97,6 +102,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_singularity(args: argparse.Namespace) -> int:
+    from robojac.planar import planar_note
     from robojac.singularity import for_display, singularity
 
     robot = load_robot(args)
@@ -112,6 +118,8 @@ def cmd_singularity(args: argparse.Namespace) -> int:
         f"singularity of {report.robot} at q = {format_vector(report.q)}, frame {report.frame}, "
         f"reference {report.reference}, task rows {' '.join(report.labels)}"
     )
+    if report.plane is not None:
+        print(planar_note(report.plane))
     state = "SINGULAR" if report.singular else "regular"
     print(f"rank {report.rank} of {k}: {state} (rtol {report.rtol:g})")
     print()
@@ -173,7 +181,8 @@ def cmd_singularity(args: argparse.Namespace) -> int:
 
 
 def cmd_errors(args: argparse.Namespace) -> int:
-    from robojac.propagation import LABELS, propagate_errors
+    from robojac.planar import planar_note
+    from robojac.propagation import propagate_errors
 
     robot = load_robot(args)
     q = joint_positions(robot, args.q)
@@ -181,7 +190,14 @@ def cmd_errors(args: argparse.Namespace) -> int:
     text = args.joint_error if kind == "bound" else args.joint_sigma
     values = parse_joint_values(text)
     report = propagate_errors(
-        robot, q, values, frame=args.frame, kind=kind, monte_carlo=args.monte_carlo, seed=args.seed
+        robot,
+        q,
+        values,
+        frame=args.frame,
+        kind=kind,
+        monte_carlo=args.monte_carlo,
+        seed=args.seed,
+        axes=args.axes,
     )
     if args.json:
         print_json(report.to_dict())
@@ -190,7 +206,12 @@ def cmd_errors(args: argparse.Namespace) -> int:
     # the error totals are compared with the stack-up of the joints' own effects
     stack_p = sum(s.position for s in report.sensitivity)
     stack_r = sum(s.orientation for s in report.sensitivity)
-    print(f"errors of {report.robot} at q = {format_vector(report.q)}, frame {report.frame}")
+    print(
+        f"errors of {report.robot} at q = {format_vector(report.q)}, frame {report.frame}, "
+        f"task rows {' '.join(report.labels)}"
+    )
+    if report.plane is not None:
+        print(planar_note(report.plane))
     print(
         f"joint {what} [rad or m]: "
         + ", ".join(
@@ -213,18 +234,23 @@ def cmd_errors(args: argparse.Namespace) -> int:
     print()
     print("per-axis worst case sum_j |J_ij| e_j (m, rad):")
     wc = report.worst_case
-    block = [largest_magnitude(wc[:3])] * 3 + [largest_magnitude(wc[3:])] * 3
-    print(format_table([[float(v) for v in wc]], list(LABELS), digits=6, scales=block))
-    if report.ellipsoid_position is not None and report.ellipsoid_orientation is not None:
+    linear = [lab[1] != "r" for lab in report.labels]  # dx, du ... against drx, drn ...
+    top = {k: largest_magnitude(v for v, lin in zip(wc, linear) if lin == k) for k in (1, 0)}
+    block = [top[lin] for lin in linear]
+    print(format_table([[float(v) for v in wc]], list(report.labels), digits=6, scales=block))
+    ell_p, ell_r = report.ellipsoid_position, report.ellipsoid_orientation
+    if ell_p is not None and ell_r is not None:
         print()
-        print("1-sigma error ellipsoids (x 2.7955 for 95 %):")
+        factors = sorted({(e.semi_axes.size, e.scale_95) for e in (ell_p, ell_r)}, reverse=True)
+        scale = ", ".join(f"{f:.5g} in {k}-D" for k, f in factors)
+        print(f"1-sigma error ellipsoids (x {scale} for 95 %):")
         rows = []
         for name, ell, unit in (
             ("position", report.ellipsoid_position, "m"),
             ("orientation", report.ellipsoid_orientation, "rad"),
         ):
             top = largest_magnitude(ell.semi_axes)
-            for i in range(3):
+            for i in range(ell.semi_axes.size):
                 axis = format_vector(ell.axes[:, i], 3, scale=1.0)
                 semi = zero_to_rounding(ell.semi_axes[i], top)
                 rows.append((name if i == 0 else "", semi, unit, axis))

@@ -36,7 +36,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--axes",
         metavar="AXES",
-        help="task axes, a subset of x,y,z,rx,ry,rz (default: all six with a rotation, else x,y,z)",
+        help="task axes, a subset of x,y,z,rx,ry,rz (default: all six with a rotation, else x,y,z; "
+        "for a planar mechanism and a target in its plane, its planar task)",
     )
     p.add_argument(
         "--method",
@@ -129,10 +130,16 @@ def _vec(values) -> str:
 
 
 def _print_result(robot, result, args, position, rpy, quat) -> None:
+    from robojac.planar import default_ik_axes, detect_plane, planar_note
+
     print(
         f"robot {robot.name}, frame {result.frame}, method {result.method}, "
         f"axes {' '.join(result.axes)}"
     )
+    planar = default_ik_axes(robot, args.frame, has_rotation=rpy is not None or quat is not None)
+    if args.axes is None and planar and set(planar.split(",")) == set(result.axes):
+        note = planar_note(detect_plane(robot, args.frame), result.axes)
+        print(note.replace("--axes all for all six rows", "--axes overrides"))
     rot = ""
     if rpy is not None:
         rot = f", rpy ({', '.join(format_number(v) for v in rpy)}) rad"

@@ -27,7 +27,9 @@ from robojac.cli._common import (
     print_json,
     seed,
 )
+from robojac.cli.analysis import AXES_HELP
 from robojac.exceptions import InvalidArgument
+from robojac.planar import planar_note
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -59,12 +61,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--seed", type=seed, default=0, help="sampling seed (default: 0)")
     add_reference_arg(p)
-    p.add_argument(
-        "--axes",
-        default=None,
-        metavar="AXES",
-        help="task rows, a subset of x,y,z,rx,ry,rz (default: all six)",
-    )
+    p.add_argument("--axes", default=None, metavar="AXES", help=AXES_HELP)
     p.add_argument(
         "--threshold",
         type=number,
@@ -131,6 +128,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help=f"random configurations of the audit (default: {DEFAULT_AUDIT_SAMPLES})",
     )
     p.add_argument("--seed", type=seed, default=0, help="seed of everything random (default: 0)")
+    p.add_argument("--axes", default=None, metavar="AXES", help=AXES_HELP)
     add_json_arg(p)
     p.set_defaults(handler=cmd_report)
 
@@ -160,6 +158,8 @@ def format_summary(summary) -> str:
         "values refined by SVD (ill-conditioned Jacobians)",
         "",
     ]
+    if summary.plane is not None:
+        lines.insert(1, planar_note(summary.plane))
     header = ["", "min", "p5", "p25", "median", "p75", "p95", "max", "mean"]
     rows = []
     scales = summary.display_scales
@@ -270,6 +270,7 @@ def cmd_report(args: argparse.Namespace) -> int:
         joint_error=args.joint_error,
         sweep_samples=args.samples,
         audit_samples=args.audit_samples,
+        axes=args.axes,
         command="robojac " + " ".join(shlex.quote(a) for a in sys.argv[1:])
         if sys.argv and sys.argv[0].endswith("robojac")
         else None,
