@@ -306,3 +306,29 @@ def test_ik_on_a_tilted_plane(tilted3):
                                atol=1e-6)  # fmt: skip
     tilted_target = target_pose(T.translation, rotation=pin.exp3(0.2 * np.cross(n, [1, 0, 0])))
     assert default_ik_axes(tilted3, None, T.translation, tilted_target.rotation) is None
+
+
+def test_a_planar_joint_and_a_parallel_revolute_joint_are_planar():
+    # a base on a URDF planar joint with axis x (it moves in its y-z plane, item 6) carrying a
+    # revolute joint about x: the tool moves in a y-z plane; 4 DoF, task y, z, rx
+    urdf = """<robot name="cart_arm">
+      <link name="base"/><link name="cart"/><link name="arm"/><link name="tool"/>
+      <joint name="slide" type="planar"><parent link="base"/><child link="cart"/>
+        <origin xyz="0.1 0.2 0.3"/><axis xyz="1 0 0"/></joint>
+      <joint name="elbow" type="revolute"><parent link="cart"/><child link="arm"/>
+        <origin xyz="0 0.5 0"/><axis xyz="1 0 0"/>
+        <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+      <joint name="tip" type="fixed"><parent link="arm"/><child link="tool"/>
+        <origin xyz="0 0.4 0"/></joint>
+    </robot>"""
+    robot = robojac.load(urdf)
+    plane = detect_plane(robot)
+    assert plane is not None and plane.aligned == 0 and plane.dof == 4
+    assert plane.world_axes() == ("y", "z", "rx")
+    r = singularity(robot, [0.1, 0.2, 0.3, 0.4])
+    assert r.labels == ("vy", "vz", "wx") and r.rank == 3
+    # an elbow about z leaves the plane: not planar
+    bent = urdf.replace(
+        '<origin xyz="0 0.5 0"/><axis xyz="1 0 0"/>', '<origin xyz="0 0.5 0"/><axis xyz="0 0 1"/>'
+    )
+    assert detect_plane(robojac.load(bent)) is None
