@@ -17,25 +17,36 @@ TIE_RTOL = 1e-9
 
 
 def _tolerance(v: np.ndarray, rtol: float, atol: float) -> float:
-    scale = float(np.max(np.abs(v))) if v.size else 0.0
+    finite = np.abs(v[np.isfinite(v)])
+    scale = float(np.max(finite)) if finite.size else 0.0
     return atol + rtol * scale
 
 
 def first_max_index(values, rtol: float = TIE_RTOL, atol: float = 0.0) -> int:
-    """Index of the first entry within ``atol + rtol * max|values|`` of the maximum."""
+    """Index of the first entry within ``atol + rtol * max|values|`` of the maximum (NaN
+    entries are ignored; all NaN gives 0)."""
     v = np.asarray(values, dtype=float).ravel()
     if v.size == 0:
         raise ValueError("first_max_index of an empty array")
-    top = float(np.max(v))
+    if np.all(np.isnan(v)):
+        return 0
+    top = float(np.nanmax(v))
+    if top == np.inf:
+        return int(np.flatnonzero(v == top)[0])
     return int(np.flatnonzero(v >= top - _tolerance(v, rtol, atol))[0])
 
 
 def first_min_index(values, rtol: float = TIE_RTOL, atol: float = 0.0) -> int:
-    """Index of the first entry within ``atol + rtol * max|values|`` of the minimum."""
+    """Index of the first entry within ``atol + rtol * max|values|`` of the minimum (NaN
+    entries are ignored; all NaN gives 0)."""
     v = np.asarray(values, dtype=float).ravel()
     if v.size == 0:
         raise ValueError("first_min_index of an empty array")
-    low = float(np.min(v))
+    if np.all(np.isnan(v)):
+        return 0
+    low = float(np.nanmin(v))
+    if low == -np.inf:
+        return int(np.flatnonzero(v == low)[0])
     return int(np.flatnonzero(v <= low + _tolerance(v, rtol, atol))[0])
 
 

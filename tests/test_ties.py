@@ -41,6 +41,15 @@ def test_canonical_sign_makes_a_clear_largest_entry_positive():
     assert str(canonical_sign([-0.0, 1.0])[0]) == "0.0"  # no -0.0
 
 
+def test_first_max_and_min_ignore_nan_and_handle_infinities():
+    assert first_max_index([np.nan, 1.0, 3.0]) == 2
+    assert first_min_index([np.nan, 1.0, 3.0]) == 1
+    assert first_max_index([np.nan, np.nan]) == 0
+    assert first_max_index([1.0, np.inf, 2.0, np.inf]) == 1
+    assert first_min_index([1.0, -np.inf, 2.0]) == 1
+    assert first_max_index([1e300, 2.0]) == 0
+
+
 def test_first_max_and_min_take_the_first_of_near_ties():
     assert first_max_index([1.0, 2.0, 2.0 + 4e-16, 1.5]) == 1
     assert first_max_index([1.0, 2.0, 2.1]) == 2
