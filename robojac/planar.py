@@ -16,11 +16,14 @@ about the normal. The analyses (:func:`robojac.singularity`, :func:`robojac.prop
 
 API:
 
-* :func:`detect_plane` ``(robot, frame=None, *, tol=1e-6) -> Plane | None``.
-* :func:`planar_task_axes` ``(plane) -> (e1, e2, n) world directions and axis names``.
-* :func:`default_ik_axes` ``(robot, frame=None, *, has_rotation=True) -> str | None``: the IK
-  task rows (world axes ``x y z rx ry rz``) that pin a planar mechanism's frame down in its
-  plane, or None for a non-planar robot.
+* :func:`detect_plane` ``(robot, frame=None, *, tol=1e-6) -> Plane | None`` (cached per robot);
+  ``Plane.task`` / ``Plane.world_axes()`` name its task. :func:`robojac.singularity.task_for`
+  turns it into the rows every analysis uses.
+* :func:`default_ik_axes` ``(robot, frame=None, positions=None, rotations=None,
+  has_rotation=True) -> str | None``: the IK task rows (world axes ``x y z rx ry rz``) that pin
+  a planar mechanism's frame down in its plane; None for a non-planar robot or a target off
+  the plane.
+* :func:`planar_note` ``(plane, task=None) -> str``: the line human output prints.
 * :func:`square_ik_axes` ``(robot, frame=None, *, has_rotation=True) -> str | None``: task rows
   with as many axes as degrees of freedom whose Jacobian has full rank, when there are.
 """
