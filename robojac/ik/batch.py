@@ -26,6 +26,7 @@ from robojac.ik.restarts import (
 from robojac.ik.results import IKBatchResult
 from robojac.ik.targets import _as_targets, _target_vectors, parse_axes
 from robojac.model import Robot
+from robojac.planar import default_ik_axes
 
 
 def solve_ik_batch(
@@ -88,6 +89,8 @@ def solve_ik_batch(
         tol, max_iterations, max_time, restarts, position_tolerance, orientation_tolerance
     )
     P, Rt, has_rotation = _as_targets(targets)
+    if axes is None:  # a planar mechanism and targets in its plane: the planar task
+        axes = default_ik_axes(robot, frame, P, Rt, has_rotation)
     task_axes = parse_axes(axes, has_rotation=has_rotation)
     st = _static(robot, frame)
     N = len(P)
