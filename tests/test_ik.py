@@ -409,7 +409,13 @@ def test_batch_dls_keeps_going_while_it_heads_for_a_singular_root(kinematics):
 
 
 def test_heading_to_zero_tells_a_slow_fall_to_zero_from_a_minimum():
-    from robojac.ik.damped import _PLATEAU_WINDOW, _heading_to_zero
+    from robojac.ik.damped import _HISTORY, _PLATEAU_WINDOW, heading_to_zero
+
+    def _heading_to_zero(seq, it):  # the rule reads a ring of the last _HISTORY values
+        ring = [math.nan] * _HISTORY
+        for j in range(it + 1):
+            ring[j % _HISTORY] = seq[j]
+        return heading_to_zero(ring, it)
 
     k = np.arange(1, 200, dtype=float)
     # |f| ~ 1 / k and 1 / sqrt(k) some way into a slow approach to a singular root
