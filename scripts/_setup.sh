@@ -19,7 +19,8 @@ fi
 # numba compiles robojac's IK kernel once per machine (~40 s) and caches it on disk: do it now,
 # once after installing and again when the kernel's source changed, rather than in a first solve
 warm="$VENV/.robojac-ik-compiled"
-kernel="$ROOT/robojac/_ik_numba.py"
-if [ ! -f "$warm" ] || [ "$kernel" -nt "$warm" ] || [ "$stamp" -nt "$warm" ]; then
-  "$VENV/bin/python" -m robojac._ik_numba >&2 && touch "$warm"
+kernel="$ROOT/robojac/ik/_numba.py"
+rules="$ROOT/robojac/ik/damped.py"
+if [ ! -f "$warm" ] || [ "$kernel" -nt "$warm" ] || [ "$rules" -nt "$warm" ] || [ "$stamp" -nt "$warm" ]; then
+  "$VENV/bin/python" -m robojac.ik._numba >&2 && touch "$warm"
 fi

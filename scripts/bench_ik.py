@@ -1,11 +1,13 @@
 #!/usr/bin/env python
 """Benchmark robojac's inverse kinematics against its peers, side by side in one run.
 
-For each robot (default ``ur5`` and ``panda``): N random reachable targets (joint positions
-sampled uniformly within the limits, target = their forward kinematics) and N random starts
-within the limits. Every answer, whoever computed it, is judged the same way: a separate
-Pinocchio forward-kinematics pass of the returned joint positions, success when the position
-error <= 1e-6 m, the orientation error <= 1e-6 rad and the joints are within their limits.
+For each robot (default ``ur5``, ``panda`` and six more arms of example-robot-data: kinova,
+xarm7, z1, talos_arm, ur10 and tiago_no_hand's arm, see ``ROBOTS``): N random reachable
+targets (joint positions sampled uniformly within the limits, target = their forward
+kinematics) and N random starts within the limits. Every answer, whoever computed it, is
+judged the same way: a separate Pinocchio forward-kinematics pass of the returned joint
+positions, success when the position error <= 1e-6 m, the orientation error <= 1e-6 rad and the
+joints are within their limits.
 
 Solvers:
 
@@ -32,7 +34,7 @@ code) are timed apart and printed; they are not in the table.
 
 Usage::
 
-    .venv/bin/python scripts/bench_ik.py            # N = 1000
+    .venv/bin/python scripts/bench_ik.py            # N = 1000, every robot of ROBOTS
     .venv/bin/python scripts/bench_ik.py --n 200 --robots ur5
 """
 
@@ -54,6 +56,9 @@ import pinocchio as pin
 import robojac
 from robojac.ik import solve_ik, solve_ik_batch
 
+# the two of the README's table, then more arms of example-robot-data (tiago_no_hand: the arm of
+# a mobile manipulator, its torso's prismatic joint in the tool's chain)
+ROBOTS = ("ur5", "panda", "kinova", "xarm7", "z1", "talos_arm", "ur10", "tiago_no_hand")
 POSITION_TOL = 1e-6  # [m]
 ORIENTATION_TOL = 1e-6  # [rad]
 
@@ -381,7 +386,9 @@ def summarise(name: str, runs: list[Runs], first_calls: dict[str, float]) -> Non
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--n", type=int, default=1000, help="targets per robot (1000)")
-    parser.add_argument("--robots", default="ur5,panda", help="comma-separated (ur5,panda)")
+    parser.add_argument(
+        "--robots", default=",".join(ROBOTS), help=f"comma-separated ({','.join(ROBOTS)})"
+    )
     parser.add_argument("--seed", type=int, default=0, help="seed of targets and starts (0)")
     parser.add_argument("--ikpy-n", type=int, default=200, help="targets given to ikpy (200)")
     parser.add_argument(
@@ -404,9 +411,45 @@ def main(argv: list[str] | None = None) -> int:
         f"python {sys.version.split()[0]}, pinocchio {pin.__version__}, "
         f"numpy {np.__version__}, numba {numba_version}, {os.cpu_count()} CPUs"
     )
+    rows = []
     for name in [s.strip() for s in args.robots.split(",") if s.strip()]:
-        summarise(name, *bench_robot(name, args.n, args.seed, args.ikpy_n, args.repeats))
+        runs, first_calls = bench_robot(name, args.n, args.seed, args.ikpy_n, args.repeats)
+        summarise(name, runs, first_calls)
+        rows.append((name, runs))
+    overview(rows)
     return 0
+
+
+def overview(rows: list[tuple[str, list[Runs]]]) -> None:
+    """One line per robot: success and time of robojac (compiled single, batched) and RTB
+    ``ik_LM`` (tol=1e-14), and the three ratios, all from this run."""
+    print("\n## all robots (this run; a shared machine: compare ratios, not absolute times)\n")
+    head = (
+        f"{'robot':14} {'robojac single':>22} {'batched':>9} {'RTB ik_LM (1e-14)':>24} "
+        f"{'single/RTB':>10} {'batch/RTB':>9} {'single/batch':>12}"
+    )
+    print(head)
+    print(f"{'':14} {'success, median [us]':>22} {'[us]':>9} {'success, median [us]':>24}")
+    print("-" * len(head))
+    for name, runs in rows:
+        single = next(r for r in runs if r.name.startswith("robojac single (lm, numba)"))
+        batched = next(r for r in runs if r.name.startswith("robojac batched (numba kinematics)"))
+        rtb = next(r for r in runs if r.name.startswith("RTB ik_LM (tol"))
+        s_med = float(np.median(single.times))
+        b_per = batched.total / len(batched.success)
+        s_txt = f"{100 * np.mean(single.success):6.1f}% {1e6 * s_med:9.1f}"
+        if rtb.times:
+            r_med = float(np.median(rtb.times))
+            r_txt = f"{100 * np.mean(rtb.success):6.1f}% {1e6 * r_med:9.1f}"
+            ratios = f"{s_med / r_med:10.2f} {b_per / r_med:9.3f}"
+        else:
+            r_txt, ratios = f"{'skipped':>24}", f"{'-':>10} {'-':>9}"
+        b_txt = f"{1e6 * b_per:9.1f}"
+        print(f"{name:14} {s_txt:>22} {b_txt} {r_txt:>24} {ratios} {s_med / b_per:11.1f}x")
+    for name, runs in rows:
+        rtb = next(r for r in runs if r.name.startswith("RTB ik_LM (tol"))
+        if not rtb.times:
+            print(f"{name}: RTB skipped: {rtb.note}")
 
 
 if __name__ == "__main__":

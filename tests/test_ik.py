@@ -26,6 +26,7 @@ from robojac.exceptions import InvalidArgument, InvalidConfiguration, RobojacErr
 from robojac.ik import IKResult, parse_axes, solve_ik, solve_ik_batch, target_pose
 
 NUMBA = "numba"
+AXES6 = ("x", "y", "z", "rx", "ry", "rz")
 KINEMATICS = ["pinocchio", NUMBA]  # the two loops of solve_ik's lm / dls
 
 # -- the chapter's planar 3R (l1 = 2, l2 = 1, l3 = 1), in numpy --------------------------------
@@ -1191,7 +1192,7 @@ def test_kernel_unrolled_solve_equals_the_loop_and_numpy(dof):
     """_damped_solve6 (generated, scripts/gen_ik_solve6.py) is the loop version written out:
     the same bits, and it solves (Jf Jf^T + damping I) y = f (numpy's answer where that is
     well conditioned)."""
-    from robojac import _ik_numba
+    from robojac.ik import _numba
 
     rng = np.random.default_rng(dof)
     for trial in range(40):
@@ -1202,8 +1203,8 @@ def test_kernel_unrolled_solve_equals_the_loop_and_numpy(dof):
         frozen = (rng.random(dof) < 0.3).astype(float)
         damping = 10.0 ** rng.uniform(-9, 1)
         for use_frozen in (False, True):
-            y6 = _ik_numba.damped_solve(J, frozen, use_frozen, damping, f, True)
-            y = _ik_numba.damped_solve(J, frozen, use_frozen, damping, f, False)
+            y6 = _numba.damped_solve(J, frozen, use_frozen, damping, f, True)
+            y = _numba.damped_solve(J, frozen, use_frozen, damping, f, False)
             np.testing.assert_array_equal(y6, y)
             Jf = J * (1.0 - frozen) if use_frozen else J
             A = Jf @ Jf.T + damping * np.eye(6)
@@ -1214,7 +1215,7 @@ def test_kernel_unrolled_solve_equals_the_loop_and_numpy(dof):
             if damping > 1e-3:
                 np.testing.assert_allclose(y6, np.linalg.solve(A, f), rtol=1e-9, atol=1e-12)
     J = np.zeros((6, dof))  # not positive definite without damping: NaN, no exception
-    assert np.isnan(_ik_numba.damped_solve(J, np.zeros(dof), False, 0.0, np.ones(6), True)).all()
+    assert np.isnan(_numba.damped_solve(J, np.zeros(dof), False, 0.0, np.ones(6), True)).all()
 
 
 def test_generated_solve_is_up_to_date():
@@ -1274,7 +1275,7 @@ def test_kernel_sincos_equals_the_library():
 
 
 def test_kernel_log3_equals_pinocchio():
-    from robojac import _ik_numba
+    from robojac.ik import _numba
 
     rng = np.random.default_rng(0)
     vecs = list(rng.normal(size=(200, 3)))
@@ -1283,7 +1284,7 @@ def test_kernel_log3_equals_pinocchio():
     vecs += [v / np.linalg.norm(v) * (math.pi - 1e-4) for v in rng.normal(size=(20, 3))]
     for v in vecs:
         R = pin.exp3(v)
-        np.testing.assert_allclose(_ik_numba.log3(R), pin.log3(R), atol=1e-10)
+        np.testing.assert_allclose(_numba.log3(R), pin.log3(R), atol=1e-10)
 
 
 @pytest.mark.parametrize("name", ["ur5", "panda", "puma560", MIMIC])
@@ -1307,6 +1308,50 @@ def test_compiled_and_python_loops_take_the_same_steps(name):
         ):
             same += 1
     assert same >= n - 2, same
+
+
+@pytest.mark.parametrize("method", ["lm", "dls"])
+@pytest.mark.parametrize("name", ["ur5", "panda", "puma560", CONTINUOUS, MIMIC])
+def test_both_back_ends_run_the_same_method_start_by_start(name, method):
+    """One start of the damped method on the same problems, once on Pinocchio's kinematics (the
+    Python loop) and once compiled (the chain kernel): the same reason, the same number of
+    iterations and the same end point, for reachable targets, targets out of reach (stalls
+    against limits and plateaus) and the polish (``plateau=False``); the two kinematics differ
+    by rounding only, which may part them on a rare start (at most one in 30 here)."""
+    from robojac.ik.damped import _ATTEMPT_CAP, _descend
+    from robojac.ik.options import IKOptions
+    from robojac.ik.problem import _Problem, _static
+
+    opts = IKOptions(method, tol=1e-10)
+
+    robot = cached_robot(name)
+    st = _static(robot, None)
+    rng = np.random.default_rng(41)
+    axes = ("x", "y", "z") if name in (MIMIC, CONTINUOUS) else AXES6
+    targets = [robot.transform_frame_to_world(q) for q in robot.random_configurations(20, rng)]
+    far = pin.SE3(np.eye(3), np.array([3.0, 0.5, 0.4]))
+    targets += [far] * 10
+    starts = robot.random_configurations(len(targets), rng)
+    reasons = set()
+    differ = 0
+    for k, (T, q0) in enumerate(zip(targets, starts)):
+        ends = []
+        for kernel in (None, st.kernel()):
+            prob = _Problem(robot, None, axes, T)
+            prob.kernel = kernel
+            att = _descend(
+                prob, prob.clip(q0), opts, budget=_ATTEMPT_CAP, deadline=None,
+                cap=_ATTEMPT_CAP, plateau=k % 4 != 3,  # every fourth start as the polish runs
+            )  # fmt: skip
+            ends.append(att)
+        a, b = ends
+        reasons.add(a.reason)
+        if (a.reason, a.iterations) != (b.reason, b.iterations) or not np.allclose(
+            a.theta, b.theta, atol=1e-8
+        ):
+            differ += 1
+    assert differ <= 1, differ
+    assert {"converged", "stalled"} <= reasons  # both kinds of end were compared
 
 
 def test_compiled_batch_equals_single_solves():
@@ -1385,3 +1430,31 @@ def test_auto_switches_to_the_kernel_after_enough_targets(monkeypatch):
     assert ik._auto_kernel(st, 1) is None  # one target: not worth numba's import
     assert ik._auto_kernel(st, ik._AUTO_AFTER) is not None  # a large batch is
     assert ik._auto_kernel(st, 1) is not None  # and once loaded it stays in use
+
+
+def test_kernel_names_the_rules_it_compiles():
+    """numba's cache is keyed to _numba.py alone: it must name the rules it compiles from
+    damped.py, so that an edit of a rule recompiles the kernel instead of loading stale code."""
+    from robojac.ik import _numba, damped
+
+    digest = damped.rules_digest()
+    assert digest == _numba.RULES_SHA256, f"set RULES_SHA256 = {digest!r} in robojac/ik/_numba.py"
+
+
+def test_kernel_load_covers_every_signature_solves_use():
+    """_numba.load() compiles or loads (announcing it when slow) every entry point with the
+    argument types of the real calls: solves and batches (restarts, seeds, polish) add none."""
+    from robojac.ik import _numba
+
+    _numba.load()
+    entry = [_numba.descend, _numba.nearest_seeds, _numba._descend_many, _numba._solve_many]
+    before = {f: set(f.signatures) for f in entry}
+    robot = cached_robot("panda")
+    far = target_pose([1.5, 0.0, 0.5])
+    near = robot.transform_frame_to_world(robot.random_configuration(2))
+    for kin in ("numba",):
+        solve_ik(robot, far, restarts=5, kinematics=kin)
+        solve_ik(robot, near, kinematics=kin)
+        solve_ik_batch(robot, [far, near] * 3, restarts=12, kinematics=kin)
+        solve_ik_batch(robot, [[1.5, 0.0, 0.5]] * 2, method="dls", restarts=2, kinematics=kin)
+    assert {f: set(f.signatures) for f in entry} == before

@@ -51,7 +51,7 @@ and no longer converging quadratically (a singular root) counts as converged.
 
 Where to compute (``kinematics=``): lm and dls run either as a Python loop over Pinocchio's
 ``computeFrameJacobian`` (~20 us an iteration) or compiled whole by numba (a dependency;
-:mod:`robojac._ik_numba`, ~0.5 us a UR5 iteration): the same method, step for step, on a
+:mod:`robojac.ik._numba`, ~0.5 us a UR5 iteration): the same method, step for step, on a
 forward kinematics of the frame's chain built from Pinocchio's joint placements and axes (tested
 against Pinocchio to 1e-12). ``"auto"`` picks the compiled loop once a process has asked for
 100 targets, or has it loaded already, so a single ``robojac ik`` command does not pay the

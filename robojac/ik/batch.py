@@ -12,9 +12,9 @@ import numpy as np
 
 from robojac.exceptions import InvalidArgument
 from robojac.ik.check import _batch_finish
-from robojac.ik.damped import _ATTEMPT_CAP, _ITERATIONS_PER_START
+from robojac.ik.damped import _ATTEMPT_CAP, _KERNEL_REASONS
 from robojac.ik.kernel import _auto_kernel, _Kernel
-from robojac.ik.options import Method, _check_budgets, _check_method
+from robojac.ik.options import IKOptions, Method, options
 from robojac.ik.problem import _Problem, _Static, _static
 from robojac.ik.restarts import (
     _BATCH_REASONS,
@@ -22,6 +22,7 @@ from robojac.ik.restarts import (
     _LazyRng,
     _random_starts,
     _with_restarts,
+    needs_polish,
 )
 from robojac.ik.results import IKBatchResult
 from robojac.ik.targets import _as_targets, _target_vectors, parse_axes
@@ -79,14 +80,20 @@ def solve_ik_batch(
     Returns:
         An :class:`IKBatchResult` (``result[i]`` is the :class:`IKResult` of target i).
     """
-    method = _check_method(method)
-    if method == "newton":
+    opts = options(
+        method=method,
+        tol=tol,
+        max_iterations=max_iterations,
+        max_time=max_time,
+        restarts=restarts,
+        seed=seed,
+        position_tolerance=position_tolerance,
+        orientation_tolerance=orientation_tolerance,
+    )
+    if opts.method == "newton":
         raise InvalidArgument(
             "solve_ik_batch runs 'lm' or 'dls'; the chapter's newton is solve_ik(method='newton')"
         )
-    _check_budgets(
-        tol, max_iterations, max_time, restarts, position_tolerance, orientation_tolerance
-    )
     P, Rt, has_rotation = _as_targets(targets)
     task_axes = parse_axes(axes, has_rotation=has_rotation)
     st = _static(robot, frame)
@@ -102,39 +109,32 @@ def solve_ik_batch(
             raise InvalidArgument(
                 f"the chain of frame {st.frame!r} has a joint the compiled kernel does not model"
             )
+    theta = _starts(robot, st, q0, N)
+    deadline = opts.deadline()
+    rng = _LazyRng(seed)
+    if kernel is not None:
+        task, vectors = st.task(task_axes), _target_vectors(P, Rt)
+        solved = _kernel_batch(st, kernel, task, vectors, theta, opts, deadline, rng)
+    else:
+        solved = _loop_batch(st, task_axes, P, Rt, theta, opts, deadline, rng)
+    kin_name = "pinocchio" if kernel is None else kernel.name
+    return _batch_finish(st, task_axes, opts, kin_name, P, Rt, *solved)
+
+
+def _starts(robot: Robot, st: _Static, q0: Any, N: int) -> np.ndarray:
+    """(N, dof) first starts from ``q0`` ((dof,) shared or (N, dof); default zeros), clipped
+    into the limits as solve_ik clips its q0."""
     if q0 is None:
         theta = np.zeros((N, st.dof))
     else:
-        start = np.array(q0, dtype=float)
-        if start.ndim == 1:
-            start = np.broadcast_to(robot.as_array(start), (N, st.dof)).copy()
-        elif start.shape != (N, st.dof):
-            raise InvalidArgument(f"q0: expected ({st.dof},) or ({N}, {st.dof}), got {start.shape}")
-        elif not np.all(np.isfinite(start)):
+        theta = np.array(q0, dtype=float)
+        if theta.ndim == 1:
+            theta = np.broadcast_to(robot.as_array(theta), (N, st.dof)).copy()
+        elif theta.shape != (N, st.dof):
+            raise InvalidArgument(f"q0: expected ({st.dof},) or ({N}, {st.dof}), got {theta.shape}")
+        elif not np.all(np.isfinite(theta)):
             raise InvalidArgument("q0: joint positions must be finite")
-        theta = start
-    budget = _ITERATIONS_PER_START * (restarts + 1) if max_iterations is None else max_iterations
-    deadline = None if max_time is None else time.perf_counter() + max_time
-    accept = min(position_tolerance, orientation_tolerance) * 1e-2
-    rng = _LazyRng(seed)
-    theta = np.minimum(np.maximum(theta, st.lower), st.upper)  # as solve_ik clips its q0
-    if kernel is not None:
-        theta, iterations, n_restarts, reasons = _kernel_batch(
-            st, kernel, st.task(task_axes), _target_vectors(P, Rt), theta,
-            method=method, tol=tol, budget=budget, restarts=restarts, deadline=deadline,
-            accept=accept, rng=rng,
-        )  # fmt: skip
-    else:
-        theta, iterations, n_restarts, reasons = _loop_batch(
-            st, task_axes, P, Rt, theta,
-            method=method, tol=tol, budget=budget, restarts=restarts, deadline=deadline,
-            accept=accept, rng=rng,
-        )  # fmt: skip
-    kin_name = "pinocchio" if kernel is None else kernel.name
-    return _batch_finish(
-        st, task_axes, method, kin_name, P, Rt, theta, iterations, n_restarts, reasons,
-        position_tolerance, orientation_tolerance,
-    )  # fmt: skip
+    return np.minimum(np.maximum(theta, st.lower), st.upper)
 
 
 def _loop_batch(
@@ -143,13 +143,8 @@ def _loop_batch(
     P: np.ndarray,
     Rt: np.ndarray,
     theta: np.ndarray,
-    *,
-    method: str,
-    tol: float,
-    budget: int,
-    restarts: int,
+    opts: IKOptions,
     deadline: float | None,
-    accept: float,
     rng: _LazyRng,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """:func:`_with_restarts` on Pinocchio's kinematics, target after target (the random
@@ -162,10 +157,7 @@ def _loop_batch(
     reasons = np.zeros(N, dtype=np.int64)
     for k in range(N):
         prob = _Problem.for_target(st, axes, P[k], Rt[k])
-        out[k], its[k], n_restarts[k], why = _with_restarts(
-            prob, out[k], method=method, tol=tol, budget=budget, restarts=restarts,
-            deadline=deadline, accept=accept, rng=rng, trace=None,
-        )  # fmt: skip
+        out[k], its[k], n_restarts[k], why = _with_restarts(prob, out[k], opts, deadline, rng)
         reasons[k] = _BATCH_REASONS.index(why)
     return out, its, n_restarts, reasons
 
@@ -176,27 +168,22 @@ def _kernel_batch(
     task: dict,
     targets: np.ndarray,
     theta: np.ndarray,
-    *,
-    method: str,
-    tol: float,
-    budget: int,
-    restarts: int,
+    opts: IKOptions,
     deadline: float | None,
-    accept: float,
     rng: _LazyRng,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """:func:`_with_restarts` for every target at once with the compiled kernel: each round
     runs one start of every target still going (``targets`` (N, 12): positions and transposed
     rotations); -> as :func:`_loop_batch`."""
     N, dof = theta.shape
-    lm = method == "lm"
+    budget, restarts = opts.budget, opts.restarts
     its = np.zeros(N, dtype=np.int64)
     n_restarts = np.zeros(N, dtype=np.int64)
     reason = np.full(N, -1)
     best_theta = np.array(theta, dtype=float)
     best_err = np.full(N, np.inf)
     best_code = np.full(N, -1, dtype=np.int64)
-    cfg = kernel.cfg(task, lm, float(tol), float(accept))
+    cfg = kernel.cfg(task, opts.lm, float(opts.tol), float(opts.accept))
     targets = np.ascontiguousarray(targets)
     active = np.arange(N)
     starts = np.array(theta, dtype=float)
@@ -235,12 +222,16 @@ def _kernel_batch(
         active = active[~done]
         n_restarts[active] += 1  # the pool ran out: one more start, drawn afresh
         starts = _random_starts(st, rng, len(active), base[active])
-    # every start stalled: polish the best one into its (non-zero) minimum
-    k = np.flatnonzero((reason == 1) & (best_code == 1) & (its < budget))
+    # every start stalled: polish the best one into its (non-zero) minimum (needs_polish)
+    polish = [
+        r >= 0 and c >= 0 and needs_polish(_BATCH_REASONS[r], _KERNEL_REASONS[c], i, budget)
+        for r, c, i in zip(reason.tolist(), best_code.tolist(), its.tolist())
+    ]
+    k = np.flatnonzero(polish)
     if len(k) and not (deadline is not None and time.perf_counter() > deadline):
         out, err, it, code = kernel.descend_many(
             task, best_theta[k], targets[k], np.minimum(_ATTEMPT_CAP, budget - its[k]),
-            lm=lm, tol=tol, accept=accept, plateau=False,
+            lm=opts.lm, tol=opts.tol, accept=opts.accept, plateau=False,
         )  # fmt: skip
         its[k] += it
         better = err <= best_err[k]

@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
+from robojac.ik.options import IKOptions
 from robojac.ik.problem import _frame_poses, _Problem, _Static
 from robojac.ik.restarts import _BATCH_REASONS
 from robojac.ik.results import IKBatchResult, IKResult, TraceStep
@@ -30,13 +31,7 @@ _MINIMUM_ERROR = 100.0
 
 
 def _failure_status(
-    prob: _Problem,
-    reason: str,
-    q: np.ndarray,
-    pe: float | None,
-    oe: float | None,
-    position_tolerance: float,
-    orientation_tolerance: float,
+    prob: _Problem, reason: str, q: np.ndarray, pe: float | None, oe: float | None, opts: IKOptions
 ) -> str:
     """The status of an answer the independent check refused."""
     if reason == "converged":
@@ -44,30 +39,26 @@ def _failure_status(
     if reason != "unreachable":  # the solver's own reason: budget, time, singular, diverged
         return _REASON_STATUS.get(reason, reason)
     # every start ended without reaching the target: unreachable only with evidence
-    large = (pe is not None and pe >= _MINIMUM_ERROR * position_tolerance) or (
-        oe is not None and oe >= _MINIMUM_ERROR * orientation_tolerance
+    large = (pe is not None and pe >= _MINIMUM_ERROR * opts.position_tolerance) or (
+        oe is not None and oe >= _MINIMUM_ERROR * opts.orientation_tolerance
     )
     return "unreachable" if large and local_minimum(prob, q) else "stalled"
 
 
 def _finish(
     prob: _Problem,
-    method: str,
+    opts: IKOptions,
     theta: np.ndarray,
     iterations: int,
     n_restarts: int,
     reason: str,
     rows: list[TraceStep] | None,
-    position_tolerance: float,
-    orientation_tolerance: float,
     solutions: tuple[np.ndarray, ...] = (),
 ) -> IKResult:
+    """The :class:`IKResult` of ``theta`` (tidied), as the independent check judges it."""
     q = prob.tidy(theta)
-    ok, pe, oe, inside = verify(prob, q, position_tolerance, orientation_tolerance)
-    if ok:
-        status = "converged"
-    else:
-        status = _failure_status(prob, reason, q, pe, oe, position_tolerance, orientation_tolerance)
+    ok, pe, oe, inside = verify(prob, q, opts.position_tolerance, opts.orientation_tolerance)
+    status = "converged" if ok else _failure_status(prob, reason, q, pe, oe, opts)
     return IKResult(
         success=ok,
         status=status,
@@ -77,7 +68,7 @@ def _finish(
         position_error=pe,
         orientation_error=oe,
         within_limits=inside,
-        method=method,
+        method=opts.method,
         frame=prob.frame,
         axes=prob.axes,
         trace=tuple(rows or ()),
@@ -88,7 +79,7 @@ def _finish(
 def _batch_finish(
     st: _Static,
     axes: tuple[str, ...],
-    method: str,
+    opts: IKOptions,
     kin_name: str,
     P: np.ndarray,
     Rt: np.ndarray,
@@ -96,8 +87,6 @@ def _batch_finish(
     iterations: np.ndarray,
     n_restarts: np.ndarray,
     reasons: np.ndarray,
-    position_tolerance: float,
-    orientation_tolerance: float,
 ) -> IKBatchResult:
     """The independent check of every answer: Pinocchio's forward kinematics
     (``forwardKinematics``, ``updateFramePlacement``) target by target in ``st.check_data``,
@@ -127,18 +116,15 @@ def _batch_finish(
         oe = np.sqrt(np.einsum("ni,ni->n", dr, dr))
     ok = inside.copy()
     if has_pos:
-        ok &= pe <= position_tolerance
+        ok &= pe <= opts.position_tolerance
     if has_rot:
-        ok &= oe <= orientation_tolerance
+        ok &= oe <= opts.orientation_tolerance
     status = ["converged"] * N
     for k in np.flatnonzero(~ok):
         prob = _Problem.for_target(st, axes, P[k], Rt[k])
-        status[k] = _failure_status(
-            prob, _BATCH_REASONS[reasons[k]], Q[k],
-            None if math.isnan(pe[k]) else float(pe[k]),
-            None if math.isnan(oe[k]) else float(oe[k]),
-            position_tolerance, orientation_tolerance,
-        )  # fmt: skip
+        pe_k = None if math.isnan(pe[k]) else float(pe[k])
+        oe_k = None if math.isnan(oe[k]) else float(oe[k])
+        status[k] = _failure_status(prob, _BATCH_REASONS[reasons[k]], Q[k], pe_k, oe_k, opts)
     return IKBatchResult(
         q=Q,
         success=ok,
@@ -148,7 +134,7 @@ def _batch_finish(
         position_error=pe,
         orientation_error=oe,
         within_limits=inside,
-        method=method,
+        method=opts.method,
         frame=st.frame,
         axes=axes,
         kinematics=kin_name,

@@ -14,6 +14,7 @@ import numpy as np
 from robojac.ik.results import TraceStep
 
 if TYPE_CHECKING:
+    from robojac.ik.options import IKOptions
     from robojac.ik.problem import _Problem
 
 
@@ -113,14 +114,15 @@ def heading_to_zero(history: Any, it: int) -> bool:
     return d2 > _ROUNDING * E and (d2 >= d1 or d2 * d2 >= _QUADRATIC * E * (d1 - d2))
 
 
-def on_plateau(history: Any, it: int) -> bool:
+def on_plateau(history: Any, it: int, heading: bool) -> bool:
     """``|f|^2`` did not fall by ``_PLATEAU_FACTOR`` over the last ``_PLATEAU_WINDOW``
-    iterations and is not heading for zero: stalled (a local minimum, often against a limit)."""
+    iterations and is not ``heading`` for zero (:func:`heading_to_zero`): stalled (a local
+    minimum, often against a limit)."""
     w = _PLATEAU_WINDOW
     return (
         it >= w
         and _PLATEAU_FACTOR * history[(it - w) % _HISTORY] < history[it % _HISTORY]
-        and not heading_to_zero(history, it)
+        and not heading
     )
 
 
@@ -136,9 +138,24 @@ def dls_progress(best_E: float, E: float, since_best: int) -> tuple[bool, int, b
     return False, since_best + 1, since_best + 1 >= _DLS_PATIENCE
 
 
-def out_of_turn(history: Any, it: int, cap: int) -> bool:
-    """The start has had its ``cap`` iterations and is not heading for zero (reason budget)."""
-    return it >= cap and not heading_to_zero(history, it)
+def out_of_turn(it: int, cap: int, heading: bool) -> bool:
+    """The start has had its ``cap`` iterations and is not ``heading`` for zero (reason
+    budget)."""
+    return it >= cap and not heading
+
+
+def rules_digest() -> str:
+    """SHA-256 of the rules the compiled kernel inlines (their source) and of this module's
+    constants: ``robojac.ik._numba.RULES_SHA256`` must equal it (numba's cache is keyed to that
+    file alone)."""
+    import hashlib
+    import inspect
+
+    rules = (initial_damping, damping, freeze, lm_update, at_floor, heading_to_zero, on_plateau)
+    rules += (lm_stalled, dls_progress, out_of_turn, final_reason)
+    text = "".join(inspect.getsource(f) for f in rules)
+    text += repr(sorted((k, v) for k, v in globals().items() if k.isupper() or k[1:].isupper()))
+    return hashlib.sha256(text.encode()).hexdigest()
 
 
 def final_reason(reason: int, E: float, tol2: float, accept2: float) -> int:
@@ -161,23 +178,22 @@ class _Attempt(NamedTuple):
 def _descend(
     prob: _Problem,
     theta: np.ndarray,
+    opts: IKOptions,
     *,
-    method: str,
-    tol: float,
     budget: int,
     deadline: float | None,
-    accept: float,
-    trace: list[TraceStep] | None,
-    first_iteration: int,
+    trace: list[TraceStep] | None = None,
+    first_iteration: int = 0,
     plateau: bool = True,
     cap: int | None = None,
     start: int = 0,
 ) -> _Attempt:
-    """Run lm or dls from ``theta`` (already within limits) until converged or stalled.
+    """Run lm or dls (``opts.method``) from ``theta`` (already within limits) until converged
+    or stalled, for at most ``budget`` iterations.
 
-    ``accept``: an error norm below which a stall counts as converged (the numerical floor of a
-    singular root lies between ``tol`` and the user's tolerances). ``plateau=False`` keeps going
-    while the error still falls at all (to polish a best effort at a non-zero minimum). After
+    ``opts.accept``: an error norm below which a stall counts as converged (the numerical floor
+    of a singular root lies between ``tol`` and the user's tolerances). ``plateau=False`` keeps
+    going while the error still falls at all (to polish a best effort at a non-zero minimum). After
     ``cap`` iterations (None: ``budget``) the start ends (reason ``"budget"``) unless it is still
     heading for zero (:func:`heading_to_zero`), as near a singular root, where the error falls
     steadily but slowly; then it may run on to ``budget``.
@@ -190,7 +206,7 @@ def _descend(
         k = prob.kernel
         out = np.array(theta, dtype=float)  # the start in, the end point out
         err, its, code = k.mod.descend(
-            out, k.kvec(prob, method == "lm", float(tol), float(accept)), k.mf, k.ws,
+            out, k.kvec(prob, opts.lm, float(opts.tol), float(opts.accept)), k.mf, k.ws,
             0 if late else int(budget), int(budget if cap is None else cap), plateau,
         )  # fmt: skip
         reason = _KERNEL_REASONS[code]
@@ -198,11 +214,11 @@ def _descend(
     lower, upper = prob.lower, prob.upper
     clip_lo, clip_hi = prob.clip_lower, prob.clip_upper
     evaluate = prob.evaluate
-    lm = method == "lm"
+    lm = opts.lm
     f, J = evaluate(theta)
     E = f.dot(f)
-    tol2 = tol * tol
-    accept2 = accept * accept
+    tol2 = opts.tol * opts.tol
+    accept2 = opts.accept * opts.accept
     lam, lam_scale = initial_damping(float((J * J).sum(1).max()))
     nu = _LAM_UP
     slow = rejected = since_best = 0
@@ -250,7 +266,8 @@ def _descend(
                 reason = 0
                 break
         history[it % _HISTORY] = E
-        if plateau and on_plateau(history, it):
+        heading = heading_to_zero(history, it)
+        if plateau and on_plateau(history, it, heading):
             reason = 1  # stalled
             break
         if lm:
@@ -264,7 +281,7 @@ def _descend(
             if stalled:
                 reason = 1
                 break
-        if out_of_turn(history, it, cap_):
+        if out_of_turn(it, cap_, heading):
             break  # reason budget: this start has had its share
     if trace is not None:  # the last iterate (dls may then return an earlier, better one)
         i = first_iteration + it

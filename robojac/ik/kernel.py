@@ -9,17 +9,17 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from robojac.ik.damped import _LAM0, _LAM_DOWN, _LAMBDA_MAX, _PLATEAU_FACTOR, _PLATEAU_WINDOW
+from robojac.ik.damped import _PLATEAU_WINDOW
 from robojac.screws import skew
 
 if TYPE_CHECKING:
     from robojac.ik.problem import _Problem, _Static
 
 
-_NUMBA: Any = None  # robojac._ik_numba once imported (numba is a dependency; imported late)
+_NUMBA: Any = None  # robojac.ik._numba once imported (numba is a dependency; imported late)
 # kinematics="auto" loads the kernel once the process has asked for this many targets: loading
 # numba and the cached machine code takes ~0.75 s (numba's import ~0.4 s, its registries ~0.3 s;
-# a first compilation on a machine ~40 s, paid once: see _ik_numba.warm), the price of ~2000
+# a first compilation on a machine ~40 s, paid once: see _numba.load), the price of ~2000
 # solves in the Pinocchio loop, too much for one `robojac ik` command. Both loops run the same
 # method (the same iterates, tested), so the switch changes the time only.
 _AUTO_AFTER = 100
@@ -39,19 +39,19 @@ def _auto_kernel(st: _Static, targets: int) -> _Kernel | None:
 
 
 def _numba_module() -> Any:
-    """robojac._ik_numba (imported, and its machine code loaded, on first use)."""
+    """robojac.ik._numba (imported, and its machine code loaded, on first use)."""
     global _NUMBA
     if _NUMBA is None:
-        from robojac import _ik_numba
+        from robojac.ik import _numba
 
-        _ik_numba.load()
-        _NUMBA = _ik_numba
+        _numba.load()
+        _NUMBA = _numba
     return _NUMBA
 
 
 class _Kernel:
-    """The compiled lm/dls of :mod:`robojac._ik_numba` for one (robot, frame): the chain, the
-    limits and the solver's constants packed into one array, and a workspace."""
+    """The compiled lm/dls of :mod:`robojac.ik._numba` for one (robot, frame): the chain and the
+    limits packed into one array, and a workspace."""
 
     name = "numba"
 
@@ -59,10 +59,7 @@ class _Kernel:
         self.mod = mod
         self.n = len(chain.steps)
         limits = np.vstack([st.lower, st.upper, st.clip_lower, st.clip_upper])
-        self.mf = mod.pack_model(
-            chain.steps, chain.R_frame, chain.t_frame, limits, st.has_clipped,
-            (_LAM0, _LAMBDA_MAX, _PLATEAU_WINDOW, _PLATEAU_FACTOR, _LAM_DOWN),
-        )  # fmt: skip
+        self.mf = mod.pack_model(chain.steps, chain.R_frame, chain.t_frame, limits, st.has_clipped)
         self.ws = np.empty(mod.workspace_shape(self.n, st.dof, 6, _PLATEAU_WINDOW))
         self._cfgs: dict[tuple, np.ndarray] = {}
 
@@ -76,7 +73,7 @@ class _Kernel:
         return cfg
 
     def kvec(self, prob: _Problem, lm: bool, tol: float, accept: float) -> np.ndarray:
-        """Target and settings of one problem for :func:`robojac._ik_numba.descend` (kept on
+        """Target and settings of one problem for :func:`robojac.ik._numba.descend` (kept on
         the problem: every start of a solve shares them)."""
         key = (lm, tol, accept)
         if prob.kvec_key != key:
@@ -128,7 +125,7 @@ def _joint_motion(jm: Any) -> tuple[str, np.ndarray, str] | None:
 
 class _ChainKinematics:
     """The frame's chain as the compiled kernel models it: Pinocchio's own joint placements and
-    axes, joint by joint from the root (packed by ``_ik_numba.pack_model``; the kernel's
+    axes, joint by joint from the root (packed by ``_numba.pack_model``; the kernel's
     kinematics are tested against Pinocchio).
 
     ``None`` from :meth:`build` when the chain has a joint the kernel does not model.

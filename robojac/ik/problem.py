@@ -181,7 +181,7 @@ class _Static:
     ) -> np.ndarray:
         """(n, K) rows of the seed table nearest each target vector of targets (n, 12),
         nearest first, K = _SEED_RESTARTS; (n, 0) when :meth:`seed_weights` is None. With a
-        ``kernel``, its compiled ranking (``_ik_numba.nearest_seeds``, ~1 us a target against
+        ``kernel``, its compiled ranking (``_numba.nearest_seeds``, ~1 us a target against
         numpy's ~15 us; the two agree but for rounding, tested)."""
         w = self.seed_weights(task)
         targets = np.atleast_2d(targets)

@@ -12,6 +12,7 @@ from robojac.ik.damped import _ATTEMPT_CAP, _Attempt, _descend
 from robojac.ik.results import TraceStep
 
 if TYPE_CHECKING:
+    from robojac.ik.options import IKOptions
     from robojac.ik.problem import _Problem, _Static
 
 
@@ -71,26 +72,23 @@ def _random_starts(
 def _with_restarts(
     prob: _Problem,
     theta: np.ndarray,
-    *,
-    method: str,
-    tol: float,
-    budget: int,
-    restarts: int,
+    opts: IKOptions,
     deadline: float | None,
-    accept: float,
     rng: _LazyRng,
-    trace: list[TraceStep] | None,
+    trace: list[TraceStep] | None = None,
     iterations: int = 0,
     n_restarts: int = 0,
 ) -> tuple[np.ndarray, int, int, str]:
     """lm / dls from ``theta``, restarting while a start stalls: from the seeds nearest the
     target (:meth:`_Static.nearest_seeds`), then from random configurations.
 
-    ``iterations`` and ``n_restarts`` already spent count against ``budget`` and ``restarts``.
+    ``iterations`` and ``n_restarts`` already spent count against ``opts.budget`` and
+    ``opts.restarts``.
 
     Returns:
         (best theta, iterations, restarts, reason: converged | time | budget | unreachable).
     """
+    budget = opts.budget
     best: _Attempt | None = None
     pending: np.ndarray | None = None
     near: np.ndarray | None = None  # the nearest seeds' rows, found at the first restart
@@ -98,11 +96,9 @@ def _with_restarts(
         att = _descend(
             prob,
             theta,
-            method=method,
-            tol=tol,
+            opts,
             budget=budget - iterations,
             deadline=deadline,
-            accept=accept,
             trace=trace,
             first_iteration=iterations,
             cap=_ATTEMPT_CAP,
@@ -117,7 +113,7 @@ def _with_restarts(
         if iterations >= budget:
             reason = "budget"
             break
-        if n_restarts >= restarts:
+        if n_restarts >= opts.restarts:
             reason = "unreachable"
             break
         if near is None:
@@ -129,16 +125,13 @@ def _with_restarts(
                 pending = _random_starts(prob.st, rng, 8, theta)
             theta, pending = pending[0], pending[1:]
         n_restarts += 1
-    if reason == "unreachable" and best.reason == "stalled" and iterations < budget:
-        # every start stalled: polish the best one into its (non-zero) minimum
+    if needs_polish(reason, best.reason, iterations, budget):
         att = _descend(
             prob,
             best.theta,
-            method=method,
-            tol=tol,
+            opts,
             budget=min(_ATTEMPT_CAP, budget - iterations),
             deadline=deadline,
-            accept=accept,
             trace=trace,
             first_iteration=iterations,
             plateau=False,
@@ -153,3 +146,10 @@ def _with_restarts(
 
 
 _BATCH_REASONS = ("converged", "unreachable", "budget", "time")  # _with_restarts' reasons
+
+
+def needs_polish(reason: str, best_reason: str, iterations: int, budget: int) -> bool:
+    """Every start stalled (``reason`` unreachable) and the best of them ended stalled (not at
+    the iteration cap) with budget left: polish it into its (non-zero) minimum, one more start
+    from it with ``plateau=False`` (single solves and batches alike)."""
+    return reason == "unreachable" and best_reason == "stalled" and iterations < budget

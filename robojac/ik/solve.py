@@ -12,10 +12,10 @@ import pinocchio as pin
 
 from robojac.exceptions import InvalidArgument
 from robojac.ik.check import _finish, verify
-from robojac.ik.damped import _ATTEMPT_CAP, _ITERATIONS_PER_START, _descend
+from robojac.ik.damped import _ATTEMPT_CAP, _descend
 from robojac.ik.kernel import _auto_kernel, _Kernel
 from robojac.ik.newton import _NEWTON_ITERATIONS, _newton
-from robojac.ik.options import Method, _check_budgets, _check_method
+from robojac.ik.options import IKOptions, Method, options
 from robojac.ik.problem import _Problem, _Static
 from robojac.ik.restarts import _LazyRng, _random_starts, _with_restarts
 from robojac.ik.results import IKResult, TraceStep
@@ -73,7 +73,7 @@ def solve_ik(
         position_tolerance: success threshold on the position error [m].
         orientation_tolerance: success threshold on the orientation error [rad].
         kinematics: how lm/dls evaluate f and df/dtheta. ``"numba"``: the whole loop of a
-            start compiled by numba (``robojac._ik_numba``; the frame's chain built from
+            start compiled by numba (``robojac.ik._numba``; the frame's chain built from
             Pinocchio's joint placements; ``max_time`` is then checked between starts);
             ``"pinocchio"``: a Python loop over Pinocchio's ``computeFrameJacobian``; ``"auto"``
             (default): numba when the chain is modelled, no ``trace`` is asked for and the
@@ -90,64 +90,65 @@ def solve_ik(
             unsupported joint types, bad budgets.
         InvalidConfiguration: a ``q0`` of the wrong size or with unknown joint names.
     """
-    method = _check_method(method)
-    pose, has_rotation = _as_target(target)
-    task_axes = parse_axes(axes, has_rotation=has_rotation)
-    prob = _Problem(robot, frame, task_axes, pose)
-    if method == "newton" and prob.m != prob.dof:
-        square = (
-            f"newton needs a square task, as many task axes as degrees of freedom: robot "
-            f"{robot.name!r} has {prob.dof} but the task has {prob.m} axes "
-            f"({', '.join(task_axes)}); "
-        )
-        if prob.dof > len(AXES):
-            raise InvalidArgument(
-                square + f"a task has at most {len(AXES)} axes, so use method 'lm' or 'dls' "
-                "for a redundant robot"
-            )
-        raise InvalidArgument(
-            square + f"choose {prob.dof} of x,y,z,rx,ry,rz (e.g. axes x,y,rz for a planar 3R "
-            "arm) or use method 'lm' or 'dls'"
-        )
-    _check_budgets(
-        tol, max_iterations, max_time, restarts, position_tolerance, orientation_tolerance
+    opts = options(
+        method=method,
+        tol=tol,
+        max_iterations=max_iterations,
+        max_time=max_time,
+        restarts=restarts,
+        seed=seed,
+        position_tolerance=position_tolerance,
+        orientation_tolerance=orientation_tolerance,
     )
-    prob.kernel = _single_kernel(prob.st, kinematics, method, trace)
+    pose, has_rotation = _as_target(target)
+    prob = _Problem(robot, frame, parse_axes(axes, has_rotation=has_rotation), pose)
+    if opts.method == "newton" and prob.m != prob.dof:
+        _refuse_non_square(robot, prob)
+    prob.kernel = _single_kernel(prob.st, kinematics, opts.method, trace)
+    start = _start(robot, prob, q0)
+    deadline = opts.deadline()
+    rng = _LazyRng(seed)
+    rows: list[TraceStep] | None = [] if trace else None
+    if all_solutions:
+        return _all_solutions(prob, start, opts, deadline, rng, rows)
+    if opts.method == "newton":
+        att = _newton(prob, start, tol=tol, budget=opts.budget, deadline=deadline, trace=rows)
+        theta, iterations, reason, n_restarts = att.theta, att.iterations, att.reason, 0
+    else:
+        theta, iterations, n_restarts, reason = _with_restarts(
+            prob, prob.clip(start), opts, deadline, rng, rows
+        )
+    return _finish(prob, opts, theta, iterations, n_restarts, reason, rows)
+
+
+def _refuse_non_square(robot: Robot, prob: _Problem) -> None:
+    """newton's task must be square: the error saying what to choose instead."""
+    square = (
+        f"newton needs a square task, as many task axes as degrees of freedom: robot "
+        f"{robot.name!r} has {prob.dof} but the task has {prob.m} axes "
+        f"({', '.join(prob.axes)}); "
+    )
+    if prob.dof > len(AXES):
+        raise InvalidArgument(
+            square + f"a task has at most {len(AXES)} axes, so use method 'lm' or 'dls' "
+            "for a redundant robot"
+        )
+    raise InvalidArgument(
+        square + f"choose {prob.dof} of x,y,z,rx,ry,rz (e.g. axes x,y,rz for a planar 3R "
+        "arm) or use method 'lm' or 'dls'"
+    )
+
+
+def _start(robot: Robot, prob: _Problem, q0: JointPositions | None) -> np.ndarray:
+    """The first start (dof,): ``q0`` (default the neutral configuration) as an array."""
     if (
         type(q0) is np.ndarray
         and q0.shape == (prob.dof,)
         and q0.dtype == np.float64
         and math.isfinite(q0.sum())  # NaN and inf propagate; an overflow takes the long way
     ):
-        start = q0.copy()
-    else:
-        start = robot.as_array(robot.neutral() if q0 is None else q0)
-    deadline = None if max_time is None else time.perf_counter() + max_time
-    rng = _LazyRng(seed)
-    accept = min(position_tolerance, orientation_tolerance) * 1e-2
-    rows: list[TraceStep] | None = [] if trace else None
-    if all_solutions:
-        return _all_solutions(
-            prob, start, method, tol, max_iterations, deadline, restarts, rng, rows, accept,
-            position_tolerance, orientation_tolerance,
-        )  # fmt: skip
-
-    if method == "newton":
-        budget = _NEWTON_ITERATIONS if max_iterations is None else max_iterations
-        att = _newton(prob, start, tol=tol, budget=budget, deadline=deadline, trace=rows)
-        theta, iterations, reason, n_restarts = att.theta, att.iterations, att.reason, 0
-    else:
-        budget_total = (
-            _ITERATIONS_PER_START * (restarts + 1) if max_iterations is None else max_iterations
-        )
-        theta, iterations, n_restarts, reason = _with_restarts(
-            prob, prob.clip(start), method=method, tol=tol, budget=budget_total,
-            restarts=restarts, deadline=deadline, accept=accept, rng=rng, trace=rows,
-        )  # fmt: skip
-    return _finish(
-        prob, method, theta, iterations, n_restarts, reason, rows,
-        position_tolerance, orientation_tolerance,
-    )  # fmt: skip
+        return q0.copy()
+    return robot.as_array(robot.neutral() if q0 is None else q0)
 
 
 def _single_kernel(st: _Static, kinematics: str, method: str, trace: bool) -> _Kernel | None:
@@ -174,24 +175,22 @@ def _single_kernel(st: _Static, kinematics: str, method: str, trace: bool) -> _K
 def _all_solutions(
     prob: _Problem,
     start: np.ndarray,
-    method: str,
-    tol: float,
-    max_iterations: int | None,
+    opts: IKOptions,
     deadline: float | None,
-    restarts: int,
     rng: _LazyRng,
     rows: list[TraceStep] | None,
-    accept: float,
-    position_tolerance: float,
-    orientation_tolerance: float,
 ) -> IKResult:
-    if method != "newton":
+    """Every start run to its end (``start``, then ``opts.restarts`` random ones): the distinct
+    verified solutions, the first as the answer."""
+    newton = opts.method == "newton"
+    if not newton:
         start = prob.clip(start)
     starts = start[None]
-    if restarts:
-        starts = np.vstack([start, _random_starts(prob.st, rng, restarts, start)])
-    per_start = _NEWTON_ITERATIONS if method == "newton" else _ATTEMPT_CAP
-    budget_total = per_start * len(starts) if max_iterations is None else max_iterations
+    if opts.restarts:
+        starts = np.vstack([start, _random_starts(prob.st, rng, opts.restarts, start)])
+    per_start = _NEWTON_ITERATIONS if newton else _ATTEMPT_CAP
+    given = opts.max_iterations
+    budget_total = per_start * len(starts) if given is None else given
     found: list[np.ndarray] = []
     best_theta, best_error = None, math.inf
     iterations = 0
@@ -204,24 +203,35 @@ def _all_solutions(
         if deadline is not None and time.perf_counter() > deadline:
             reason = "time"
             break
-        if method == "newton":
+        if newton:
             att = _newton(
-                prob, theta0, tol=tol, budget=budget, deadline=deadline, trace=rows,
-                first_iteration=iterations, start=k,
-            )  # fmt: skip
+                prob,
+                theta0,
+                tol=opts.tol,
+                budget=budget,
+                deadline=deadline,
+                trace=rows,
+                first_iteration=iterations,
+                start=k,
+            )
         else:
             att = _descend(
-                prob, theta0, method=method, tol=tol, budget=budget,
-                deadline=deadline, accept=accept, trace=rows, first_iteration=iterations,
+                prob,
+                theta0,
+                opts,
+                budget=budget,
+                deadline=deadline,
+                trace=rows,
+                first_iteration=iterations,
                 start=k,
-            )  # fmt: skip
+            )
         theta, its, why, err = att.theta, att.iterations, att.reason, att.error
         iterations += its
         if err < best_error:
             best_theta, best_error = theta, err
         if why == "converged":
             q = prob.tidy(theta)
-            if verify(prob, q, position_tolerance, orientation_tolerance)[0] and not any(
+            if verify(prob, q, opts.position_tolerance, opts.orientation_tolerance)[0] and not any(
                 _same(q, s, prob.continuous | prob.wraps, prob.support) for s in found
             ):
                 found.append(q)
@@ -229,10 +239,8 @@ def _all_solutions(
         theta, reason = found[0], "converged"
     else:
         theta = best_theta if best_theta is not None else start
-    return _finish(
-        prob, method, theta, iterations, max(len(starts) - 1, 0), reason, rows,
-        position_tolerance, orientation_tolerance, solutions=tuple(found),
-    )  # fmt: skip
+    n_restarts = max(len(starts) - 1, 0)
+    return _finish(prob, opts, theta, iterations, n_restarts, reason, rows, tuple(found))
 
 
 def _same(

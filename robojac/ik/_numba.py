@@ -3,7 +3,9 @@
 Imported by ``robojac.ik`` on first use of the compiled path (numba is a dependency; its import
 and machine code cost ~0.75 s a process, see :func:`load`). Every function works in user joint
 positions theta (dof,) and reproduces, operation for operation (products and sums may fuse into
-multiply-adds), ``robojac.ik._descend`` with the residual and Jacobian of ``_Problem.evaluate``:
+multiply-adds), ``robojac.ik.damped._descend`` with the residual and Jacobian of
+``robojac.ik.problem._Problem.evaluate``, and with the same rules: those of
+:mod:`robojac.ik.damped`, compiled from there (:data:`RULES_SHA256`):
 
 * the forward kinematics and the ``local_world_aligned`` Jacobian of one frame are built from
   Pinocchio's own joint placements and axes (:func:`pack_chain`), revolute (and continuous)
@@ -17,7 +19,7 @@ multiply-adds), ``robojac.ik._descend`` with the residual and Jacobian of ``_Pro
 
 Functions are compiled with ``cache=True`` (numba writes the machine code next to this file in
 ``__pycache__``, or where ``NUMBA_CACHE_DIR`` says), so a machine pays the compilation once;
-:func:`load` loads all of it at once (``python -m robojac._ik_numba``: what ``scripts/run`` and
+:func:`load` loads all of it at once (``python -m robojac.ik._numba``: what ``scripts/run`` and
 ``scripts/test`` run once after installing), saying so on stderr when that takes over a second.
 
 Reason codes returned: 0 converged, 1 stalled, 2 iteration budget spent.
@@ -34,6 +36,8 @@ import numba
 import numpy as np
 from numba import njit, prange
 
+from robojac.ik import damped as _rules
+
 CONVERGED, STALLED, BUDGET = 0, 1, 2
 
 # no nogil: a single solve reuses its kernel's workspace, so two threads must not run it at once.
@@ -46,7 +50,7 @@ _JIT = {"cache": True, "error_model": "numpy", "fastmath": {"contract"}}
 # Packing a chain (plain Python, once per robot and frame)
 
 
-_HEAD = 8  # model header: n, dof, has_clipped, lam0, lambda_max, window, factor, lam_down
+_HEAD = 3  # model header: n, dof, has_clipped
 _CHAIN_COLS = 20  # axis (3), placement rotation (9), translation (3), mul, off, kind, column,
 # placement rotation is the identity (1.0)
 
@@ -57,21 +61,19 @@ def pack_model(
     frame_translation: np.ndarray,
     limits: np.ndarray,
     has_clipped: bool,
-    constants: tuple[float, float, int, float, float],
 ) -> np.ndarray:
-    """The chain of ``robojac.ik._ChainKinematics``, the limits and the solver's constants as
-    one float64 array (every array argument costs numba an unboxing per call).
+    """The chain of ``robojac.ik.kernel._ChainKinematics`` and the limits as one float64 array
+    (every array argument costs numba an unboxing per call).
 
-    Layout: header (8: n joints, dof, has_clipped, lam0, lambda_max, plateau window, plateau
-    factor, lam_down), the frame's placement in its joint (rotation (9, row-major), translation
-    (3)), limits (4, dof: lower, upper, clip lower, clip upper), then one row of 20 per joint:
-    axis (3), joint placement rotation (9, row-major) and translation (3), mimic multiplier and
-    offset, kind (0 revolute about any axis, 1 prismatic, 2, 3, 4 revolute about x, y, z (the
-    unit axis)), user column, 1.0 when the placement rotation is exactly the identity.
+    Layout: header (3: n joints, dof, has_clipped), the frame's placement in its joint
+    (rotation (9, row-major), translation (3)), limits (4, dof: lower, upper, clip lower, clip
+    upper), then one row of 20 per joint: axis (3), joint placement rotation (9, row-major) and
+    translation (3), mimic multiplier and offset, kind (0 revolute about any axis, 1 prismatic,
+    2, 3, 4 revolute about x, y, z (the unit axis)), user column, 1.0 when the placement
+    rotation is exactly the identity.
     """
     n, dof = len(steps), limits.shape[1]
-    lam0, lambda_max, window, factor, lam_down = constants
-    head = [n, dof, float(has_clipped), lam0, lambda_max, window, factor, lam_down]
+    head = [n, dof, float(has_clipped)]
     chain = np.zeros((n, _CHAIN_COLS))
     for k, (kind, axis, letter, _K, _K2, Rp, tp, col, mul, off) in enumerate(steps):
         chain[k, 0:3] = axis
@@ -652,23 +654,76 @@ def _solve(J, frozen, use_frozen, damping, f, A, L, y, six):
     return _damped_solve(J, frozen, use_frozen, damping, f, A, L, y)
 
 
+# the rules of the method, from robojac.ik.damped (written once there), inlined
+_rule = njit(inline="always", **_JIT)
+_initial_damping = _rule(_rules.initial_damping)
+_damping = _rule(_rules.damping)
+_freeze = _rule(_rules.freeze)
+_lm_update = _rule(_rules.lm_update)
+_at_floor = _rule(_rules.at_floor)
+_heading_to_zero = _rule(_rules.heading_to_zero)
+_on_plateau = _rule(_rules.on_plateau)
+_lm_stalled = _rule(_rules.lm_stalled)
+_dls_progress = _rule(_rules.dls_progress)
+_out_of_turn = _rule(_rules.out_of_turn)
+_final_reason = _rule(_rules.final_reason)
+# numba keys its cache to this file only; the rules above are compiled from damped.py, so this
+# file names their source and damped's constants (:func:`robojac.ik.damped.rules_digest`;
+# tests/test_ik.py fails until it is updated after an edit of a rule, and the edit here makes
+# numba compile afresh)
+RULES_SHA256 = "8bb378eb19b8838fa2fde493d92278586da4a4f25cd8d08346e967a32cbad9dc"
+_LAM_UP = _rules._LAM_UP
+_HISTORY = _rules._HISTORY
+_WINDOW = _rules._PLATEAU_WINDOW
+
+
 @njit(inline="always", **_JIT)
-def _heading_to_zero(history, it, window):
-    """``robojac.ik._heading_to_zero`` on the ring buffer ``history`` (2 window + 1 entries,
-    |f|^2 after iteration j at j % (2 window + 1))."""
-    if it < 2 * window:
-        return False
-    size = 2 * window + 1
-    E = history[it % size]
-    mid = history[(it - window) % size]
-    d1 = history[(it - 2 * window) % size] - mid
-    d2 = mid - E
-    return d2 > 1e-9 * E and (d2 >= d1 or d2 * d2 >= 0.25 * E * (d1 - d2))
+def _limit_step(theta, J, f, y, r, damping, limits, frozen, A, L, h, new, six):
+    """As ``robojac.ik.damped._limit_step``: new <- theta - h, h the damped step
+    ``J^T (J J^T + damping I)^-1 f`` (y: its task-space solution) projected on the joint limits
+    by the rule of ``freeze`` (joints pushed through a limit they are at are frozen and the
+    step re-solved without them (r: scratch), then every joint clipped into its range).
+    Returns whether h is the undistorted damped step."""
+    m, dof = J.shape
+    if not _solve(J, frozen, False, damping, f, A, L, y, six):
+        y[:] = np.nan
+    for c in range(dof):
+        acc = 0.0
+        for i in range(m):
+            acc += J[i, c] * y[i]
+        h[c] = acc
+        new[c] = theta[c] - acc
+    if limits.shape[0] == 0:  # no clipped joint
+        return True
+    lower, upper, clip_lo, clip_hi = limits[0], limits[1], limits[2], limits[3]
+    n_blocked = 0
+    n_frozen = 0
+    for c in range(dof):
+        rule = _freeze(theta[c], new[c], lower[c], upper[c], clip_lo[c], clip_hi[c])
+        frozen[c] = 1.0 if rule == 2 else 0.0
+        n_blocked += rule != 0
+        n_frozen += rule == 2
+    if n_blocked == 0:
+        return True
+    if n_frozen:
+        if not _solve(J, frozen, True, damping, f, A, L, r, six):
+            r[:] = np.nan
+        for c in range(dof):
+            acc = 0.0
+            if frozen[c] == 0.0:
+                for i in range(m):
+                    acc += J[i, c] * r[i]
+            new[c] = theta[c] - acc
+    for c in range(dof):
+        new[c] = min(max(new[c], clip_lo[c]), clip_hi[c])
+        h[c] = theta[c] - new[c]
+    return False
 
 
 @njit(**_JIT)
 def _descend(theta_io, target, cfg, mf, ws, budget, cap, plateau):
-    """One start of lm or dls, as ``robojac.ik._descend`` without trace or clock.
+    """One start of lm or dls, ``robojac.ik.damped._descend`` without trace or clock: the same
+    rules (compiled from that module), on the chain's kinematics.
 
     ``theta_io`` (dof,): the start (within the limits), overwritten with the end point.
     ``target`` (12,): position, transposed rotation (row-major). ``cfg``: tol, accept, lm (1.0)
@@ -680,26 +735,30 @@ def _descend(theta_io, target, cfg, mf, ws, budget, cap, plateau):
         (|f| at the end point, iterations, reason code).
     """
     n, dof, chain_f, frame_f, limits = _unpack(mf)
-    has_clipped = mf[2] != 0.0
-    lam0, lambda_max, window, factor, lam_down = mf[3], mf[4], int(mf[5]), mf[6], mf[7]
+    if mf[2] == 0.0:  # no clipped joint: the limit step only solves
+        limits = limits[:0]
     tol, accept, lm, has_rot = cfg[0], cfg[1], cfg[2] != 0.0, cfg[3] != 0.0
     m = int(cfg[4])
     six = m == 6
     rows = cfg[5 : 5 + m]
     full = _is_full(rows, has_rot)
     s, theta, new, h, best_theta, f, f_new, r, y, J, J_new, A, L, history, frozen = _carve(
-        ws, n, dof, m, window
-    )  # history: a ring buffer of E after each iteration (2 window + 1 entries)
-    lower, upper, clip_lo, clip_hi = limits[0], limits[1], limits[2], limits[3]
+        ws, n, dof, m, _WINDOW
+    )  # history: a ring of E after each iteration j at j % _HISTORY
     theta[:] = theta_io
     best_theta[:] = theta_io
     frozen[:] = 0.0
     E = _task(theta, target, rows, has_rot, chain_f, frame_f, f, J, s, full)
     tol2 = tol * tol
     accept2 = accept * accept
-    lam = -1.0
-    lam_scale = 1.0
-    nu = 2.0
+    diag = 0.0
+    for i in range(m):
+        acc = 0.0
+        for c in range(dof):
+            acc += J[i, c] * J[i, c]
+        diag = max(diag, acc)
+    lam, lam_scale = _initial_damping(diag)
+    nu = _LAM_UP
     slow = 0
     rejected = 0
     since_best = 0
@@ -711,52 +770,13 @@ def _descend(theta_io, target, cfg, mf, ws, budget, cap, plateau):
         if tol2 >= E:
             reason = CONVERGED
             break
-        if lam < 0.0:
-            diag = 1e-12
-            for i in range(m):
-                acc = 0.0
-                for c in range(dof):
-                    acc += J[i, c] * J[i, c]
-                diag = max(diag, acc)
-            lam_scale = diag
-            lam = lam0 * lam_scale
-        damping = lam if lm else E + 1e-4 * lam_scale
-        if not _solve(J, frozen, False, damping, f, A, L, y, six):
-            y[:] = np.nan
-        for c in range(dof):
-            acc = 0.0
-            for i in range(m):
-                acc += J[i, c] * y[i]
-            h[c] = acc
-            new[c] = theta[c] - acc
-        exact = True  # h is the undistorted damped step
-        if has_clipped:
-            n_blocked = 0
-            n_frozen = 0
-            for c in range(dof):
-                blocked = new[c] < clip_lo[c] or new[c] > clip_hi[c]
-                freeze = blocked and (theta[c] <= lower[c] or theta[c] >= upper[c])
-                frozen[c] = 1.0 if freeze else 0.0
-                n_blocked += blocked
-                n_frozen += freeze
-            if n_blocked:
-                if n_frozen:  # freeze the joints pushed through a limit; re-solve the others
-                    if not _solve(J, frozen, True, damping, f, A, L, r, six):
-                        r[:] = np.nan
-                    for c in range(dof):
-                        acc = 0.0
-                        if frozen[c] == 0.0:
-                            for i in range(m):
-                                acc += J[i, c] * r[i]
-                        new[c] = theta[c] - acc
-                for c in range(dof):
-                    new[c] = min(max(new[c], clip_lo[c]), clip_hi[c])
-                    h[c] = theta[c] - new[c]
-                exact = False
+        damping = _damping(lm, lam, E, lam_scale)
+        exact = _limit_step(theta, J, f, y, r, damping, limits, frozen, A, L, h, new, six)
         it += 1
         E_new = _task(new, target, rows, has_rot, chain_f, frame_f, f_new, J_new, s, full)
         accepted = True
         if lm:
+            # the linear model's residual f - J h; for the undistorted step it is damping * y
             if exact:
                 yy = 0.0
                 for i in range(m):
@@ -770,19 +790,11 @@ def _descend(theta_io, target, cfg, mf, ws, budget, cap, plateau):
                         acc -= J[i, c] * h[c]
                     rr += acc * acc
                 predicted = E - rr
-            if E_new < E and predicted > 0:
-                rho = (E - E_new) / predicted
-                lam *= max(lam_down, 1.0 - (2.0 * rho - 1.0) ** 3)
-                nu = 2.0
-                slow = slow + 1 if E - E_new < 1e-9 * E else 0
-                rejected = 0
-            else:
-                lam *= nu
-                nu *= 2.0
-                rejected += 1
-                accepted = False
+            lam, nu, slow, rejected, accepted = _lm_update(
+                lam, nu, slow, rejected, E, E_new, predicted
+            )
         if accepted:
-            floor = E_new <= accept2 and E_new > 0.25 * E
+            floor = _at_floor(E_new, E, accept2)
             # copies, not swapped names: numba counts references on every array rebinding,
             # which costs more than these few dozen moves
             for c in range(dof):
@@ -792,41 +804,32 @@ def _descend(theta_io, target, cfg, mf, ws, budget, cap, plateau):
                 for c in range(dof):
                     J[i, c] = J_new[i, c]
             E = E_new
-            if floor:  # below the acceptance floor and no longer quadratic
+            if floor:
                 reason = CONVERGED
                 break
-        size = 2 * window + 1
-        history[it % size] = E
-        if (
-            plateau
-            and it >= window
-            and factor * history[(it - window) % size] < E
-            and not _heading_to_zero(history, it, window)
-        ):
-            reason = STALLED  # a plateau: a local minimum, often against a joint limit
+        history[it % _HISTORY] = E
+        heading = _heading_to_zero(history, it)
+        if plateau and _on_plateau(history, it, heading):
+            reason = STALLED
             break
         if lm:
-            if lam > lambda_max * lam_scale or slow >= 3 or rejected >= 6:
+            if _lm_stalled(lam, lam_scale, slow, rejected):
                 reason = STALLED
                 break
-        elif best_E * (1 - 1e-9) > E:
-            best_E = E
-            best_theta[:] = theta
-            since_best = 0
         else:
-            since_best += 1
-            if since_best >= 10:
+            better, since_best, stalled = _dls_progress(best_E, E, since_best)
+            if better:
+                best_E = E
+                best_theta[:] = theta
+            if stalled:
                 reason = STALLED
                 break
-        if it >= cap and not _heading_to_zero(history, it, window):
+        if _out_of_turn(it, cap, heading):
             break  # reason BUDGET: this start has had its share
-    if reason == BUDGET and tol2 >= E:
-        reason = CONVERGED
     if not lm and best_E < E:
         theta[:] = best_theta
         E = best_E
-    if reason == STALLED and accept2 >= E:
-        reason = CONVERGED
+    reason = _final_reason(reason, E, tol2, accept2)
     theta_io[:] = theta
     return math.sqrt(E), it, reason
 
@@ -855,7 +858,7 @@ def _descend_many(thetas, targets, budgets, cfg, mf, plateau):
     err = np.empty(N)
     its = np.empty(N, dtype=np.int64)
     reasons = np.empty(N, dtype=np.int64)
-    shape = workspace_shape(int(mf[0]), dof, int(cfg[4]), int(mf[5]))
+    shape = workspace_shape(int(mf[0]), dof, int(cfg[4]), _WINDOW)
     chunk = 16  # targets per workspace
     for c in prange((N + chunk - 1) // chunk):
         ws = np.empty(shape)
@@ -872,7 +875,7 @@ def _descend_many(thetas, targets, budgets, cfg, mf, plateau):
 def _nearest_seeds(poses_T, w, target, near, d):
     """near (K,) <- the columns of poses_T (12, S) (seed poses, one a column) nearest target
     (12,), nearest first, by the weighted squared distance sum_j w_j (poses_T[j, s] -
-    target[j])^2 (ties: the lower column), as ``robojac.ik._Static.nearest_seeds``. d (S,):
+    target[j])^2 (ties: the lower column), as ``robojac.ik.problem._Static.nearest_seeds``. d (S,):
     scratch. One pass for the distances (~0.7 us for 512 seeds), one that keeps the K best."""
     S = poses_T.shape[1]
     K = near.shape[0]
@@ -910,7 +913,8 @@ def _solve_many(
     starts, pool, targets, its, n_restarts, best_theta, best_err, best_code, status,
     budget, cap, restarts, cfg, mf, seeds, poses_T, w, K, support,
 ):  # fmt: skip
-    """``robojac.ik._with_restarts`` (without the polish) for N targets in parallel threads.
+    """``robojac.ik.restarts._with_restarts`` (without the polish) for N targets in parallel
+    threads.
 
     Target k runs from ``starts[k]``; while its starts stall, restart r (0-based, counted in
     ``n_restarts``) runs from the seed (of ``seeds`` (S, dof), their frame poses ``poses_T``
@@ -924,7 +928,7 @@ def _solve_many(
     """
     N, dof = starts.shape
     P = pool.shape[1]
-    shape = workspace_shape(int(mf[0]), dof, int(cfg[4]), int(mf[5]))
+    shape = workspace_shape(int(mf[0]), dof, int(cfg[4]), _WINDOW)
     chunk = 8  # targets per workspace
     for c in prange((N + chunk - 1) // chunk):
         ws = np.empty(shape)
@@ -994,10 +998,9 @@ def _exercise() -> None:
     numba loads each function's cached machine code on its first call, or compiles it."""
     steps = [("R", np.array([0.0, 0.0, 1.0]), "Z", None, None, np.eye(3), np.zeros(3), 0, 1.0, 0.0)]
     limits = np.array([[-1.0], [1.0], [-1.0], [1.0]])
-    mf = pack_model(steps, np.eye(3), np.array([1.0, 0.0, 0.0]), limits, True,
-                    (1e-2, 1e10, 5, 0.5, 0.1))  # fmt: skip
+    mf = pack_model(steps, np.eye(3), np.array([1.0, 0.0, 0.0]), limits, True)
     cfg = np.array([1e-10, 1e-8, 1.0, 0.0, 1.0, 0.0])  # lm, x only
-    ws = np.empty(workspace_shape(1, 1, 6, 5))
+    ws = np.empty(workspace_shape(1, 1, 6, _WINDOW))
     target = np.zeros(12)
     kvec = np.concatenate([target, cfg])
     descend(np.zeros(1), kvec, mf, ws, 3, 3, True)
@@ -1040,6 +1043,6 @@ def _say_slow() -> None:
     )
 
 
-if __name__ == "__main__":  # python -m robojac._ik_numba: scripts/run and scripts/test warm-up
+if __name__ == "__main__":  # python -m robojac.ik._numba: scripts/run and scripts/test warm-up
     took = load()
     print(f"robojac: the compiled IK solver is ready ({took:.1f} s)", file=sys.stderr)
