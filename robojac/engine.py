@@ -171,7 +171,10 @@ class Engine:
                 n_workers=self.requested,
                 threads_per_worker=1,
                 processes=True,
-                dashboard_address=None,
+                # no dashboard; the scheduler's HTTP server (health, metrics) on a free port
+                # of 127.0.0.1 rather than its default 8787
+                dashboard_address="127.0.0.1:0",
+                scheduler_kwargs={"dashboard": False},
                 scheduler_port=0,
                 host="127.0.0.1",
                 silence_logs=logging.ERROR,

@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import io
 import math
-import multiprocessing
 import os
 import sys
 import time
@@ -40,7 +39,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from robojac.exceptions import InvalidArgument, InvalidConfiguration, RobojacError
+from robojac.exceptions import InvalidArgument, InvalidConfiguration
 from robojac.jacobian import _PIN_REFERENCE, check_reference
 from robojac.model import Robot
 
@@ -556,6 +555,8 @@ def sweep(
     workers: int = 1,
     progress: Progress = None,
     *,
+    scheduler: str | None = None,
+    client: Any = None,
     configurations: np.ndarray | None = None,
     axes: str | Sequence[str] | None = None,
     near_singular: float = DEFAULT_NEAR_SINGULAR,
@@ -574,12 +575,15 @@ def sweep(
             ``"screw"`` (see :mod:`robojac.jacobian`; singular values of ``local`` and
             ``local_world_aligned`` agree, ``world`` measures the linear velocity at the world
             origin).
-        workers: processes to spread the sweep over (spawned; each loads the robot from its
-            source; starting them costs about a second). Worth it from about 10^6 samples
-            (ur5, 2 cores: 2,000,000 samples in 5.5 s instead of 9.3 s); 1 runs here.
-        progress: ``True`` draws a text bar on stderr, ``False`` never; ``None`` (default)
-            draws it when stderr is a terminal and the sweep is long; a callable gets
-            ``(done, total)``.
+        workers: worker processes of a local Dask cluster (:mod:`robojac.engine`, the engine
+            of ``robojac reach`` too; each loads the robot from its source; starting them
+            costs a second or two). Worth it from about 10^6 samples; 1 runs here.
+        progress: ``True`` draws a tqdm bar (rate, time left) on stderr, ``False`` never;
+            ``None`` (default) draws it when stderr is a terminal and the sweep is long; a
+            callable gets ``(done, total)``.
+        scheduler: address of an existing Dask scheduler (``tcp://HOST:PORT``) to run the
+            blocks on instead (``workers`` is then ignored).
+        client: an existing ``distributed.Client`` to run the blocks on.
         configurations: (N, dof) user joint positions to analyse instead of sampling.
         axes: task rows to keep, spelled as in :func:`robojac.singularity`: ``"x,y,z"`` (the
             position Jacobian), ``"rx,ry,rz"``, ``"x,y,rz"`` ...; default all six.
@@ -632,10 +636,11 @@ def sweep(
             jac[a:b] = Jb  # copies: the single-process path reuses its block buffer
         done += b - a
         if bar is not None:
-            bar(done, N)
+            bar.update(b - a)
 
+    remote = scheduler is not None or client is not None
     used = 1 if workers == 1 or N <= _CHUNK else min(workers, len(blocks))
-    if used == 1:
+    if used == 1 and not remote:
         model = robot.model
         data = model.createData()
         J_pin = np.empty((min(_CHUNK, N), 6, plan.nv))
@@ -645,13 +650,13 @@ def sweep(
             )
             store(a, b, sb, rb, None, Jb)
     else:
-        spec = _robot_spec(robot)
-        ctx = multiprocessing.get_context("spawn")
-        args = (spec, frame, reference, axes, keep_jacobians, accuracy)
-        with ctx.Pool(used, _worker_init, args) as pool:
-            tasks = [(a, b, QP[a:b]) for a, b in blocks]
-            for a, b, sb, rb, Pb, Jb in pool.imap_unordered(_worker_block, tasks):
-                store(a, b, sb, rb, Pb, Jb)
+        from robojac.engine import Engine, robot_spec
+
+        args = (robot_spec(robot), frame, reference, axes, keep_jacobians, accuracy)
+        tasks = [(i, (a, b, QP[a:b])) for i, (a, b) in enumerate(blocks)]
+        with Engine(workers=None if remote else used, scheduler=scheduler, client=client) as engine:
+            used = engine.workers
+            engine.run(_worker_block, args, tasks, lambda i, r: store(*r), label="sweep")
     if bar is not None:
         bar.close()
     manip, cond = _metrics(s)
@@ -692,49 +697,13 @@ def _positive_int(value: Any, what: str) -> int:
 # Workers (spawned processes: everything they run is importable from this module)
 
 
-def _robot_spec(robot: Robot) -> dict:
-    """How a worker reloads ``robot``: its URDF file when it has a plain one, else the text
-    Pinocchio was built from (xacro already expanded, URDF strings)."""
-    if robot.path is not None and robot.path.suffix == ".urdf" and robot.path.is_file():
-        source = str(robot.path)
-    else:
-        source = robot.urdf
-    return {
-        "source": source,
-        "floating_base": robot.floating_base,
-        "package_dirs": [str(p) for p in robot.package_dirs],
-        "tool": robot.tool_frame,
-        "nq": robot.nq,
-        "nv": robot.nv,
-    }
-
-
-_WORKER: dict = {}
-
-
-def _worker_init(spec: dict, frame, reference, axes, keep: bool, accuracy: float) -> None:
-    # An initializer that raises makes multiprocessing restart the worker forever: keep the
-    # error and raise it from the first task instead, so the parent sees it.
-    try:
-        _WORKER.update(_worker_state(spec, frame, reference, axes), keep=keep, accuracy=accuracy)
-    except Exception as exc:
-        _WORKER["error"] = exc
+_WORKER: dict = {}  # per worker process: the state of the last (robot, frame, ...) asked for
 
 
 def _worker_state(spec: dict, frame, reference, axes) -> dict:
-    from robojac.model import load
+    from robojac.engine import worker_robot
 
-    robot = load(
-        spec["source"],
-        floating_base=spec["floating_base"],
-        package_dirs=spec["package_dirs"],
-        tool=spec["tool"],
-    )
-    if (robot.nq, robot.nv) != (spec["nq"], spec["nv"]):
-        raise RobojacError(
-            f"sweep worker: reloading {robot.name!r} gave nq={robot.nq}, nv={robot.nv}, "
-            f"expected {spec['nq']}, {spec['nv']}"
-        )
+    robot = worker_robot(spec)  # loaded once per process
     plan, _ = _plan(robot, frame, reference, axes)
     return {
         "model": robot.model,
@@ -744,15 +713,16 @@ def _worker_state(spec: dict, frame, reference, axes) -> dict:
     }
 
 
-def _worker_block(task):
-    if "error" in _WORKER:
-        raise _WORKER["error"]
+def _worker_block(spec: dict, frame, reference, axes, keep: bool, accuracy: float, task):
+    """One block on an engine worker: -> (a, b, s, refined, positions, jacobians)."""
+    key = (spec["key"], frame, reference, str(axes), keep, accuracy)
+    if _WORKER.get("key") != key:
+        _WORKER.clear()
+        _WORKER.update(_worker_state(spec, frame, reference, axes), key=key)
     a, b, QP = task
     w = _WORKER
     P = np.empty((b - a, 3))
-    s, refined, J = _run_block(
-        w["model"], w["data"], w["plan"], QP, w["J_pin"], P, w["keep"], w["accuracy"]
-    )
+    s, refined, J = _run_block(w["model"], w["data"], w["plan"], QP, w["J_pin"], P, keep, accuracy)
     return a, b, s, refined, P, J
 
 
@@ -761,61 +731,16 @@ def _worker_block(task):
 
 
 def _progress(progress: Progress, total: int, label: str):
-    """An object with ``__call__(done, total)`` and ``close()``, or None for no report."""
-    if callable(progress) and not isinstance(progress, bool):
-        return _CallbackProgress(progress)
+    """A bar with ``update(k)`` and ``close()`` (tqdm, or a callable's wrapper), or None."""
+    from robojac.engine import progress_bar
+
     if progress is None:
         try:
             tty = sys.stderr.isatty()
         except (AttributeError, ValueError):
             tty = False
         progress = tty and total >= _AUTO_PROGRESS_SAMPLES
-    if not progress:
-        return None
-    return TextBar(label, total)
-
-
-class _CallbackProgress:
-    def __init__(self, fn: Callable[[int, int], None]) -> None:
-        self.fn = fn
-
-    def __call__(self, done: int, total: int) -> None:
-        self.fn(done, total)
-
-    def close(self) -> None:
-        pass
-
-
-class TextBar:
-    """``label [#########.........]  45%  9000/20000`` redrawn in place on ``stream``
-    (default stderr); ``close()`` ends the line."""
-
-    WIDTH = 30
-
-    def __init__(self, label: str, total: int, stream=None) -> None:
-        self.label = label
-        self.total = max(int(total), 1)
-        self.stream = stream if stream is not None else sys.stderr
-        self._last = -1
-        self._done = 0
-
-    def __call__(self, done: int, total: int | None = None) -> None:
-        self._done = min(int(done), self.total)
-        pct = int(100 * self._done / self.total)
-        if pct != self._last:
-            self._draw(pct)
-
-    def _draw(self, pct: int) -> None:
-        filled = int(self.WIDTH * self._done / self.total)
-        bar = "#" * filled + "." * (self.WIDTH - filled)
-        self.stream.write(f"\r{self.label} [{bar}] {pct:3d}%  {self._done}/{self.total}")
-        self.stream.flush()
-        self._last = pct
-
-    def close(self) -> None:
-        self._draw(int(100 * self._done / self.total))
-        self.stream.write("\n")
-        self.stream.flush()
+    return progress_bar(progress, total, label, unit="q")
 
 
 # --------------------------------------------------------------------------------------------

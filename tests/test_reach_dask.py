@@ -56,7 +56,8 @@ def test_a_worker_killed_mid_run_loses_nothing(reference):
     killed = []
     with (
         LocalCluster(
-            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+            n_workers=2, threads_per_worker=1, processes=True,
+            dashboard_address="127.0.0.1:0", scheduler_kwargs={"dashboard": False},
             host="127.0.0.1", env={"NUMBA_NUM_THREADS": "1"},
         ) as cluster,
         Client(cluster) as client,
@@ -85,12 +86,17 @@ def _gone(pid: int) -> bool:
         return True
 
 
-def test_dask_scheduler_and_workers_started_here(reference, tmp_path):
+@pytest.fixture(scope="module")
+def scheduler():
+    """A `dask scheduler` and a `dask worker` with two processes, on 127.0.0.1."""
+    from distributed import Client
+
     port = _free_port()
     addr = f"tcp://127.0.0.1:{port}"
     env = {**os.environ, "NUMBA_NUM_THREADS": "1"}
     sched = subprocess.Popen(
-        [BIN / "dask", "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+        [BIN / "dask", "scheduler", "--host", "127.0.0.1", "--port", str(port),
+         "--no-dashboard", "--dashboard-address", "127.0.0.1:0"],
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env,
     )  # fmt: skip
     worker = None
@@ -100,7 +106,6 @@ def test_dask_scheduler_and_workers_started_here(reference, tmp_path):
              "--host", "127.0.0.1", "--no-dashboard"],
             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env,
         )  # fmt: skip
-        from distributed import Client
 
         def two_workers() -> bool:
             try:
@@ -110,15 +115,7 @@ def test_dask_scheduler_and_workers_started_here(reference, tmp_path):
                 return False
 
         _wait(two_workers, 60, "the scheduler and two workers")
-        out = tmp_path / "map"
-        cmd = [BIN / "robojac", "reach", "planar_3r", "--resolution", "0.3", "--orientations",
-               "12", "--scheduler", addr, "-o", out, "--json"]  # fmt: skip
-        run = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
-        assert run.returncode == 0, run.stderr
-        assert '"workers": 2' in run.stdout
-        with np.load(out / "reach.npz") as z:
-            assert _same(z["reachable"], reference.reachable)
-            assert _same(z["q"], reference.q)
+        yield addr
     finally:
         for p in (worker, sched):
             if p is not None:
@@ -130,6 +127,47 @@ def test_dask_scheduler_and_workers_started_here(reference, tmp_path):
                 except subprocess.TimeoutExpired:
                     p.kill()
                     p.wait()
+
+
+def test_reach_on_a_dask_scheduler_started_here(scheduler, reference, tmp_path):
+    out = tmp_path / "map"
+    cmd = [BIN / "robojac", "reach", "planar_3r", "--resolution", "0.3", "--orientations",
+           "12", "--scheduler", scheduler, "-o", out, "--json"]  # fmt: skip
+    run = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert '"workers": 2' in run.stdout
+    with np.load(out / "reach.npz") as z:
+        assert _same(z["reachable"], reference.reachable)
+        assert _same(z["q"], reference.q)
+
+
+def test_sweep_on_the_same_engine(scheduler):
+    from robojac.sweep import sweep
+
+    robot = robojac.load("ur5")
+    here = sweep(robot, samples=9000, seed=3)
+    there = sweep(robot, samples=9000, seed=3, scheduler=scheduler)
+    local = sweep(robot, samples=9000, seed=3, workers=2)
+    assert (here.workers, there.workers, local.workers) == (1, 2, 2)
+    for other in (there, local):
+        np.testing.assert_array_equal(other.q, here.q)
+        np.testing.assert_array_equal(other.positions, here.positions)
+        np.testing.assert_allclose(other.singular_values, here.singular_values, rtol=1e-14)
+    run = subprocess.run(
+        [BIN / "robojac", "sweep", "ur5", "--samples", "9000", "--scheduler", scheduler, "--json"],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert run.returncode == 0, run.stderr
+    assert '"workers": 2' in run.stdout
+
+
+def test_unreachable_scheduler_is_a_clear_error(capsys):
+    from robojac.cli import main
+
+    port = _free_port()  # nobody listens there
+    code = main(["sweep", "ur5", "--samples", "9000", "--scheduler", f"tcp://127.0.0.1:{port}"])
+    assert code == 1
+    assert "cannot reach the Dask scheduler" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT], ids=["SIGKILL", "SIGINT"])

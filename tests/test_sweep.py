@@ -4,7 +4,6 @@ come out of a sweep refined by a root finder, workers and progress, files and er
 
 from __future__ import annotations
 
-import io
 import json
 import math
 
@@ -18,7 +17,6 @@ from scipy.optimize import brentq
 from robojac.exceptions import FrameNotFound, InvalidArgument, InvalidConfiguration
 from robojac.jacobian import jacobian
 from robojac.sweep import (
-    TextBar,
     batch_singular_values,
     pinocchio_configurations,
     sweep,
@@ -266,7 +264,7 @@ def test_workers_give_the_same_numbers():
     assert sweep(robot, samples=100, workers=4).workers == 1  # one block: no pool
 
 
-def test_progress_callback_and_text_bar(capsys):
+def test_progress_callback_and_bar(capsys):
     robot = cached_robot("puma560")
     seen = []
     sweep(robot, samples=10_000, seed=0, progress=lambda done, total: seen.append((done, total)))
@@ -276,12 +274,8 @@ def test_progress_callback_and_text_bar(capsys):
     assert capsys.readouterr().err == ""
     sweep(robot, samples=100, progress=True)
     err = capsys.readouterr().err
-    assert "100%" in err and "100/100" in err and err.endswith("\n")
-    stream = io.StringIO()
-    bar = TextBar("x", 4, stream)
-    bar(2, 4)
-    bar.close()
-    assert "[" + "#" * 15 + "." * 15 + "]  50%" in stream.getvalue()
+    assert "100%" in err and "100/100" in err and err.endswith("\n")  # tqdm's bar
+    assert "q/s" in err  # with the rate
 
 
 # -- summary, files, errors -----------------------------------------------------------------

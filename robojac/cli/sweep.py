@@ -68,8 +68,19 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--top", type=int, default=5, metavar="K", help="most singular configurations to list"
     )
-    p.add_argument(
-        "--workers", type=_positive, default=1, metavar="N", help="processes (default: 1)"
+    where = p.add_mutually_exclusive_group()
+    where.add_argument(
+        "--workers",
+        type=_positive,
+        default=1,
+        metavar="N",
+        help="worker processes of a local Dask cluster (default: 1, this process)",
+    )
+    where.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="run on an existing Dask cluster (tcp://HOST:PORT of `dask scheduler`)",
     )
     p.add_argument("--out", default=None, metavar="DIR", help="write npz, JSON and PNG plots")
     bar = p.add_mutually_exclusive_group()
@@ -213,6 +224,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         reference=args.reference,
         workers=args.workers,
         progress=args.progress,
+        scheduler=args.scheduler,
         axes=args.axes,
         near_singular=args.threshold,
     )
