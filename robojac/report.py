@@ -90,6 +90,7 @@ def write_report(
     audit_samples: int = DEFAULT_AUDIT_SAMPLES,
     monte_carlo: int = DEFAULT_MONTE_CARLO,
     command: str | None = None,
+    reach: str | os.PathLike | None = None,
 ) -> ReportResult:
     """Analyse ``robot`` and write ``index.html`` and ``report.json`` into ``out_dir``.
 
@@ -107,6 +108,8 @@ def write_report(
         audit_samples: random configurations of the Jacobian audit.
         monte_carlo: Monte Carlo samples of each error report.
         command: the command line that made the report (shown in it).
+        reach: a folder written by ``robojac reach`` (of this robot): its summary and plots
+            join the report.
 
     Returns:
         :class:`ReportResult` with the paths and the JSON content.
@@ -131,6 +134,15 @@ def write_report(
         )
     frame_name = robot.model.frames[robot.frame_id(frame)].name
     configs = _configurations(robot, q, seed, random_configurations)
+    reach_map = None
+    if reach is not None:  # read first: a bad folder fails before the long work
+        from robojac.reach_io import read_reach
+
+        reach_map = read_reach(reach)
+        if reach_map.robot != robot.name:
+            raise InvalidArgument(
+                f"{reach}: a map of robot {reach_map.robot!r}, not {robot.name!r}"
+            )
 
     audit_result = audit(robot, frame_name, samples=audit_samples, seed=seed)
     singularity_reports = [singularity(robot, c.q, frame=frame_name) for c in configs]
@@ -153,6 +165,11 @@ def write_report(
         "histograms": plot_histograms(swept),
         "sensitivity": _plot_sensitivity(configs, error_reports),
     }
+    if reach_map is not None:
+        from robojac.reach_io import plot_index_histogram, plot_slices
+
+        plots["reach_slices"] = plot_slices(reach_map)
+        plots["reach_index"] = plot_index_histogram(reach_map)
 
     generated = _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat()
     content = {
@@ -177,6 +194,8 @@ def write_report(
         "sweep": sweep_summary.to_dict(),
         "plots": sorted(plots),
     }
+    if reach_map is not None:
+        content["reach"] = {**reach_map.to_dict(), "folder": str(reach)}
     content = to_jsonable(content)
     page = _render(
         robot,
@@ -403,6 +422,8 @@ def _render(robot, content, audit_result, configs, sing, errs, summary, plots) -
     parts.append(_sweep_section(summary, robot))
     parts.append(_img(plots["workspace"], "workspace coloured by manipulability"))
     parts.append(_img(plots["histograms"], "manipulability and inverse condition histograms"))
+    if "reach" in content:
+        parts.append(_reach_section(content["reach"], plots))
 
     parts.append('<h2 id="json">Machine-readable</h2>')
     parts.append(
@@ -414,6 +435,31 @@ def _render(robot, content, audit_result, configs, sing, errs, summary, plots) -
         '<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
         f"<title>robojac report: {_e(robot.name)}</title>\n<style>{_CSS}</style>\n</head>\n"
         f"<body>\n{body}\n</body>\n</html>\n"
+    )
+
+
+def _reach_section(m: dict, plots: dict) -> str:
+    """The map written by ``robojac reach`` (its summary and plots)."""
+    rows = [
+        ("frame, axes", f"{m['frame']}, {','.join(m['axes'])}"),
+        ("resolution", f"{m['resolution']:g} m, {m['orientations_per_voxel']} orientations"),
+        ("voxels", f"{m['voxels']} ({m['voxels_reachable']} reach a pose)"),
+        ("poses reachable", f"{m['poses_reachable']} of {m['poses']} "
+                            f"({100 * m['fraction_reachable']:.2f}%)"),
+        ("mean D of reached voxels", f"{m['index_mean_reachable_voxels']:.1f} %"),
+        ("max manipulability", m["manipulability_max"]),
+        ("IK budget", f"{m['restarts']} restarts, {m['position_tolerance']:g} m, "
+                      f"{m['orientation_tolerance']:g} rad"),
+        ("wall time", f"{m['seconds']:.1f} s on {m['workers']} worker(s)"),
+    ]  # fmt: skip
+    return "\n".join(
+        [
+            '<h2 id="reach">Reachability map</h2>',
+            f"<p>From <code>{_e(m['folder'])}</code> (<code>robojac reach</code>).</p>",
+            _table(["", ""], rows),
+            _img(plots["reach_slices"], "slices through the base coloured by D"),
+            _img(plots["reach_index"], "histogram of the reachability index D"),
+        ]
     )
 
 

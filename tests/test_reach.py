@@ -260,3 +260,20 @@ def test_checkpoint_refuses_foreign_reach_files(tmp_path):
             robojac.load("planar_3r"), resolution=1.0, orientations=4, checkpoint=tmp_path
         )
     assert (tmp_path / "reach.npz").read_bytes() == b"mine"
+
+
+def test_report_adds_the_map(planar_map, tmp_path, capsys):
+    write_reach(planar_map, tmp_path / "map")
+    out = tmp_path / "report"
+    code = main(["report", "planar_3r", "-o", str(out), "--samples", "200",
+                 "--reach", str(tmp_path / "map")])  # fmt: skip
+    assert code == 0
+    content = json.loads((out / "report.json").read_text())
+    assert content["reach"]["poses_reachable"] == int(planar_map.reachable.sum())
+    assert {"reach_slices", "reach_index"} <= set(content["plots"])
+    page = (out / "index.html").read_text()
+    assert 'id="reach"' in page and "slices through the base coloured by D" in page
+    capsys.readouterr()
+    assert main(["report", "ur5", "-o", str(out), "--reach", str(tmp_path / "map")]) == 1
+    assert "a map of robot 'planar_3r', not 'ur5'" in capsys.readouterr().err
+    assert main(["report", "ur5", "-o", str(out), "--reach", str(tmp_path)]) == 1

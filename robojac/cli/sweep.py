@@ -114,6 +114,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("-o", "--out", required=True, metavar="DIR", help="output folder")
     p.add_argument(
+        "--reach",
+        default=None,
+        metavar="DIR",
+        help="add a reachability map written by robojac reach (its numbers and plots)",
+    )
+    p.add_argument(
         "--joint-error",
         type=number,
         default=DEFAULT_JOINT_ERROR,
@@ -263,6 +269,7 @@ def cmd_report(args: argparse.Namespace) -> int:
         joint_error=args.joint_error,
         sweep_samples=args.samples,
         audit_samples=args.audit_samples,
+        reach=args.reach,
         command="robojac " + " ".join(shlex.quote(a) for a in sys.argv[1:])
         if sys.argv and sys.argv[0].endswith("robojac")
         else None,
