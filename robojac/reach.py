@@ -739,7 +739,6 @@ def reachability_map(
     store = None
     todo = list(range(M))
     if checkpoint is not None:
-        spec = robot_spec(robot)
         key = {
             "robot": robot.name,
             "robot_key": hashlib.sha256(robot.urdf.encode()).hexdigest()[:16],
@@ -752,7 +751,6 @@ def reachability_map(
             "chunk_poses": int(chunk_poses),
             **budget,
         }
-        del spec
         store = _Checkpoint(checkpoint, key, overwrite)
         todo = []
         for i, (a, b) in enumerate(bounds):
@@ -765,7 +763,8 @@ def reachability_map(
             notify(f"resumed: {M - len(todo)} of {M} chunks already done")
     bar = progress_bar(progress, V * K, f"reach {robot.name}", unit="pose")
     if bar is not None and len(todo) < M:
-        bar.update(sum(bounds[i][1] - bounds[i][0] for i in range(M) if i not in set(todo)) * K)
+        pending = set(todo)
+        bar.update(sum(b - a for i, (a, b) in enumerate(bounds) if i not in pending) * K)
 
     def on_result(i: int, res: dict) -> None:
         a, b = bounds[i]
