@@ -215,6 +215,21 @@ def main(argv: list[str] | None = None) -> int:
             f"{100 * found / len(pf):.2f}% (95% {100 * lo:.2f}-{100 * up:.2f}%), "
             f"{time.perf_counter() - t:.1f} s"
         )
+    # ... and the position pre-pass: voxels it ruled out, asked again for their position alone
+    # with the high budget (a voxel wrongly ruled out would lose all K poses)
+    if len(out_vox):
+        pv = rng.choice(out_vox, min(args.fn_n, len(out_vox)), replace=False)
+        hi = reachable(
+            robot, m.centers[pv], m.frame, "x,y,z", restarts=args.fn_restarts,
+            seed=budget["seed"] + 54321,
+        )  # fmt: skip
+        found = int(hi.reachable.sum())
+        lo, up = wilson(found, len(pv))
+        fn["prepass"] = {"sample": len(pv), "found": found, "wilson95": [lo, up]}
+        print(
+            f"  pre-pass: {found} of {len(pv)} voxels it ruled out reached (position alone) "
+            f"with {args.fn_restarts} restarts (95% {100 * lo:.2f}-{100 * up:.2f}%)"
+        )
     figures = {
         "robot": args.robot, "frame": m.frame, "resolution": args.resolution,
         "orientations": args.orientations, "voxels": m.voxels, "poses": m.poses,
