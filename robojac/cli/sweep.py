@@ -72,8 +72,19 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--top", type=int, default=5, metavar="K", help="most singular configurations to list"
     )
-    p.add_argument(
-        "--workers", type=_positive, default=1, metavar="N", help="processes (default: 1)"
+    where = p.add_mutually_exclusive_group()
+    where.add_argument(
+        "--workers",
+        type=_positive,
+        default=1,
+        metavar="N",
+        help="worker processes of a local Dask cluster (default: 1, this process)",
+    )
+    where.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="run on an existing Dask cluster (tcp://HOST:PORT of `dask scheduler`)",
     )
     p.add_argument("--out", default=None, metavar="DIR", help="write npz, JSON and PNG plots")
     bar = p.add_mutually_exclusive_group()
@@ -106,6 +117,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         f"{DEFAULT_RANDOM_CONFIGURATIONS} seeded random ones)",
     )
     p.add_argument("-o", "--out", required=True, metavar="DIR", help="output folder")
+    p.add_argument(
+        "--reach",
+        default=None,
+        metavar="DIR",
+        help="add a reachability map written by robojac reach (its numbers and plots)",
+    )
     p.add_argument(
         "--joint-error",
         type=number,
@@ -232,6 +249,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         reference=args.reference,
         workers=args.workers,
         progress=args.progress,
+        scheduler=args.scheduler,
         axes=args.axes,
         near_singular=args.threshold,
     )
@@ -271,6 +289,7 @@ def cmd_report(args: argparse.Namespace) -> int:
         sweep_samples=args.samples,
         audit_samples=args.audit_samples,
         axes=args.axes,
+        reach=args.reach,
         command="robojac " + " ".join(shlex.quote(a) for a in sys.argv[1:])
         if sys.argv and sys.argv[0].endswith("robojac")
         else None,
