@@ -65,6 +65,11 @@ CLOSED_PAIR = "closed_chain_vs_manifold"
 """The extra pair of a closed-chain robot: its closed-chain Jacobian (one column per actuator)
 against central differences on the constraint manifold (move an actuator, re-close the loops,
 difference the frame pose), tolerance ``fd_tol``."""
+MUJOCO_PAIR = "mujoco_vs_pinocchio"
+"""The extra pair of a robot loaded from MJCF when ``mujoco`` is installed: MuJoCo's ``mj_jac``
+(from the original file, no code shared with Pinocchio) against Pinocchio's tree Jacobian in
+``local_world_aligned``, for every audited frame that is a MuJoCo body or site; tolerance
+``screw_tol``."""
 """The compared pairs, as named in :class:`AuditResult` and the JSON output."""
 
 _ROUNDING = 1e-12  # [-] relative size of differences that are rounding, not convention
@@ -474,6 +479,9 @@ class AuditResult:
             the closed-chain Jacobian and differences on the constraint manifold (then every
             configuration is an assembly: the reference and ``samples`` assemblies near it,
             and the two tree pairs check each serial path there); None for an open tree.
+        mujoco_vs_pinocchio: for a MJCF robot with ``mujoco`` installed, the largest difference
+            between MuJoCo's ``mj_jac`` and Pinocchio's tree Jacobian (``local_world_aligned``)
+            over the frames MuJoCo knows (bodies, sites); None otherwise.
     """
 
     robot: str
@@ -490,6 +498,7 @@ class AuditResult:
     worst: dict[str, Worst] = field(default_factory=dict)
     dof_names: tuple[str, ...] = ()
     closed_chain_vs_manifold: float | None = None
+    mujoco_vs_pinocchio: float | None = None
 
     @property
     def tolerances(self) -> dict[str, float]:
@@ -497,6 +506,8 @@ class AuditResult:
         out = _tolerances(self.screw_tol, self.fd_tol)
         if self.closed_chain_vs_manifold is not None:
             out[CLOSED_PAIR] = self.fd_tol
+        if self.mujoco_vs_pinocchio is not None:
+            out[MUJOCO_PAIR] = self.screw_tol
         return out
 
     @property
@@ -519,6 +530,8 @@ class AuditResult:
         }
         if self.closed_chain_vs_manifold is not None:
             out[CLOSED_PAIR] = self.closed_chain_vs_manifold
+        if self.mujoco_vs_pinocchio is not None:
+            out[MUJOCO_PAIR] = self.mujoco_vs_pinocchio
         return out
 
     def to_dict(self) -> dict:
@@ -602,6 +615,11 @@ def audit(
     names = _frames(robot, frames)
     closed = robot.loops is not None
     pairs = (*PAIRS, CLOSED_PAIR) if closed else PAIRS
+    from robojac.mjcf import mujoco_jacobian
+
+    mujoco_seen = False
+    if robot.mjcf is not None:
+        pairs = (*pairs, MUJOCO_PAIR)
     if closed:  # assemblies: the tree pairs check each serial path of the mechanism there
         from robojac.loops import (
             closed_all_references,
@@ -644,6 +662,11 @@ def audit(
                 record("screw_vs_pinocchio", e, frame, ref, c, expected, P)
                 N = fd_J[ref]
                 record("finite_difference_vs_pinocchio", _max_abs(N - P), frame, ref, c, N, P)
+            Jm = mujoco_jacobian(robot, q, frame) if robot.mjcf is not None else None
+            if Jm is not None:  # a third implementation (MuJoCo), LWA only
+                mujoco_seen = True
+                P = pin_J["local_world_aligned"]
+                record(MUJOCO_PAIR, _max_abs(Jm - P), frame, "local_world_aligned", c, Jm, P)
             if closed:
                 named = dict(zip(robot.dof_names, q))
                 Jc = closed_all_references(robot, named, frame)
@@ -657,12 +680,13 @@ def audit(
     dof_names = robot.dof_names
     if closed:
         tols[CLOSED_PAIR] = fd_tol
+    tols[MUJOCO_PAIR] = screw_tol
     for pair, (e, frame, ref, c, exp, act) in best.items():
         col = np.abs(act - exp).max(axis=0) if exp.size else np.zeros(0)
         columns = robot.loops.actuated if pair == CLOSED_PAIR else dof_names
         joint = columns[int(np.argmax(col))] if col.size and e > 0 else None
         diag = None
-        if e > tols[pair] and pair != CLOSED_PAIR:  # the diagnosis knows trees only
+        if e > tols[pair] and pair in PAIRS:  # the diagnosis knows Pinocchio vs screws only
             diag = diagnose(exp, act, robot, configs[c], frame, reference=ref, tol=tols[pair])
         worst[pair] = Worst(pair, e, frame, ref, c, configs[c].copy(), joint, diag)
     return AuditResult(
@@ -683,6 +707,9 @@ def audit(
         dof_names=tuple(dof_names),
         closed_chain_vs_manifold=(
             max(v[CLOSED_PAIR] for v in per_ref.values()) if closed else None
+        ),
+        mujoco_vs_pinocchio=(
+            max(v[MUJOCO_PAIR] for v in per_ref.values()) if mujoco_seen else None
         ),
     )
 

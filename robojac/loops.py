@@ -537,13 +537,16 @@ def sidecar_path(urdf: Path) -> Path:
 
 
 class _Problems:
-    def __init__(self, file: str):
+    def __init__(self, file: str, terms: dict[str, str] | None = None):
         self.file = file
         self.errors: list = []
+        self.terms = terms or {}
 
     def add(self, message: str, line: int | None, element: str | None = None) -> None:
         from robojac.preflight import Problem
 
+        for key, term in self.terms.items():  # a MJCF says <actuator>, not name_mot
+            message = message.replace(f"{key}:", f"{term}:").replace(f"in {key}", f"in {term}")
         self.errors.append(Problem(message, line, element))
 
     def raise_if_any(self) -> None:
@@ -706,7 +709,9 @@ def _cycle(robot: Robot, frame_a: str, frame_b: str) -> tuple[str, ...]:
     return tuple(model.names[j] for j in ids if model.names[j] in movable)
 
 
-def build_loops(robot: Robot, spec: dict, source: str) -> Loops:
+def build_loops(
+    robot: Robot, spec: dict, source: str, *, terms: dict[str, str] | None = None
+) -> Loops:
     """Check a parsed sidecar against the robot and assemble its reference configuration.
 
     Raises:
@@ -714,7 +719,7 @@ def build_loops(robot: Robot, spec: dict, source: str) -> Loops:
             a 1-DoF joint, a loop with no actuated joint on its cycle, a reference assembly
             that does not close, more (or fewer) actuated joints than the mobility.
     """
-    problems = _Problems(source)
+    problems = _Problems(source, terms)
     frames = robot.frame_names
     for j in robot.joints:
         if j.type in ("floating", "planar") or j.mimic is not None:

@@ -158,6 +158,8 @@ class Robot:
         loops: the loop closures and actuated joints of a closed-chain robot
             (:class:`robojac.loops.Loops`), None for an open tree. Joint positions, ``dof`` and
             ``joints`` are the tree's; the closed-chain analyses take the actuated joints.
+        mjcf: for a robot loaded from a MuJoCo MJCF file, its text (then ``urdf`` is a URDF
+            written from the Pinocchio model; see :mod:`robojac.mjcf`).
     """
 
     name: str
@@ -171,6 +173,7 @@ class Robot:
     warnings: tuple[str, ...] = ()
     package_dirs: tuple[Path, ...] = ()
     loops: Any = None  # robojac.loops.Loops | None (imported lazily)
+    mjcf: str | None = None  # the MJCF text of a robot loaded from MJCF (robojac.mjcf)
     _data: pin.Data = field(default=None, repr=False)  # type: ignore[assignment]
     _q_cached: np.ndarray | None = field(default=None, repr=False)
     _jacobians_cached: bool = field(default=False, repr=False)
@@ -307,6 +310,7 @@ class Robot:
             warnings=self.warnings,
             package_dirs=self.package_dirs,
             loops=self.loops,
+            mjcf=self.mjcf,
         )
 
     # -- joint positions ------------------------------------------------------------------------
@@ -725,6 +729,10 @@ def load(
             refuses it (with the parser's own reason).
     """
     text, path, label = _read_source(source, xacro_args)
+    from robojac.mjcf import is_mjcf, load_mjcf
+
+    if is_mjcf(text):  # MuJoCo: open trees and equality connect/weld loops
+        return load_mjcf(text, path, label, floating_base=floating_base, tool=tool)
     from robojac.preflight import check_urdf
 
     result = check_urdf(path if path is not None else label, text=text, package_dirs=package_dirs)

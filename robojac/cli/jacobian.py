@@ -117,6 +117,7 @@ _PAIR_HEADERS = {
     "screw_vs_pinocchio": "screw vs pinocchio",
     "finite_difference_vs_pinocchio": "finite differences vs pinocchio",
     "closed_chain_vs_manifold": "closed chain vs manifold differences",
+    "mujoco_vs_pinocchio": "mujoco mj_jac vs pinocchio",
 }
 
 
@@ -163,7 +164,12 @@ def cmd_audit(args: argparse.Namespace) -> int:
     print()
     tols = result.tolerances
     PAIRS = tuple(result.max_error)  # a closed chain adds its manifold pair
-    rows = [[ref, *(_sci(v[p]) for p in PAIRS)] for ref, v in result.per_reference.items()]
+
+    def cell(ref: str, p: str, v: dict) -> str:  # MuJoCo is compared in one reference
+        skip = p == "mujoco_vs_pinocchio" and ref != "local_world_aligned"
+        return "-" if skip else _sci(v[p])
+
+    rows = [[ref, *(cell(ref, p, v) for p in PAIRS)] for ref, v in result.per_reference.items()]
     rows.append(["largest", *(_sci(result.max_error[p]) for p in PAIRS)])
     rows.append(["tolerance", *(f"{tols[p]:g}" for p in PAIRS)])
     rows.append(["verdict", *("ok" if result.passed[p] else "FAIL" for p in PAIRS)])
