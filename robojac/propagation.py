@@ -320,14 +320,21 @@ def parse_joint_errors(
     Raises:
         InvalidArgument: wrong count, unknown joint name, negative or non-finite value.
     """
-    names = robot.dof_names
+    return _parse_errors(robot.name, robot.dof_names, joint_errors, what)
+
+
+def _parse_errors(
+    robot_name: str, names: Sequence[str], joint_errors: JointErrors, what: str
+) -> np.ndarray:
+    """:func:`parse_joint_errors` over the joints ``names`` (a closed chain's actuators)."""
+    names = list(names)
     if isinstance(joint_errors, Mapping):
-        out = np.zeros(robot.dof)
+        out = np.zeros(len(names))
         index = {n: i for i, n in enumerate(names)}
         for key, value in joint_errors.items():
             if key not in index:
                 raise InvalidArgument(
-                    f"{what}: robot {robot.name!r} has no joint {key!r}; valid: {', '.join(names)}"
+                    f"{what}: robot {robot_name!r} has no joint {key!r}; valid: {', '.join(names)}"
                 )
             out[index[key]] = _number(value, what, key)
     else:
@@ -336,10 +343,10 @@ def parse_joint_errors(
         except (TypeError, ValueError):
             raise InvalidArgument(f"{what}s must be numbers, got {joint_errors!r}") from None
         if arr.size == 1:
-            arr = np.full(robot.dof, float(arr[0]))
-        if arr.size != robot.dof:
+            arr = np.full(len(names), float(arr[0]))
+        if arr.size != len(names):
             raise InvalidArgument(
-                f"robot {robot.name!r} has {robot.dof} degrees of freedom "
+                f"robot {robot_name!r} has {len(names)} degrees of freedom "
                 f"({', '.join(names)}), got {arr.size} {what}s (give one value for all "
                 "joints or one per joint)"
             )
@@ -395,6 +402,26 @@ class _PoseSampler:
         return out
 
 
+class _ClosedPoseSampler(_PoseSampler):
+    """A closed chain: an error of the actuators moves them, the loops close again (from the
+    nominal assembly) and the frame's pose is read there."""
+
+    def __init__(self, robot: Robot, config, fid: int):
+        super().__init__(robot, config.joints, fid)
+        self.robot = robot
+        self.config = config
+
+    def deviation(self, dtheta: np.ndarray) -> np.ndarray:
+        from robojac.loops import assemble
+
+        joints = assemble(self.robot, self.config.actuated + dtheta, start=self.config.joints)
+        T = self._pose(self.robot.to_pinocchio(joints.joints))
+        out = np.empty(6)
+        out[:3] = T.translation - self.p0
+        out[3:] = pin.log3(T.rotation @ self.R0t)
+        return out
+
+
 def joint_error_effect(
     robot: Robot, q: JointPositions, dtheta: Sequence[float] | np.ndarray, frame: str | None = None
 ) -> ErrorEffect:
@@ -440,7 +467,9 @@ def propagate_errors(
 
     Args:
         robot: the robot.
-        q: user joint positions (dof,) [rad or m] or a dict keyed by joint name.
+        q: user joint positions (dof,) [rad or m] or a dict keyed by joint name. For a
+            closed-chain robot: the actuated joints (or every joint by name); the errors are
+            then the actuators' and the Monte Carlo check re-closes the loops for each sample.
         joint_errors: bounds (``kind="bound"``) or standard deviations (``kind="sigma"``)
             [rad or m]: one number for every joint, one per joint, or a dict by joint name.
         frame: frame (default: the tool).
@@ -456,9 +485,6 @@ def propagate_errors(
         InvalidArgument: bad errors, kind or sample count.
         FrameNotFound, InvalidConfiguration: bad frame or joint positions.
     """
-    from robojac.loops import require_open_chain
-
-    require_open_chain(robot, "error propagation")
     kind_ = str(kind).lower()
     if kind_ not in KINDS:
         raise InvalidArgument(f"unknown error kind {kind!r}; use one of: {', '.join(KINDS)}")
@@ -466,15 +492,25 @@ def propagate_errors(
         raise InvalidArgument(f"monte_carlo must be a whole number, got {monte_carlo!r}")
     if monte_carlo < 0:
         raise InvalidArgument(f"monte_carlo must be >= 0, got {monte_carlo}")
-    theta = robot.as_array(q)
     fid = robot.frame_id(frame)
     frame_name = robot.model.frames[fid].name
-    errors = parse_joint_errors(
-        robot, joint_errors, "joint error" if kind_ == "bound" else "joint sigma"
-    )
-    J = jacobian(robot, theta, frame_name, "local_world_aligned")  # (6, n)
+    what = "joint error" if kind_ == "bound" else "joint sigma"
+    if robot.loops is not None:  # a closed chain: errors of the actuators, loops re-closed
+        from robojac.loops import configuration
+
+        config = configuration(robot, q)
+        theta = config.actuated
+        names = tuple(robot.loops.actuated)
+        errors = _parse_errors(robot.name, names, joint_errors, what)
+        J = jacobian(robot, config, frame_name, "local_world_aligned")  # (6, n_a)
+        sampler: _PoseSampler = _ClosedPoseSampler(robot, config, fid)
+    else:
+        theta = robot.as_array(q)
+        names = tuple(robot.dof_names)
+        errors = parse_joint_errors(robot, joint_errors, what)
+        J = jacobian(robot, theta, frame_name, "local_world_aligned")  # (6, n)
+        sampler = _PoseSampler(robot, theta, fid)
     Jp, Jr = J[:3], J[3:]
-    names = tuple(robot.dof_names)
 
     worst_case = np.abs(J) @ errors  # (6,)
     col_p = np.linalg.norm(Jp, axis=0) * errors  # (n,) [m]
@@ -511,9 +547,7 @@ def propagate_errors(
     )
     mc = None
     if monte_carlo > 0:
-        mc = _monte_carlo(
-            robot, theta, fid, J, errors, kind_, worst_case, covariance, monte_carlo, seed
-        )
+        mc = _monte_carlo(sampler, J, errors, kind_, worst_case, covariance, monte_carlo, seed)
     return ErrorReport(
         robot=robot.name,
         frame=frame_name,
@@ -575,9 +609,7 @@ def _ellipsoid(C: np.ndarray) -> ErrorEllipsoid:
 
 
 def _monte_carlo(
-    robot: Robot,
-    theta: np.ndarray,
-    fid: int,
+    sampler: _PoseSampler,
     J: np.ndarray,
     errors: np.ndarray,
     kind: str,
@@ -592,7 +624,6 @@ def _monte_carlo(
         D = rng.uniform(-1.0, 1.0, size=(samples, n)) * errors
     else:
         D = rng.standard_normal(size=(samples, n)) * errors
-    sampler = _PoseSampler(robot, theta, fid)
     true = np.array([sampler.deviation(d) for d in D])  # (N, 6)
     lin = D @ J.T  # (N, 6)
     dev = true - lin

@@ -337,10 +337,11 @@ def test_cli_jacobian_of_a_closed_chain(capsys):
 
 
 @pytest.mark.parametrize(
-    "command", [["sweep"], ["errors", "--joint-error", "0.01"], ["snapshot", "-o", "x.json"]]
+    "command", [["sweep"], ["snapshot", "-o", "x.json"], ["report", "-o", "out"]]
 )
 def test_analyses_without_closed_chain_support_refuse_by_name(capsys, command, tmp_path):
-    assert main([command[0], "planar_3rpr", *command[1:]]) == 1
+    args = [str(tmp_path / a) if a in ("x.json", "out") else a for a in command[1:]]
+    assert main([command[0], "planar_3rpr", *args]) == 1
     assert "does not handle closed chains yet" in capsys.readouterr().err
 
 
@@ -547,3 +548,29 @@ def test_cli_ik_of_a_closed_chain_round_trips_through_q(capsys):
     assert "no solution found" in capsys.readouterr().err
     assert main(["ik", "delta", "--position", "0,0,-0.4", "--trace"]) == 1
     assert "--trace is not available" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------------------------
+# error propagation through the actuators
+
+
+def test_3rpr_error_propagation_through_the_closed_form_jacobian(rpr):
+    """Actuator errors e: the worst case per axis is |J| e with J the inverse of the closed-form
+    inverse Jacobian; the Monte Carlo check (each sample re-assembled) agrees to first order."""
+    p, phi = np.array([1.0, 0.6]), 0.6
+    e = np.array([1e-3, 2e-3, 5e-4])
+    report = robojac.propagate_errors(rpr, rpr_lengths(p, phi), e, monte_carlo=200)
+    J = np.linalg.inv(rpr_inverse_jacobian(p, phi))  # rows x, y, phi
+    assert np.allclose(report.worst_case[[0, 1, 5]], np.abs(J) @ e, atol=1e-12)
+    assert report.joint_names == ("rho1", "rho2", "rho3")
+    assert report.monte_carlo.relative_deviation < 0.01
+    sigma = robojac.propagate_errors(rpr, rpr_lengths(p, phi), e, kind="sigma", monte_carlo=0)
+    assert np.allclose(sigma.covariance[np.ix_([0, 1, 5], [0, 1, 5])], J @ np.diag(e**2) @ J.T)
+
+
+def test_cli_errors_of_a_closed_chain(capsys):
+    assert main(["errors", "delta", "--joint-error", "hip1=0.001", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["joint_errors"] == {"hip1": 0.001, "hip2": 0.0, "hip3": 0.0}
+    assert main(["errors", "delta", "--joint-error", "elbow1_y=0.001"]) == 1
+    assert "has no joint 'elbow1_y'" in capsys.readouterr().err
