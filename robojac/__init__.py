@@ -20,6 +20,7 @@ from typing import Any
 
 from robojac.audit import AuditResult, audit
 from robojac.exceptions import (
+    AssemblyError,
     FrameNotFound,
     InvalidArgument,
     InvalidConfiguration,
@@ -30,7 +31,9 @@ from robojac.exceptions import (
     URDFError,
 )
 from robojac.jacobian import jacobian, jacobian_time_variation, numerical_jacobian
+from robojac.loops import ClosedConfiguration, LoopClosure, Loops, assemble
 from robojac.model import Joint, Mimic, Robot, available_robots, load
+from robojac.parallel import ClosedIKResult, inverse_jacobian, solve_closed_ik
 from robojac.preflight import CheckResult, Problem, check_urdf
 from robojac.propagation import ErrorReport, propagate_errors
 from robojac.regress import diff_robots, regress, snapshot
@@ -49,8 +52,11 @@ _LAZY = {
 }
 
 __all__ = [
+    "AssemblyError",
     "AuditResult",
     "CheckResult",
+    "ClosedConfiguration",
+    "ClosedIKResult",
     "ErrorReport",
     "FrameNotFound",
     "IKResult",
@@ -58,6 +64,8 @@ __all__ = [
     "InvalidConfiguration",
     "Joint",
     "JointNotFound",
+    "LoopClosure",
+    "Loops",
     "Mimic",
     "Problem",
     "RobojacError",
@@ -70,10 +78,12 @@ __all__ = [
     "Viewer",
     "__version__",
     "angular_jacobian",
+    "assemble",
     "audit",
     "available_robots",
     "check_urdf",
     "diff_robots",
+    "inverse_jacobian",
     "jacobian",
     "jacobian_time_variation",
     "joint_screws",
@@ -85,6 +95,7 @@ __all__ = [
     "screw_jacobian",
     "singularity",
     "snapshot",
+    "solve_closed_ik",
     "solve_ik",
     "solve_ik_batch",
     "sweep",

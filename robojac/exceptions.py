@@ -75,3 +75,9 @@ class InvalidArgument(RobojacError):
 
 class SnapshotError(RobojacError):
     """A kinematics snapshot file is missing, corrupt or of an unknown version."""
+
+
+class AssemblyError(RobojacError):
+    """A closed chain's loops cannot be closed for the given actuator positions, a full
+    configuration given by the user leaves a loop open, or the mechanism sits at a parallel
+    singularity where its actuators do not determine its motion."""

@@ -47,7 +47,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from robojac.exceptions import InvalidConfiguration, RobojacError, URDFError, _close_matches
+from robojac.exceptions import (
+    AssemblyError,
+    InvalidConfiguration,
+    RobojacError,
+    URDFError,
+    _close_matches,
+)
 
 if TYPE_CHECKING:
     from robojac.model import Robot
@@ -78,11 +84,6 @@ RANK_RTOL = 1e-9
 _KINDS = ("3d", "6d")
 _STEP = 0.05  # largest actuator step of the assembly continuation [rad or m]
 _MAX_JUMP = 0.5  # largest passive change accepted in one step [rad or m]
-
-
-class AssemblyError(RobojacError):
-    """The loops cannot be closed for the given actuator positions (or a full configuration
-    given by the user does not close them)."""
 
 
 # --------------------------------------------------------------------------------------------
