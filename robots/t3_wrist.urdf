@@ -1,11 +1,11 @@
 <?xml version="1.0"?>
 <!-- three-roll wrist (Cincinnati T3 style, exercise 6.4): three concurrent axes, successive axes inclined at 60 degrees -->
 <robot name="t3_wrist">
-  <link name="base_link"/>
-  <link name="roll1"/>
-  <link name="roll2"/>
-  <link name="roll3"/>
-  <link name="tool"/>
+  <link name="base_link"><inertial><mass value="0.1"/><inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>
+  <link name="roll1"><inertial><mass value="0.1"/><inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>
+  <link name="roll2"><inertial><mass value="0.1"/><inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>
+  <link name="roll3"><inertial><mass value="0.1"/><inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>
+  <link name="tool"><inertial><mass value="0.1"/><inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>
   <joint name="theta1" type="continuous">
     <parent link="base_link"/>
     <child link="roll1"/>

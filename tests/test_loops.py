@@ -574,3 +574,15 @@ def test_cli_errors_of_a_closed_chain(capsys):
     assert out["joint_errors"] == {"hip1": 0.001, "hip2": 0.0, "hip3": 0.0}
     assert main(["errors", "delta", "--joint-error", "elbow1_y=0.001"]) == 1
     assert "has no joint 'elbow1_y'" in capsys.readouterr().err
+
+
+def test_cli_check_reads_the_sidecar_and_mjcf(capsys, tmp_path):
+    from conftest import DATA
+
+    path = _copy(tmp_path, "five_bar", GOOD_5BAR.replace("distal2_end", "distal2_endd"))
+    assert main(["check", str(path), str(DATA / "mjcf" / "four_bar.xml"), "--json"]) == 1
+    results = json.loads(capsys.readouterr().out)
+    assert [r["ok"] for r in results] == [True, False, True]
+    assert results[1]["file"].endswith("five_bar.loops.yaml")
+    assert results[1]["errors"][0]["line"] == 1
+    assert "no frame 'distal2_endd'" in results[1]["errors"][0]["message"]

@@ -21,7 +21,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_json_arg(p)
     p.set_defaults(handler=cmd_inspect)
 
-    p = sub.add_parser("check", help="preflight URDF files; exit 1 if any is unusable")
+    p = sub.add_parser(
+        "check",
+        help="preflight URDF files (with their loops sidecar) and MJCF files; exit 1 if any is "
+        "unusable",
+    )
     p.add_argument("files", nargs="+", metavar="FILE")
     p.add_argument("--package-dir", action="append", default=[], metavar="DIR")
     add_json_arg(p)
@@ -118,7 +122,15 @@ def cmd_check(args: argparse.Namespace) -> int:
             except URDFError as exc:
                 results.append(failed(f, str(exc)))
                 continue
+        if text is None and _is_mjcf_file(path):  # MJCF: robojac.mjcf's preflight, by loading
+            results.append(_check_by_loading(f, path))
+            continue
         results.append(check_urdf(path, text=text, package_dirs=args.package_dir))
+        from robojac.loops import find_sidecar
+
+        sidecar = find_sidecar(path.resolve())
+        if results[-1].ok and sidecar is not None:  # the loops beside it
+            results.append(_check_by_loading(str(sidecar), path, own_warnings=False))
     if args.json:
         print_json([r.to_dict() for r in results])
     else:
@@ -129,3 +141,31 @@ def cmd_check(args: argparse.Namespace) -> int:
                 for pr in problems:
                     print(f"  {pr.where(r.file)}: {kind}: {pr.message}")
     return 0 if all(r.ok for r in results) else 1
+
+
+def _is_mjcf_file(path: Path) -> bool:
+    from robojac.mjcf import is_mjcf
+
+    try:
+        return is_mjcf(path.read_text(encoding="utf-8", errors="replace")[:4096])
+    except OSError:
+        return False
+
+
+def _check_by_loading(label: str, path: Path, *, own_warnings: bool = True):
+    """Preflight a MJCF file or a loops sidecar by loading the robot: its errors (file and
+    line) become a CheckResult."""
+    from robojac.exceptions import RobojacError, URDFError
+    from robojac.model import load
+    from robojac.preflight import CheckResult, Problem
+
+    try:
+        robot = load(path)
+    except URDFError as exc:
+        errors = tuple(exc.problems) or (Problem(str(exc), None, None),)
+        return CheckResult(file=exc.file or label, errors=errors, warnings=())
+    except RobojacError as exc:
+        return CheckResult(file=label, errors=(Problem(str(exc), None, None),), warnings=())
+    # a sidecar's result leaves the URDF's warnings to the URDF's own result
+    warnings = tuple(Problem(w, None, None) for w in robot.warnings) if own_warnings else ()
+    return CheckResult(file=label, errors=(), warnings=warnings)
