@@ -586,3 +586,11 @@ def test_cli_check_reads_the_sidecar_and_mjcf(capsys, tmp_path):
     assert results[1]["file"].endswith("five_bar.loops.yaml")
     assert results[1]["errors"][0]["line"] == 1
     assert "no frame 'distal2_endd'" in results[1]["errors"][0]["message"]
+
+
+def test_inspect_table_names_the_loops_and_the_q_order(capsys):
+    assert main(["inspect", "delta"]) == 0
+    out = capsys.readouterr().out
+    assert "mobility 3 (tree dof 15, constraint rank 12)" in out
+    assert "the order of --q: hip1, hip2, hip3" in out
+    assert "loop platform_b2 = leg2_end (6d)" in out

@@ -87,6 +87,16 @@ def cmd_inspect(args: argparse.Namespace) -> int:
             rows, ["#", "joint", "type", "parent -> child", "axis", "limits", "q", "v", "mimic"]
         )
     )
+    if robot.loops is not None:
+        loops = robot.loops
+        print()
+        print(
+            f"closed chain ({loops.source}): mobility {loops.mobility} (tree dof {robot.dof}, "
+            f"constraint rank {loops.constraint_rank}); actuated joints, the order of --q: "
+            + ", ".join(loops.actuated)
+        )
+        for c in loops.closures:
+            print(f"  loop {c.frame_a} = {c.frame_b} ({c.kind}): joints {', '.join(c.joints)}")
     print()
     frames = [f for f in robot.frames if args.all_frames or f.type == "body"]
     kind = "frames" if args.all_frames else "link frames (--all-frames for all)"
