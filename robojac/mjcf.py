@@ -411,7 +411,7 @@ def load_mjcf(
         mjcf=text,
     )
     if closures:
-        from robojac.loops import build_loops
+        from robojac.loops_file import build_loops
 
         spec = {
             "loops": closures,

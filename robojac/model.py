@@ -780,7 +780,7 @@ def load(
         warnings=tuple(warnings),
         package_dirs=roots,
     )
-    from robojac.loops import find_sidecar, load_sidecar
+    from robojac.loops_file import find_sidecar, load_sidecar
 
     sidecar = Path(loops).expanduser() if loops is not None else find_sidecar(path)
     if sidecar is not None:

@@ -168,6 +168,8 @@ def test_load_takes_an_explicit_loops_file(tmp_path):
     assert robojac.load(tmp_path / "linkage.urdf").loops is None
     robot = robojac.load(tmp_path / "linkage.urdf", loops=tmp_path / "my_loops.yaml")
     assert robot.loops.actuated == ("q1", "q2")
+    with pytest.raises(robojac.RobotNotFound, match="no such loops file"):
+        robojac.load(tmp_path / "linkage.urdf", loops=tmp_path / "missing.yaml")
 
 
 # --------------------------------------------------------------------------------------------

@@ -136,7 +136,7 @@ def cmd_check(args: argparse.Namespace) -> int:
             results.append(_check_by_loading(f, path))
             continue
         results.append(check_urdf(path, text=text, package_dirs=args.package_dir))
-        from robojac.loops import find_sidecar
+        from robojac.loops_file import find_sidecar
 
         sidecar = find_sidecar(path.resolve())
         if results[-1].ok and sidecar is not None:  # the loops beside it
