@@ -534,7 +534,9 @@ def snapshot(
 
     Args:
         robots: a :class:`Robot`, a source :func:`robojac.load` accepts, or a sequence of them.
-        samples: number of seeded random configurations besides the zero configuration.
+        samples: number of seeded random configurations besides the zero configuration
+            (for a closed chain: assemblies near its reference assembly, which replaces zero;
+            the tree's kinematics are recorded there, the closed-chain Jacobian is not).
         seed: seed of the random configurations (each robot draws from its own generator, so
             its samples do not depend on the other robots in the file).
         tolerances: what :func:`regress` will allow; default :class:`Tolerances`.
@@ -554,9 +556,6 @@ def snapshot(
     records: list[RobotSnapshot] = []
     for item in robots:
         robot = _as_robot(item, floating_base=floating_base, xacro_args=xacro_args)
-        from robojac.loops import require_open_chain
-
-        require_open_chain(robot, "snapshot")
         if any(r.name == robot.name for r in records):
             raise InvalidArgument(
                 f"two robots are named {robot.name!r} ({robot.source}); a snapshot keys robots "
@@ -861,7 +860,13 @@ def _reload(rec: RobotSnapshot, folder: Path) -> Robot:
 
 
 def _configurations(robot: Robot, samples: int, seed: int) -> np.ndarray:
-    """(samples + 1, dof): zero, then seeded samples within the limits, rounded as stored."""
+    """(samples + 1, dof): zero, then seeded samples within the limits, rounded as stored. A
+    closed chain: its reference assembly, then seeded assemblies near it (tree joint
+    positions; the snapshot records the tree's kinematics there)."""
+    if robot.loops is not None:
+        from robojac.loops import sample_assemblies
+
+        return _round_np(sample_assemblies(robot, samples, seed))
     rng = np.random.default_rng(seed)
     q = np.vstack([robot.neutral()[None, :], robot.random_configurations(samples, rng)])
     return _round_np(q)

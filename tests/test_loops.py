@@ -338,9 +338,7 @@ def test_cli_jacobian_of_a_closed_chain(capsys):
     assert "cannot be assembled" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize(
-    "command", [["sweep"], ["snapshot", "-o", "x.json"], ["report", "-o", "out"]]
-)
+@pytest.mark.parametrize("command", [["sweep"], ["report", "-o", "out"]])
 def test_analyses_without_closed_chain_support_refuse_by_name(capsys, command, tmp_path):
     args = [str(tmp_path / a) if a in ("x.json", "out") else a for a in command[1:]]
     assert main([command[0], "planar_3rpr", *args]) == 1
@@ -596,3 +594,18 @@ def test_inspect_table_names_the_loops_and_the_q_order(capsys):
     assert "mobility 3 (tree dof 15, constraint rank 12)" in out
     assert "the order of --q: hip1, hip2, hip3" in out
     assert "loop platform_b2 = leg2_end (6d)" in out
+
+
+@pytest.mark.parametrize("name", CLOSED)
+def test_a_closed_chain_snapshot_records_assemblies(name):
+    """The stored configurations (tree joint positions, 12 significant digits) are the
+    reference assembly and seeded assemblies near it: every loop closed to rounding."""
+    from conftest import ROOT
+
+    data = json.loads((ROOT / "tests" / "snapshots" / f"{name}.json").read_text())
+    (record,) = data["robots"].values()
+    robot = robojac.load(name)
+    configs = np.array(record["configurations"])
+    assert np.allclose(configs[0], robot.loops.reference, atol=1e-11)
+    for theta in configs:
+        assert np.abs(closure_residual(robot, theta)).max() < 1e-10

@@ -466,7 +466,7 @@ def test_binary_and_missing_files(tmp_path):
 # the project's own snapshots
 
 
-@pytest.mark.parametrize("name", BOOK_ROBOTS + ERD_ARMS)
+@pytest.mark.parametrize("name", BOOK_ROBOTS + CLOSED_ROBOTS + ERD_ARMS)
 def test_project_snapshot(name):
     """tests/snapshots/<name>.json guards the bundled robot files (robots/) and the
     example-robot-data arms we test against: an unintended edit of a URDF, or an upstream
@@ -481,10 +481,8 @@ def test_project_snapshot(name):
 
 def test_every_bundled_robot_has_a_snapshot():
     bundled = {p.stem for p in ROBOTS.glob("*.urdf")}
-    # the closed chains are guarded by their closed-form tests (tests/test_loops.py): a
-    # snapshot records tree kinematics, which snapshot() refuses for a closed chain
     assert bundled == set(BOOK_ROBOTS + CLOSED_ROBOTS)
-    assert {p.stem for p in SNAPSHOTS.glob("*.json")} == set(BOOK_ROBOTS + ERD_ARMS)
+    assert {p.stem for p in SNAPSHOTS.glob("*.json")} == set(BOOK_ROBOTS + CLOSED_ROBOTS + ERD_ARMS)
 
 
 def _stored(name: str) -> dict:
