@@ -111,7 +111,8 @@ def tree_jacobian(
 
 
 def all_references(robot: Robot, q: JointPositions, frame: str | None = None) -> dict:
-    """All four references at once (one kinematics pass): ``{reference: (6, dof)}``."""
+    """All four references at once (one kinematics pass): ``{reference: (6, dof)}``. The
+    tree's, also for a closed chain (``q`` its tree joint positions)."""
     fid = robot.frame_id(frame)
     robot.update(q)
     M = robot.velocity_map
@@ -185,8 +186,14 @@ def numerical_jacobian(
     displacement and ``log3`` of the world rotation change are taken separately.
 
     Returns:
-        (6, dof) array in the same layout as :func:`jacobian`.
+        (6, dof) array in the same layout as :func:`jacobian`; for a closed-chain robot
+        (6, n_a), differences on the constraint manifold
+        (:func:`robojac.loops.numerical_closed_jacobian`).
     """
+    if robot.loops is not None:
+        from robojac.loops import numerical_closed_jacobian
+
+        return numerical_closed_jacobian(robot, q, frame, reference, eps=eps)
     ref = check_reference(reference)
     T0, plus, minus = _fd_poses(robot, q, frame, eps)
     if ref == "screw":

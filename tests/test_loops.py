@@ -609,3 +609,10 @@ def test_a_closed_chain_snapshot_records_assemblies(name):
     assert np.allclose(configs[0], robot.loops.reference, atol=1e-11)
     for theta in configs:
         assert np.abs(closure_residual(robot, theta)).max() < 1e-10
+
+
+def test_numerical_jacobian_of_a_closed_chain_differences_on_the_manifold(rpr):
+    q = rpr_lengths(np.array([0.9, 0.7]), 0.5)
+    fd = robojac.numerical_jacobian(rpr, q, "platform", "local")
+    assert fd.shape == (6, 3)
+    assert np.allclose(fd, robojac.jacobian(rpr, q, "platform", "local"), atol=1e-8)
