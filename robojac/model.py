@@ -162,6 +162,8 @@ class Robot:
         loops: the loop closures and actuated joints of a closed-chain robot
             (:class:`robojac.loops.Loops`), None for an open tree. Joint positions, ``dof`` and
             ``joints`` are the tree's; the closed-chain analyses take the actuated joints.
+        mjcf: for a robot loaded from a MuJoCo MJCF file, its text (then ``urdf`` is a URDF
+            written from the Pinocchio model; see :mod:`robojac.mjcf`).
     """
 
     name: str
@@ -175,6 +177,7 @@ class Robot:
     warnings: tuple[str, ...] = ()
     package_dirs: tuple[Path, ...] = ()
     loops: Any = None  # robojac.loops.Loops | None (imported lazily)
+    mjcf: str | None = None  # the MJCF text of a robot loaded from MJCF (robojac.mjcf)
     _data: pin.Data = field(default=None, repr=False)  # type: ignore[assignment]
     _q_cached: np.ndarray | None = field(default=None, repr=False)
     _jacobians_cached: bool = field(default=False, repr=False)
@@ -311,6 +314,7 @@ class Robot:
             warnings=self.warnings,
             package_dirs=self.package_dirs,
             loops=self.loops,
+            mjcf=self.mjcf,
         )
 
     # -- joint positions ------------------------------------------------------------------------
@@ -857,6 +861,11 @@ def _load_checked(
     if isinstance(source, bytes):
         source = _decoded(source, "<bytes>")
     text, path, label, unused_args = _read_source(source, xacro_args)
+    from robojac.mjcf import is_mjcf, load_mjcf
+
+    if is_mjcf(text):  # MuJoCo: open trees and equality connect/weld loops (its own checks)
+        robot = load_mjcf(text, path, label, floating_base=floating_base, tool=tool)
+        return robot, CheckResult(label, (), ())
     result, parsed = _check(
         path if path is not None else label, text=text, package_dirs=package_dirs
     )
@@ -936,7 +945,7 @@ def _load_checked(
         warnings=tuple(warnings),
         package_dirs=roots,
     )
-    from robojac.loops import find_sidecar, load_sidecar
+    from robojac.loops_file import find_sidecar, load_sidecar
 
     # the loops file's errors are URDFErrors naming that file and its line: raised as they are
     sidecar = Path(loops).expanduser() if loops is not None else find_sidecar(path)

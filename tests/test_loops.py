@@ -168,6 +168,8 @@ def test_load_takes_an_explicit_loops_file(tmp_path):
     assert robojac.load(tmp_path / "linkage.urdf").loops is None
     robot = robojac.load(tmp_path / "linkage.urdf", loops=tmp_path / "my_loops.yaml")
     assert robot.loops.actuated == ("q1", "q2")
+    with pytest.raises(robojac.RobotNotFound, match="no such loops file"):
+        robojac.load(tmp_path / "linkage.urdf", loops=tmp_path / "missing.yaml")
 
 
 # --------------------------------------------------------------------------------------------
@@ -336,11 +338,10 @@ def test_cli_jacobian_of_a_closed_chain(capsys):
     assert "cannot be assembled" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize(
-    "command", [["sweep"], ["errors", "--joint-error", "0.01"], ["snapshot", "-o", "x.json"]]
-)
+@pytest.mark.parametrize("command", [["sweep"], ["report", "-o", "out"]])
 def test_analyses_without_closed_chain_support_refuse_by_name(capsys, command, tmp_path):
-    assert main([command[0], "planar_3rpr", *command[1:]]) == 1
+    args = [str(tmp_path / a) if a in ("x.json", "out") else a for a in command[1:]]
+    assert main([command[0], "planar_3rpr", *args]) == 1
     assert "does not handle closed chains yet" in capsys.readouterr().err
 
 
@@ -547,3 +548,71 @@ def test_cli_ik_of_a_closed_chain_round_trips_through_q(capsys):
     assert "no solution found" in capsys.readouterr().err
     assert main(["ik", "delta", "--position", "0,0,-0.4", "--trace"]) == 1
     assert "--trace is not available" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------------------------
+# error propagation through the actuators
+
+
+def test_3rpr_error_propagation_through_the_closed_form_jacobian(rpr):
+    """Actuator errors e: the worst case per axis is |J| e with J the inverse of the closed-form
+    inverse Jacobian; the Monte Carlo check (each sample re-assembled) agrees to first order."""
+    p, phi = np.array([1.0, 0.6]), 0.6
+    e = np.array([1e-3, 2e-3, 5e-4])
+    report = robojac.propagate_errors(rpr, rpr_lengths(p, phi), e, monte_carlo=200)
+    J = np.linalg.inv(rpr_inverse_jacobian(p, phi))  # rows x, y, phi
+    assert np.allclose(report.worst_case[[0, 1, 5]], np.abs(J) @ e, atol=1e-12)
+    assert report.joint_names == ("rho1", "rho2", "rho3")
+    assert report.monte_carlo.relative_deviation < 0.01
+    sigma = robojac.propagate_errors(rpr, rpr_lengths(p, phi), e, kind="sigma", monte_carlo=0)
+    assert np.allclose(sigma.covariance[np.ix_([0, 1, 5], [0, 1, 5])], J @ np.diag(e**2) @ J.T)
+
+
+def test_cli_errors_of_a_closed_chain(capsys):
+    assert main(["errors", "delta", "--joint-error", "hip1=0.001", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["joint_errors"] == {"hip1": 0.001, "hip2": 0.0, "hip3": 0.0}
+    assert main(["errors", "delta", "--joint-error", "elbow1_y=0.001"]) == 1
+    assert "has no joint 'elbow1_y'" in capsys.readouterr().err
+
+
+def test_cli_check_reads_the_sidecar_and_mjcf(capsys, tmp_path):
+    from conftest import DATA
+
+    path = _copy(tmp_path, "five_bar", GOOD_5BAR.replace("distal2_end", "distal2_endd"))
+    assert main(["check", str(path), str(DATA / "mjcf" / "four_bar.xml"), "--json"]) == 1
+    results = json.loads(capsys.readouterr().out)
+    assert [r["ok"] for r in results] == [True, False, True]
+    assert results[1]["file"].endswith("five_bar.loops.yaml")
+    assert results[1]["errors"][0]["line"] == 1
+    assert "no frame 'distal2_endd'" in results[1]["errors"][0]["message"]
+
+
+def test_inspect_table_names_the_loops_and_the_q_order(capsys):
+    assert main(["inspect", "delta"]) == 0
+    out = capsys.readouterr().out
+    assert "mobility 3 (tree dof 15, constraint rank 12)" in out
+    assert "the order of --q: hip1, hip2, hip3" in out
+    assert "loop platform_b2 = leg2_end (6d)" in out
+
+
+@pytest.mark.parametrize("name", CLOSED)
+def test_a_closed_chain_snapshot_records_assemblies(name):
+    """The stored configurations (tree joint positions, 12 significant digits) are the
+    reference assembly and seeded assemblies near it: every loop closed to rounding."""
+    from conftest import ROOT
+
+    data = json.loads((ROOT / "tests" / "snapshots" / f"{name}.json").read_text())
+    (record,) = data["robots"].values()
+    robot = robojac.load(name)
+    configs = np.array(record["configurations"])
+    assert np.allclose(configs[0], robot.loops.reference, atol=1e-11)
+    for theta in configs:
+        assert np.abs(closure_residual(robot, theta)).max() < 1e-10
+
+
+def test_numerical_jacobian_of_a_closed_chain_differences_on_the_manifold(rpr):
+    q = rpr_lengths(np.array([0.9, 0.7]), 0.5)
+    fd = robojac.numerical_jacobian(rpr, q, "platform", "local")
+    assert fd.shape == (6, 3)
+    assert np.allclose(fd, robojac.jacobian(rpr, q, "platform", "local"), atol=1e-8)

@@ -22,7 +22,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_json_arg(p)
     p.set_defaults(handler=cmd_inspect)
 
-    p = sub.add_parser("check", help="preflight URDF files; exit 1 if any is unusable")
+    p = sub.add_parser(
+        "check",
+        help="preflight URDF files (with their loops sidecar) and MJCF files; exit 1 if any is "
+        "unusable",
+    )
     p.add_argument("files", nargs="+", metavar="FILE")
     p.add_argument("--package-dir", action="append", default=[], metavar="DIR")
     add_json_arg(p)
@@ -92,6 +96,16 @@ def cmd_inspect(args: argparse.Namespace) -> int:
             rows, ["#", "joint", "type", "parent -> child", "axis", "limits", "q", "v", "mimic"]
         )
     )
+    if robot.loops is not None:
+        loops = robot.loops
+        print()
+        print(
+            f"closed chain ({loops.source}): mobility {loops.mobility} (tree dof {robot.dof}, "
+            f"constraint rank {loops.constraint_rank}); actuated joints, the order of --q: "
+            + ", ".join(loops.actuated)
+        )
+        for c in loops.closures:
+            print(f"  loop {c.frame_a} = {c.frame_b} ({c.kind}): joints {', '.join(c.joints)}")
     print()
     frames = [f for f in robot.frames if args.all_frames or f.type == "body"]
     kind = "frames" if args.all_frames else "link frames (--all-frames for all)"
@@ -102,7 +116,7 @@ def cmd_inspect(args: argparse.Namespace) -> int:
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    from robojac.exceptions import RobojacError
+    from robojac.exceptions import RobojacError, URDFError
     from robojac.model import _load_checked
     from robojac.preflight import CheckResult, Problem
 
@@ -119,11 +133,18 @@ def cmd_check(args: argparse.Namespace) -> int:
         if not path.is_file():
             results.append(failed(f, f"{f}: no such file"))
             continue
-        # the very load() runs (preflight, then Pinocchio): `check` says ok exactly when
-        # `load` succeeds
+        if _is_mjcf_file(path):  # MJCF: robojac.mjcf's preflight, by loading
+            results.append(_check_by_loading(f, path))
+            continue
+        # the very load() runs (preflight, Pinocchio, the loops file beside it): `check` says
+        # ok exactly when `load` succeeds
         try:
             _, result = _load_checked(path, package_dirs=args.package_dir)
-        except RobojacError as exc:  # unreadable text, a failed xacro expansion
+        except URDFError as exc:  # unreadable text, a failed xacro expansion, a bad loops file
+            errors = tuple(exc.problems) or (Problem(str(exc), None, None),)
+            results.append(CheckResult(file=exc.file or f, errors=errors, warnings=()))
+            continue
+        except RobojacError as exc:
             results.append(failed(f, str(exc)))
             continue
         results.append(dataclasses.replace(result, file=f))
@@ -138,3 +159,31 @@ def cmd_check(args: argparse.Namespace) -> int:
                 for pr in problems:
                     print(f"  {pr.where(r.file)}: {kind}: {pr.message}")
     return 0 if all(r.ok for r in results) else 1
+
+
+def _is_mjcf_file(path: Path) -> bool:
+    from robojac.mjcf import is_mjcf
+
+    try:
+        return is_mjcf(path.read_text(encoding="utf-8", errors="replace")[:4096])
+    except OSError:
+        return False
+
+
+def _check_by_loading(label: str, path: Path, *, own_warnings: bool = True):
+    """Preflight a MJCF file or a loops sidecar by loading the robot: its errors (file and
+    line) become a CheckResult."""
+    from robojac.exceptions import RobojacError, URDFError
+    from robojac.model import load
+    from robojac.preflight import CheckResult, Problem
+
+    try:
+        robot = load(path)
+    except URDFError as exc:
+        errors = tuple(exc.problems) or (Problem(str(exc), None, None),)
+        return CheckResult(file=exc.file or label, errors=errors, warnings=())
+    except RobojacError as exc:
+        return CheckResult(file=label, errors=(Problem(str(exc), None, None),), warnings=())
+    # a sidecar's result leaves the URDF's warnings to the URDF's own result
+    warnings = tuple(Problem(w, None, None) for w in robot.warnings) if own_warnings else ()
+    return CheckResult(file=label, errors=(), warnings=warnings)
