@@ -75,6 +75,13 @@ def scene_only(url: str) -> str:
     return url + ("&" if "?" in url else "?") + "panel=0"
 
 
+def set_view(driver, width: int, height: int) -> None:
+    driver.execute_cdp_cmd(
+        "Emulation.setDeviceMetricsOverride",
+        {"width": width, "height": height, "deviceScaleFactor": 1, "mobile": False},
+    )
+
+
 def start_chromium(profile: Path):
     """A headless Chromium with an 800x600 view, driven by selenium."""
     from selenium import webdriver
@@ -85,10 +92,7 @@ def start_chromium(profile: Path):
     for flag in (*CHROMIUM_FLAGS, f"--user-data-dir={profile}"):
         options.add_argument(flag)
     driver = webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
-    driver.execute_cdp_cmd(
-        "Emulation.setDeviceMetricsOverride",
-        {"width": WIDTH, "height": HEIGHT, "deviceScaleFactor": 1, "mobile": False},
-    )
+    set_view(driver, WIDTH, HEIGHT)
     return driver
 
 
@@ -289,3 +293,294 @@ def test_make_screenshots_writes_every_scene_quietly(browser, tmp_path):
     for name in names:
         image = np.asarray(Image.open(out / name).convert("RGB"))
         assert image.shape == (HEIGHT, WIDTH, 3) and image.std() > 5
+
+
+# --------------------------------------------------------------------------------------------
+# the control panel (robojac/viewer/control.py, static/control.js)
+
+UR5_Q = [0.4, -1.2, 1.3, -0.6, 1.2, 0.0]
+PANEL_WIDTH = 320  # control.css: the scene pane starts here
+PANEL_VIEW = (1280, 720)  # the panel and a 960x720 (4:3, as the camera framing assumes) scene
+
+_PANEL_READY_JS = """
+const rj = window.robojac;
+return !!(rj && rj.init && rj.state && rj.seq <= rj.acked
+          && document.querySelectorAll('[data-joint]').length === arguments[0]);
+"""
+_SLIDERS_JS = """
+return Array.from(document.querySelectorAll('input[type=range][data-joint]'))
+    .map(e => [e.dataset.joint, Number(e.value)]);
+"""
+_READOUTS_JS = """
+const out = {};
+document.querySelectorAll('[data-readout]').forEach(
+    e => { out[e.dataset.readout] = e.textContent; });
+return out;
+"""
+_MOVE_SLIDER_JS = """
+const s = document.querySelector(`input[type=range][data-joint="${arguments[0]}"]`);
+s.value = arguments[1];
+s.dispatchEvent(new Event('input', {bubbles: true}));
+"""
+_NODE_MATRIX_JS = """
+const o = viewer.scene_tree.find(["meshcat", "robojac", ...arguments[0].split("/")]).object;
+o.updateMatrix();
+return Array.from(o.matrix.elements);
+"""
+
+
+def wait_until(driver, script: str, *args, timeout: float = 20.0):
+    """The first truthy value of ``script`` (polled every 20 ms)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        value = driver.execute_script(script, *args)
+        if value:
+            return value
+        time.sleep(0.02)
+    raise AssertionError(f"timed out waiting for: {script.strip()[:120]}")
+
+
+def open_panel(driver, viewer: Viewer) -> None:
+    driver.get(viewer.url)
+    wait_until(driver, _PANEL_READY_JS, len(viewer.robot.dof_names) + _followers(viewer.robot))
+
+
+def slider_q(driver, robot) -> np.ndarray:
+    """(dof,) the pose the page's sliders show, in the robot's order."""
+    values = dict(driver.execute_script(_SLIDERS_JS))
+    return np.array([values[name] for name in robot.dof_names])
+
+
+def _followers(robot) -> int:
+    return sum(1 for j in robot.joints if j.mimic is not None)
+
+
+def scene_pixels(driver, viewer: Viewer) -> np.ndarray:
+    """The settled screenshot's scene pane (right of the panel)."""
+    return settled_screenshot(driver, viewer._visual_model.ngeoms)[:, PANEL_WIDTH:]
+
+
+def shown_pose(driver, viewer: Viewer, q) -> bool:
+    """Whether the page's scene holds every visual at its placement for ``q``."""
+    for path, T in viewer._visual_transforms(np.asarray(q, dtype=float)).items():
+        M = np.array(driver.execute_script(_NODE_MATRIX_JS, path)).reshape(4, 4).T
+        if not np.allclose(M, T, atol=1e-6):
+            return False
+    return True
+
+
+@pytest.fixture(scope="module")
+def ur5_panel(browser):
+    set_view(browser, *PANEL_VIEW)
+    try:
+        with Viewer(robojac.load("ur5"), port=0, q=UR5_Q) as viewer:
+            yield viewer
+    finally:
+        set_view(browser, WIDTH, HEIGHT)
+
+
+@pytest.fixture
+def panel(browser, ur5_panel):
+    ur5_panel.display(UR5_Q)
+    open_panel(browser, ur5_panel)
+    return ur5_panel
+
+
+def test_panel_has_a_slider_per_joint_with_its_limits_and_the_readouts(browser, panel):
+    robot = panel.robot
+    ranges = browser.execute_script(
+        "return Array.from(document.querySelectorAll('input[type=range][data-joint]'))"
+        ".map(e => [e.dataset.joint, Number(e.min), Number(e.max)])"
+    )
+    assert [r[0] for r in ranges] == robot.dof_names
+    np.testing.assert_allclose([r[1] for r in ranges], robot.lower)
+    np.testing.assert_allclose([r[2] for r in ranges], robot.upper)
+    names = ["rank", "singular", "manipulability", "sigma_min", "condition_number", "lost"]
+    assert sorted(wait_until(browser, _READOUTS_JS)) == sorted([*names, "position", "rpy"])
+    np.testing.assert_allclose(slider_q(browser, robot), UR5_Q)
+
+
+def test_moving_a_slider_changes_the_pixels_and_the_readouts(browser, panel):
+    before = scene_pixels(browser, panel)
+    browser.execute_script(_MOVE_SLIDER_JS, "elbow_joint", 0.45)
+    wait_until(browser, _PANEL_READY_JS, 6)
+    q = slider_q(browser, panel.robot)
+    deadline = time.monotonic() + 20
+    while not shown_pose(browser, panel, q):
+        assert time.monotonic() < deadline, "the scene did not follow the slider"
+        time.sleep(0.05)
+    after = scene_pixels(browser, panel)
+    assert changed(after, before).mean() > 0.02
+    np.testing.assert_array_equal(q, [0.4, -1.2, 0.45, -0.6, 1.2, 0.0])
+    np.testing.assert_array_equal(panel.q, q)  # Python sees the browser's pose
+    report = robojac.singularity(panel.robot, q)
+    text = browser.execute_script(_READOUTS_JS)
+    assert text["rank"].startswith(f"{report.rank} of 6")
+    assert text["singular"] == ("yes" if report.singular else "no")
+    for name, value in [
+        ("manipulability", report.manipulability),
+        ("sigma_min", report.distance_to_singularity),
+        ("condition_number", report.condition_number),
+    ]:
+        assert float(text[name].split()[0]) == pytest.approx(value, rel=1e-5), name
+    M = panel.robot.transform_frame_to_world(q)
+    position = [float(v) for v in text["position"].removesuffix(" m").split(",")]
+    np.testing.assert_allclose(position, M.translation, rtol=1e-5, atol=1e-6)
+    rpy = [float(v) for v in text["rpy"].removesuffix(" rad").split(",")]
+    import pinocchio as pin
+
+    np.testing.assert_allclose(pin.rpy.rpyToMatrix(*rpy), M.rotation, atol=1e-5)
+
+
+def test_the_ik_fields_and_solve_move_the_robot_to_the_target(browser, panel):
+    import pinocchio as pin
+
+    goal = [0.1, -1.0, 1.0, -0.3, 1.5, 0.4]
+    M = panel.robot.transform_frame_to_world(goal)
+    target = [*M.translation, *np.asarray(pin.rpy.matrixToRpy(M.rotation)).ravel()]
+    browser.execute_script(
+        "const v = arguments[0];"
+        "['x', 'y', 'z', 'roll', 'pitch', 'yaw'].forEach((n, i) => {"
+        "  document.querySelector(`[data-ik=${n}]`).value = v[i]; });",
+        [repr(float(v)) for v in target],
+    )
+    browser.find_element("css selector", '[data-ik="solve"]').click()
+    status = wait_until(
+        browser,
+        "const t = document.querySelector('[data-ik=status]').textContent;"
+        "return (t === 'solved' || t.startsWith('not solved')) ? t : null;",
+    )
+    assert status == "solved"
+    wait_until(browser, "return window.robojac.seq <= window.robojac.acked")
+    q = slider_q(browser, panel.robot)
+    reached = panel.robot.transform_frame_to_world(q)  # forward kinematics of the sliders
+    np.testing.assert_allclose(reached.translation, M.translation, atol=1e-6)
+    np.testing.assert_allclose(reached.rotation, M.rotation, atol=1e-6)
+
+
+def test_an_unreachable_target_says_so(browser, panel):
+    browser.execute_script(
+        "['x', 'y', 'z', 'roll', 'pitch', 'yaw'].forEach((n, i) => {"
+        "  document.querySelector(`[data-ik=${n}]`).value = [2.5, 0, 0.3, 0, 0, 0][i]; });"
+    )
+    browser.find_element("css selector", '[data-ik="solve"]').click()
+    status = wait_until(
+        browser,
+        "const t = document.querySelector('[data-ik=status]').textContent;"
+        "return t.startsWith('not solved') ? t : null;",
+    )
+    assert "out of reach" in status and "best effort" in status
+
+
+def test_dragging_the_handle_solves_ik_for_the_new_target(browser, panel):
+    from selenium.webdriver.common.action_chains import ActionChains
+
+    canvas = browser.find_element("css selector", "#meshcat-pane canvas")
+    scene_pixels(browser, panel)  # rendered
+    x, y = browser.execute_script(
+        "const h = window.robojac.handle; const p = new MeshCat.THREE.Vector3();"
+        "h.getWorldPosition(p); p.project(viewer.camera);"
+        "const r = viewer.renderer.domElement.getBoundingClientRect();"
+        "return [(p.x + 1) / 2 * r.width, (1 - p.y) / 2 * r.height];"
+    )
+    start = panel.robot.frame_position(panel.q)
+    size = canvas.size
+    chain = ActionChains(browser)
+    chain.move_to_element_with_offset(canvas, x - size["width"] / 2, y - size["height"] / 2)
+    chain.click_and_hold()
+    for _ in range(5):
+        chain.move_by_offset(-6, -4)
+    chain.release().perform()
+    wait_until(
+        browser,
+        "const t = document.querySelector('[data-ik=status]').textContent;"
+        "return window.robojac.seq <= window.robojac.acked && t === 'solved';",
+    )
+    state = browser.execute_script("return window.robojac.state")
+    reached = panel.robot.frame_position(state["q"])
+    np.testing.assert_allclose(reached, state["target"][:3], atol=1e-6)
+    assert np.linalg.norm(reached - start) > 0.01  # the handle moved the tool
+
+
+def test_a_second_page_follows_the_first(browser, panel):
+    first = browser.current_window_handle
+    browser.switch_to.new_window("tab")
+    try:
+        open_panel(browser, panel)
+        second = browser.current_window_handle
+        browser.switch_to.window(first)
+        moved = browser.execute_script(
+            _MOVE_SLIDER_JS + "return performance.timeOrigin + performance.now();",
+            "wrist_1_joint",
+            -1.1,
+        )
+        browser.switch_to.window(second)
+        wait_until(
+            browser,
+            "return Math.abs(Number(document.querySelector("
+            "'input[data-joint=wrist_1_joint]').value) + 1.1) < 1e-12",
+            timeout=5,
+        )
+        # the epoch times of the two pages' clocks: the input event, the state shown
+        followed = (browser.execute_script("return window.robojac.appliedAt") - moved) / 1000
+        assert followed < 1.0, f"the second page followed after {followed:.2f} s"
+        assert browser.execute_script(_READOUTS_JS)["position"] == (
+            f"{', '.join(f'{v:.6g}' for v in panel.robot.frame_position(panel.q))} m"
+        )
+    finally:
+        browser.close()
+        browser.switch_to.window(first)
+
+
+STORM_JS = """
+// arguments: joint, rate [1/s], duration [s]. Input events on the joint's slider at the rate,
+// on schedule: a tick that comes late (a busy page) sends the events that were due.
+const [joint, rate, duration, done] = arguments;
+const s = document.querySelector(`input[type=range][data-joint="${joint}"]`);
+const total = Math.round(rate * duration);
+const t0 = performance.now();
+let n = 0;
+const timer = setInterval(() => {
+  const due = Math.min(total, Math.floor((performance.now() - t0) * rate / 1000) + 1);
+  while (n < due) {
+    n += 1;
+    s.value = Math.sin(n / 7) * 2;
+    s.dispatchEvent(new Event('input', {bubbles: true}));
+  }
+  if (n >= total) {
+    clearInterval(timer);
+    done([Number(s.value), (performance.now() - t0) / 1000]);
+  }
+}, 1000 / rate);
+"""
+
+
+def test_a_slider_storm_ends_at_the_last_pose(browser, panel):
+    # 100 input events a second for 10 s from one page: the server drops stale poses
+    before = panel._control.computed, panel._control.received_motions
+    browser.set_script_timeout(30)
+    last, took = browser.execute_async_script(STORM_JS, "shoulder_pan_joint", 100, 10.0)
+    ended = time.monotonic()
+    q = np.array(UR5_Q)
+    q[0] = last
+    while not shown_pose(browser, panel, q):
+        assert time.monotonic() - ended < 10, "the last pose never showed"
+        time.sleep(0.02)
+    delay = time.monotonic() - ended
+    computed = panel._control.computed - before[0]
+    received = panel._control.received_motions - before[1]
+    print(f"storm: {received} poses in {took:.2f} s, {computed} computed, last shown {delay:.3f} s")
+    assert received == 1000
+    np.testing.assert_array_equal(panel.q, q)
+
+
+def test_the_page_is_refused_without_its_token(browser):
+    with Viewer(robojac.load("planar_3r"), port=0, token="tok-123") as viewer:
+        browser.get(viewer.url.split("?")[0])
+        assert "403" in browser.page_source
+        assert browser.execute_script("return typeof window.robojac") == "undefined"
+        browser.delete_all_cookies()
+        open_panel(browser, viewer)  # with the token the panel comes up
+        browser.get(viewer.url.split("?")[0] + "?token=wrong")
+        # the cookie the good visit left does not help a wrong token in the URL
+        assert "403" in browser.page_source

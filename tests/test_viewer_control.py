@@ -498,3 +498,20 @@ def test_pages_that_leave_are_dropped_quietly_and_sigterm_still_stops_serve():
     assert "Traceback" not in stderr and "Task exception" not in stderr, stderr[:2000]
     assert stderr == "", stderr[:2000]
     assert stopped < 1.0, f"serve took {stopped:.2f} s to stop after SIGTERM"
+
+
+def test_serve_off_the_loopback_prints_a_url_with_a_fresh_token(monkeypatch, capsys):
+    # binding another interface in a test is not allowed: the loopback stands in for it
+    import robojac.viewer.viewer as viewer_module
+    from robojac.cli import main
+
+    monkeypatch.setattr(viewer_module, "needs_token", lambda host: True)
+    tokens = []
+    for _ in range(2):
+        assert main(["serve", "planar_3r", "--port", "0", "--no-wait", "--json"]) == 0
+        info = json.loads(capsys.readouterr().out)
+        assert len(info["token"]) >= 22 and info["url"].endswith(f"?token={info['token']}")
+        tokens.append(info["token"])
+    assert tokens[0] != tokens[1]
+    assert main(["serve", "planar_3r", "--port", "0", "--no-wait"]) == 0
+    assert "/static/?token=" in capsys.readouterr().out

@@ -38,16 +38,22 @@ def register(sub: argparse._SubParsersAction) -> None:
     """Add ``serve`` to ``robojac``."""
     p = sub.add_parser(
         "serve",
-        help="show the robot in a browser (meshcat), with screws, ellipsoid, frames, ...",
+        help="show the robot in a browser (meshcat), with joint sliders, live analysis, IK",
         description="Serve a meshcat viewer of ROBOT at Q without opening a browser, print "
-        "its URL and serve until interrupted (Ctrl-C or SIGTERM). From another machine use "
-        "SSH port forwarding: ssh -L 7000:127.0.0.1:7000 HOST, then open "
-        "http://127.0.0.1:7000/static/.",
+        "its URL and serve until interrupted (Ctrl-C or SIGTERM). The page has a control "
+        "panel: joint sliders, the singularity readouts live, overlay toggles and an IK target "
+        "to drag; every open page shows the same pose. From another machine use SSH port "
+        "forwarding: ssh -L 7000:127.0.0.1:7000 HOST, then open http://127.0.0.1:7000/static/. "
+        "With any --host but the loopback the URL carries an access token, and requests "
+        "without it are refused.",
     )
     add_robot_args(p)
     add_q_arg(p)
     p.add_argument(
-        "--host", default=_DEFAULT_HOST, help="interface to listen on (default: %(default)s)"
+        "--host",
+        default=_DEFAULT_HOST,
+        help="interface to listen on (default: %(default)s, this machine only; any other "
+        "host gets a token in the printed URL)",
     )
     p.add_argument(
         "--port",
@@ -205,6 +211,7 @@ def _report(args: argparse.Namespace, viewer: Any, exported: Path | None) -> Non
     if args.json:
         info = {
             "url": viewer.url,
+            "token": viewer.token,
             "host": viewer.host,
             "port": viewer.port,
             "requested_port": viewer.requested_port,
@@ -236,7 +243,7 @@ def _serve_until_signalled() -> None:
     for sig in handled:
         previous[sig] = signal.signal(sig, lambda *_: stop.set())
     try:
-        while not stop.wait(0.5):
+        while not stop.wait(0.1):  # a signal is handled between waits: stop within 0.1 s
             pass
     finally:
         for sig, handler in previous.items():

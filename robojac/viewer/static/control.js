@@ -213,6 +213,7 @@
   function apply(state) {
     rj.state = state;
     rj.states += 1;
+    rj.appliedAt = performance.timeOrigin + performance.now(); // [ms] epoch, across pages
     if (state.page === rj.page) rj.acked = Math.max(rj.acked, state.seq);
     const mine = rj.seq > rj.acked; // this page has asked for a newer pose: keep its sliders
     if (!mine) {
