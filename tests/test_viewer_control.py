@@ -309,8 +309,8 @@ def test_callbacks_see_each_pose_a_page_sets(served, page):
     try:
         page.send(type="pose", q=[0.2, -1.0, 1.0, 0.0, 1.0, 0.0])
         page.state_for()
-        wait_for(lambda: bool(seen))
-        np.testing.assert_array_equal(seen[-1], [0.2, -1.0, 1.0, 0.0, 1.0, 0.0])
+        # (the fixture's reset may still be reported first)
+        wait_for(lambda: any(list(q) == [0.2, -1.0, 1.0, 0.0, 1.0, 0.0] for q in seen))
     finally:
         served.remove_callback(callback)
 
@@ -515,3 +515,22 @@ def test_serve_off_the_loopback_prints_a_url_with_a_fresh_token(monkeypatch, cap
     assert tokens[0] != tokens[1]
     assert main(["serve", "planar_3r", "--port", "0", "--no-wait"]) == 0
     assert "/static/?token=" in capsys.readouterr().out
+
+
+def test_the_viewer_imports_only_pinocchios_meshcat_visualizer():
+    # pinocchio.visualize's __init__ imports viser's visualiser, trimesh and scipy: seconds to
+    # import and ~0.5 s to tear down at exit, which SIGTERM of serve would wait for
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, robojac\n"
+        "from robojac.viewer import Viewer\n"
+        "Viewer(robojac.load('planar_3r'), port=0).close()\n"
+        "print('trimesh' in sys.modules, 'pinocchio.visualize' in sys.modules)\n"
+        "import pinocchio.visualize as pv\n"
+        "m = sys.modules['pinocchio.visualize.meshcat_visualizer']\n"
+        "print(pv.MeshcatVisualizer is m.MeshcatVisualizer, hasattr(pv, 'GepettoVisualizer'))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["False", "False", "True", "True"], out.stderr

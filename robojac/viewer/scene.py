@@ -338,6 +338,45 @@ def _configurations(trace: Any) -> list[Any]:
     return out
 
 
+def _pinocchio_meshcat_visualizer() -> type:
+    """Pinocchio's ``MeshcatVisualizer`` (it turns geometry objects into meshcat objects),
+    imported without the rest of ``pinocchio.visualize``.
+
+    The package's ``__init__`` imports every visualiser, among them viser's, which imports
+    trimesh and scipy: about 4 s to import and 0.5 s more to tear down at exit (``serve``
+    would take that long to stop on SIGTERM). The two modules the meshcat visualiser needs are
+    imported under a bare package; the bare package is then removed again, so that a later
+    ``import pinocchio.visualize`` runs the real one (which reuses the two modules).
+    """
+    import importlib
+    import importlib.util
+    import sys
+    import types
+
+    name = "pinocchio.visualize"
+    loaded = sys.modules.get(name)
+    if loaded is not None and hasattr(loaded, "MeshcatVisualizer"):
+        return loaded.MeshcatVisualizer
+    module = sys.modules.get(f"{name}.meshcat_visualizer")
+    if module is not None:
+        return module.MeshcatVisualizer
+    spec = importlib.util.find_spec(name)
+    bare = types.ModuleType(name)
+    bare.__path__ = list(spec.submodule_search_locations or [])
+    bare.__package__ = name
+    sys.modules[name] = bare
+    try:
+        base = importlib.import_module(f"{name}.base_visualizer")
+        bare.BaseVisualizer = base.BaseVisualizer  # meshcat_visualizer: from . import ...
+        module = importlib.import_module(f"{name}.meshcat_visualizer")
+    finally:
+        if sys.modules.get(name) is bare:
+            del sys.modules[name]
+        if getattr(pin, "visualize", None) is bare:
+            delattr(pin, "visualize")
+    return module.MeshcatVisualizer
+
+
 # --------------------------------------------------------------------------------------------
 # The scene's plumbing, posing and camera (a part of Viewer)
 
@@ -382,8 +421,7 @@ class _Scene:
         self._send(background.set_property, "bottom_color", [0.80, 0.82, 0.86])
 
     def _load_geometry(self) -> None:
-        from pinocchio.visualize import MeshcatVisualizer
-
+        MeshcatVisualizer = _pinocchio_meshcat_visualizer()
         helper = MeshcatVisualizer(self.robot.model, None, self._visual_model)
         helper.viewer = self._vis
         helper.viewerVisualGroupName = f"{ROOT_NODE}/robot/visuals"
