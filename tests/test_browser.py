@@ -16,8 +16,15 @@ commands and two consecutive screenshots are identical:
 * the static export, opened from a file:// URL after the server is closed, makes no network
   request and renders the same image as the served page (less than 1 % different);
 * ``robojac serve`` run as a command serves the same image, then stops on SIGTERM.
-* ``scripts/make_screenshots.py`` writes the README's three screenshots (to a temporary folder
+* ``scripts/make_screenshots.py`` writes the README's four screenshots (to a temporary folder
   here) and prints nothing on stderr.
+
+The control panel (the served page without ``?panel=0``, at 1280x720): a slider's input event
+changes the scene's pixels and the readouts, which equal ``robojac.singularity`` at the sliders'
+pose; the IK fields and solve put the tool on the target (forward kinematics of the sliders);
+dragging the handle solves for the new target; a second page follows the first within a
+second; a storm of 100 input events a second for 10 s ends at the last pose; a page without
+its token is refused.
 
 Skipped, with the reason, only when Chromium or chromedriver is not installed (``scripts/test``
 installs Debian's ``chromium`` and ``chromium-driver``).
@@ -284,15 +291,16 @@ def test_make_screenshots_writes_every_scene_quietly(browser, tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     assert proc.stderr == ""  # no meshcat "opened:", no tornado 404 lines
-    names = ["planar_3r_lost.png", "puma560_ellipsoid.png", "ur5_screws.png"]
+    names = ["planar_3r_lost.png", "puma560_ellipsoid.png", "ur5_panel.png", "ur5_screws.png"]
     assert sorted(p.name for p in out.iterdir()) == names
+    order = ["ur5_screws.png", "puma560_ellipsoid.png", "planar_3r_lost.png", "ur5_panel.png"]
     assert [line.split(":")[0] for line in proc.stdout.splitlines()] == [
-        f"wrote {out / name}"
-        for name in ["ur5_screws.png", "puma560_ellipsoid.png", "planar_3r_lost.png"]
+        f"wrote {out / name}" for name in order
     ]
     for name in names:
         image = np.asarray(Image.open(out / name).convert("RGB"))
-        assert image.shape == (HEIGHT, WIDTH, 3) and image.std() > 5
+        size = PANEL_VIEW[::-1] if name == "ur5_panel.png" else (HEIGHT, WIDTH)
+        assert image.shape == (*size, 3) and image.std() > 5
 
 
 # --------------------------------------------------------------------------------------------
