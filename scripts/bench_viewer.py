@@ -60,27 +60,26 @@ Q0 = [0.4, -1.2, 1.3, -0.6, 1.2, 0.0]
 _HOOK_JS = """
 if (!window.__rjWatchers) {
   window.__rjWatchers = [];
+  window.__rjSeen = {};
   const gl = viewer.renderer.getContext();
   const original = viewer.render.bind(viewer);
   viewer.render = () => {
     original();
-    if (!window.__rjWatchers.length) return;
-    gl.finish();
-    const now = performance.timeOrigin + performance.now();
-    window.__rjWatchers = window.__rjWatchers.filter((w) => {
+    const hits = window.__rjWatchers.filter((w) => {
       const o = viewer.scene_tree.find(["meshcat", "robojac", ...w.path.split("/")]).object;
-      const hit = o.matrix.elements.every((v, i) => Math.abs(v - w.expected[i]) < 1e-6);
-      if (hit) window.__rjSeen[w.id] = now;
-      return !hit;
+      return o.matrix.elements.every((v, i) => Math.abs(v - w.expected[i]) < 1e-6);
     });
+    if (!hits.length) return;
+    gl.finish(); // the frame's pixels are done
+    const now = performance.timeOrigin + performance.now();
+    for (const w of hits) window.__rjSeen[w.id] = now;
+    window.__rjWatchers = window.__rjWatchers.filter((w) => !hits.includes(w));
   };
-  window.__rjSeen = {};
 }
 """
 _WATCH_JS = """
 const [id, path, expected] = arguments;
 window.__rjWatchers.push({id, path, expected});
-viewer.set_dirty();
 """
 _DISPATCH_JS = """
 const s = document.querySelector(`input[type=range][data-joint="${arguments[0]}"]`);

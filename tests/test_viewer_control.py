@@ -25,6 +25,7 @@ import struct
 import time
 import urllib.error
 import urllib.request
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -45,6 +46,7 @@ from robojac.viewer.control import (
 )
 from robojac.viewer.server import needs_token
 
+ROOT = Path(__file__).resolve().parent.parent
 UR5_Q = [0.4, -1.2, 1.3, -0.6, 1.2, 0.0]
 
 
@@ -534,3 +536,34 @@ def test_the_viewer_imports_only_pinocchios_meshcat_visualizer():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "False", "True", "True"], out.stderr
+
+
+def test_a_mimic_robot_page_moves_followers_with_their_leader():
+    robot = robojac.load(MIMIC)
+    with Viewer(robot, port=0) as viewer:
+        page = Page(viewer.url)
+        try:
+            leader = robot.dof_names[-1]
+            lo, hi = slider_ranges(robot)
+            value = 0.5 * (lo[-1] + hi[-1]) + 0.25 * (hi[-1] - lo[-1])
+            page.send(type="pose", q={leader: value})
+            state = page.state_for()
+            for joint in robot.joints:
+                if joint.mimic is not None and joint.mimic.leader == leader:
+                    expected = joint.mimic.multiplier * value + joint.mimic.offset
+                    assert state["followers"][joint.name] == pytest.approx(expected)
+            report = robojac.singularity(robot, state["q"])
+            assert state["values"]["rank"] == report.rank
+        finally:
+            page.close()
+
+
+def test_a_robot_without_joints_gets_a_page_too(capfd):
+    with pytest.warns(UserWarning, match="tip.stl"):
+        viewer = Viewer(robojac.load(ROOT / "tests" / "data" / "bad" / "missing_mesh.urdf"), port=0)
+    with viewer:
+        page = Page(viewer.url)
+        assert page.init["joints"] == []
+        assert page.state["readouts"]["rank"] == "- (no joints)"
+        page.close()
+    assert "Traceback" not in capfd.readouterr().err

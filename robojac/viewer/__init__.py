@@ -26,7 +26,11 @@ The package, one concept a module:
 * :mod:`~robojac.viewer.scene` — the meshcat plumbing, posing, the camera framing, the
   results drawn (:class:`CameraView`, :class:`ScrewAxis`, ...);
 * :mod:`~robojac.viewer.overlays` — screws, frames, ellipsoid, lost directions, trace;
-* :mod:`~robojac.viewer.server` — the web server and its channels;
+* :mod:`~robojac.viewer.server` — the web server and its routes (the page, the scene's
+  websocket, the control channel), the access token and the Origin check;
+* :mod:`~robojac.viewer.control` — the control channel: browsers' messages validated, the
+  newest pose computed, the state (pose, readouts, IK status) sent to every page;
+* :mod:`~robojac.viewer.page` — the control page (``static/control.js``, ``control.css``);
 * :mod:`~robojac.viewer.viewer` — the Python :class:`Viewer` that ties them together.
 
 meshcat is imported here only, inside the functions that need it, so ``import robojac`` stays

@@ -17,6 +17,7 @@
   // the scene: meshcat's viewer, global as in meshcat's own page (tests read viewer.scene)
   const viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
   window.viewer = viewer;
+  holdFramesDuringBursts(viewer);
   viewer.connect(withToken(wsBase + "/"));
 
   const panel = document.getElementById("robojac-panel");
@@ -37,6 +38,29 @@
     states: 0, // state messages received (tests and the latency script count them)
   };
   window.robojac = rj;
+
+  // A pose arrives as one scene command per link, a millisecond or two apart. A frame drawn in
+  // the middle shows half a pose, and where a frame is slow to draw (software WebGL) the rest
+  // waits for it: hold the frame while commands keep coming, for at most HOLD_MAX ms.
+  function holdFramesDuringBursts(v) {
+    const QUIET = 8; // [ms] without a command: the burst is over
+    const HOLD_MAX = 50; // [ms] the longest a frame is held
+    let last = -Infinity;
+    let first = null;
+    const handle = v.handle_command_message.bind(v);
+    v.handle_command_message = (message) => {
+      last = performance.now();
+      if (first === null) first = last;
+      handle(message);
+    };
+    const render = v.render.bind(v);
+    v.render = () => {
+      const now = performance.now();
+      if (first !== null && now - last < QUIET && now - first < HOLD_MAX) return; // next frame
+      first = null;
+      render();
+    };
+  }
 
   function el(tag, attrs, ...children) {
     const e = document.createElement(tag);
