@@ -25,6 +25,7 @@ import struct
 import time
 import urllib.error
 import urllib.request
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -45,6 +46,7 @@ from robojac.viewer.control import (
 )
 from robojac.viewer.server import needs_token
 
+ROOT = Path(__file__).resolve().parent.parent
 UR5_Q = [0.4, -1.2, 1.3, -0.6, 1.2, 0.0]
 
 
@@ -309,8 +311,8 @@ def test_callbacks_see_each_pose_a_page_sets(served, page):
     try:
         page.send(type="pose", q=[0.2, -1.0, 1.0, 0.0, 1.0, 0.0])
         page.state_for()
-        wait_for(lambda: bool(seen))
-        np.testing.assert_array_equal(seen[-1], [0.2, -1.0, 1.0, 0.0, 1.0, 0.0])
+        # (the fixture's reset may still be reported first)
+        wait_for(lambda: any(list(q) == [0.2, -1.0, 1.0, 0.0, 1.0, 0.0] for q in seen))
     finally:
         served.remove_callback(callback)
 
@@ -498,3 +500,70 @@ def test_pages_that_leave_are_dropped_quietly_and_sigterm_still_stops_serve():
     assert "Traceback" not in stderr and "Task exception" not in stderr, stderr[:2000]
     assert stderr == "", stderr[:2000]
     assert stopped < 1.0, f"serve took {stopped:.2f} s to stop after SIGTERM"
+
+
+def test_serve_off_the_loopback_prints_a_url_with_a_fresh_token(monkeypatch, capsys):
+    # binding another interface in a test is not allowed: the loopback stands in for it
+    import robojac.viewer.viewer as viewer_module
+    from robojac.cli import main
+
+    monkeypatch.setattr(viewer_module, "needs_token", lambda host: True)
+    tokens = []
+    for _ in range(2):
+        assert main(["serve", "planar_3r", "--port", "0", "--no-wait", "--json"]) == 0
+        info = json.loads(capsys.readouterr().out)
+        assert len(info["token"]) >= 22 and info["url"].endswith(f"?token={info['token']}")
+        tokens.append(info["token"])
+    assert tokens[0] != tokens[1]
+    assert main(["serve", "planar_3r", "--port", "0", "--no-wait"]) == 0
+    assert "/static/?token=" in capsys.readouterr().out
+
+
+def test_the_viewer_imports_only_pinocchios_meshcat_visualizer():
+    # pinocchio.visualize's __init__ imports viser's visualiser, trimesh and scipy: seconds to
+    # import and ~0.5 s to tear down at exit, which SIGTERM of serve would wait for
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, robojac\n"
+        "from robojac.viewer import Viewer\n"
+        "Viewer(robojac.load('planar_3r'), port=0).close()\n"
+        "print('trimesh' in sys.modules, 'pinocchio.visualize' in sys.modules)\n"
+        "import pinocchio.visualize as pv\n"
+        "m = sys.modules['pinocchio.visualize.meshcat_visualizer']\n"
+        "print(pv.MeshcatVisualizer is m.MeshcatVisualizer, hasattr(pv, 'GepettoVisualizer'))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["False", "False", "True", "True"], out.stderr
+
+
+def test_a_mimic_robot_page_moves_followers_with_their_leader():
+    robot = robojac.load(MIMIC)
+    with Viewer(robot, port=0) as viewer:
+        page = Page(viewer.url)
+        try:
+            leader = robot.dof_names[-1]
+            lo, hi = slider_ranges(robot)
+            value = 0.5 * (lo[-1] + hi[-1]) + 0.25 * (hi[-1] - lo[-1])
+            page.send(type="pose", q={leader: value})
+            state = page.state_for()
+            for joint in robot.joints:
+                if joint.mimic is not None and joint.mimic.leader == leader:
+                    expected = joint.mimic.multiplier * value + joint.mimic.offset
+                    assert state["followers"][joint.name] == pytest.approx(expected)
+            report = robojac.singularity(robot, state["q"])
+            assert state["values"]["rank"] == report.rank
+        finally:
+            page.close()
+
+
+def test_a_robot_without_joints_gets_a_page_too(capfd):
+    with pytest.warns(UserWarning, match="tip.stl"):
+        viewer = Viewer(robojac.load(ROOT / "tests" / "data" / "bad" / "missing_mesh.urdf"), port=0)
+    with viewer:
+        page = Page(viewer.url)
+        assert page.init["joints"] == []
+        assert page.state["readouts"]["rank"] == "- (no joints)"
+        page.close()
+    assert "Traceback" not in capfd.readouterr().err
