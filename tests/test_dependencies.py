@@ -33,7 +33,7 @@ _MODULE_OF = {
 # optional modules robojac may import, each only where a missing one is handled: numba (the
 # compiled IK kernel), hppfcl (the name of coal before Pinocchio 3), pytest (robojac's pytest
 # plugin, which only pytest itself loads)
-_OPTIONAL = {"numba", "hppfcl", "pytest"}
+_OPTIONAL = {"hppfcl", "pytest", "mujoco"}  # mujoco: the MJCF audit's third implementation, when installed
 
 
 def _project() -> dict:
