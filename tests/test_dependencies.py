@@ -30,10 +30,10 @@ _MODULE_OF = {
     "xacro": "xacro",
     "matplotlib": "matplotlib",
 }
-# optional modules robojac may import, each only where a missing one is handled: numba (the
-# compiled IK kernel), hppfcl (the name of coal before Pinocchio 3), pytest (robojac's pytest
-# plugin, which only pytest itself loads)
-_OPTIONAL = {"hppfcl", "pytest", "mujoco"}  # mujoco: the MJCF audit's third implementation, when installed
+# optional modules robojac may import, each only where a missing one is handled: hppfcl (the
+# name of coal before Pinocchio 3), pytest (robojac's pytest plugin, which only pytest itself
+# loads), mujoco (the MJCF audit's third implementation, mj_jac, when installed)
+_OPTIONAL = {"hppfcl", "pytest", "mujoco"}
 
 
 def _project() -> dict:
