@@ -561,11 +561,15 @@ def test_3rpr_error_propagation_through_the_closed_form_jacobian(rpr):
     e = np.array([1e-3, 2e-3, 5e-4])
     report = robojac.propagate_errors(rpr, rpr_lengths(p, phi), e, monte_carlo=200)
     J = np.linalg.inv(rpr_inverse_jacobian(p, phi))  # rows x, y, phi
-    assert np.allclose(report.worst_case[[0, 1, 5]], np.abs(J) @ e, atol=1e-12)
+    # a planar mechanism: the report's rows are its planar task vx, vy, wz (robojac.planar)
+    assert report.labels == ("dx", "dy", "drz")
+    assert np.allclose(report.worst_case, np.abs(J) @ e, atol=1e-12)
     assert report.joint_names == ("rho1", "rho2", "rho3")
     assert report.monte_carlo.relative_deviation < 0.01
     sigma = robojac.propagate_errors(rpr, rpr_lengths(p, phi), e, kind="sigma", monte_carlo=0)
-    assert np.allclose(sigma.covariance[np.ix_([0, 1, 5], [0, 1, 5])], J @ np.diag(e**2) @ J.T)
+    assert np.allclose(sigma.covariance, J @ np.diag(e**2) @ J.T)
+    six = robojac.propagate_errors(rpr, rpr_lengths(p, phi), e, axes="all", monte_carlo=0)
+    assert np.allclose(six.worst_case[[0, 1, 5]], np.abs(J) @ e, atol=1e-12)
 
 
 def test_cli_errors_of_a_closed_chain(capsys):
@@ -582,10 +586,12 @@ def test_cli_check_reads_the_sidecar_and_mjcf(capsys, tmp_path):
     path = _copy(tmp_path, "five_bar", GOOD_5BAR.replace("distal2_end", "distal2_endd"))
     assert main(["check", str(path), str(DATA / "mjcf" / "four_bar.xml"), "--json"]) == 1
     results = json.loads(capsys.readouterr().out)
-    assert [r["ok"] for r in results] == [True, False, True]
-    assert results[1]["file"].endswith("five_bar.loops.yaml")
-    assert results[1]["errors"][0]["line"] == 1
-    assert "no frame 'distal2_endd'" in results[1]["errors"][0]["message"]
+    # one result per file given, ok exactly when load succeeds: the URDF's fails in its loops
+    # file, which the result names with the line
+    assert [r["ok"] for r in results] == [False, True]
+    assert results[0]["file"].endswith("five_bar.loops.yaml")
+    assert results[0]["errors"][0]["line"] == 1
+    assert "no frame 'distal2_endd'" in results[0]["errors"][0]["message"]
 
 
 def test_inspect_table_names_the_loops_and_the_q_order(capsys):
