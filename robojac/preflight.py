@@ -210,22 +210,34 @@ def _parse_xml(data: bytes, encoding: str | None) -> _Parsed:
     undeclared: dict[str, tuple[int, str]] = {}
     root_tag_end: list[int] = []  # byte offset just after the root's tag name
 
+    def note(name: str, what: str, scope: frozenset[str]) -> None:
+        prefix = name.partition(":")[0]
+        if prefix not in scope and prefix not in undeclared:
+            undeclared[prefix] = (parser.CurrentLineNumber, what)
+
     def start(tag: str, attrib: dict[str, str]) -> None:
-        line = parser.CurrentLineNumber
-        element = _Element(tag, attrib, line)
-        if not stack and not roots:
-            root_tag_end.append(parser.CurrentByteIndex + 1 + len(tag.encode("utf-8")))
-        (stack[-1].children if stack else roots).append(element)
+        element = _Element(tag, attrib, parser.CurrentLineNumber)
+        if stack:
+            stack[-1].children.append(element)
+        else:
+            if not roots:
+                root_tag_end.append(parser.CurrentByteIndex + 1 + len(tag.encode("utf-8")))
+            roots.append(element)
         stack.append(element)
-        declared = [a[6:] for a in attrib if a.startswith("xmlns:")]
-        scope = scopes[-1] | frozenset(declared) if declared else scopes[-1]
+        # names with a colon are rare: the common element costs two `in` tests
+        scope = scopes[-1]
+        prefixed = [a for a in attrib if ":" in a] if attrib else ()
+        if prefixed:
+            declared = [a[6:] for a in prefixed if a.startswith("xmlns:")]
+            if declared:
+                scope = scope | frozenset(declared)
+            for a in prefixed:
+                note(a, f"attribute {a}", scope)
         scopes.append(scope)
-        for name, what in ((tag, f"<{tag}>"), *((a, f"attribute {a}") for a in attrib)):
-            prefix, colon, _ = name.partition(":")
-            if colon and prefix not in scope and prefix not in undeclared:
-                undeclared[prefix] = (line, what)
-        if not xacro and tag.startswith("xacro:"):
-            xacro.append(element)
+        if ":" in tag:
+            note(tag, f"<{tag}>", scope)
+            if not xacro and tag.startswith("xacro:"):
+                xacro.append(element)
 
     def end(_tag: str) -> None:
         stack.pop()
