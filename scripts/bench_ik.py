@@ -102,8 +102,11 @@ def check(robot: robojac.Robot, q: np.ndarray, target: pin.SE3) -> bool:
 
 
 def urdf_without_geometry(robot: robojac.Robot) -> str:
-    """The robot's URDF without visuals/collisions (peers need not resolve meshes)."""
+    """The robot's URDF without visuals/collisions (peers need not resolve meshes) and without
+    transmissions (RTB refuses talos_arm's, which name joints outside the arm)."""
     root = ET.fromstring(robot.urdf)
+    for el in root.findall("transmission"):
+        root.remove(el)
     for link in root.findall("link"):
         for tag in ("visual", "collision"):
             for el in link.findall(tag):
@@ -256,6 +259,9 @@ def bench_robot(
     for k in range(n):
         T, q0 = targets[k], starts[k]
         solve_one(first, first_kin, k)
+        if k + 1 in slices and not numba_note:
+            batch("numba", fast_batch, last=k + 1 == n)  # n is the last slice
+            batch("numba", one_thread, last=k + 1 == n, threads=1)
         if ets is None:
             continue
         for runs, kwargs in ((rtb_default, {}), (rtb_tight, {"tol": 1e-14})):
@@ -268,9 +274,6 @@ def bench_robot(
             runs.iterations.append(int(sol.iterations))
             runs.claimed.append(bool(sol.success))
             runs.success.append(check(robot, q, T))
-        if k + 1 in slices and not numba_note:
-            batch("numba", fast_batch, last=k + 1 == n)  # n is the last slice
-            batch("numba", one_thread, last=k + 1 == n, threads=1)
 
     if not second.note:
         for k in range(n):

@@ -1302,7 +1302,7 @@ def test_compiled_and_python_loops_take_the_same_steps(name):
         q0 = robot.random_configuration(rng)
         a = solve_ik(robot, target, q0=q0, axes=axes, kinematics="numba")
         b = solve_ik(robot, target, q0=q0, axes=axes, kinematics="pinocchio")
-        assert a.success and b.success
+        assert a.success and b.success and a.status == b.status == "converged"
         if (a.iterations, a.restarts) == (b.iterations, b.restarts) and np.allclose(
             a.q, b.q, atol=1e-8
         ):
@@ -1379,7 +1379,7 @@ def test_batch_clips_q0_as_solve_ik_does(kinematics):
     solve_ik_batch as by solve_ik, so both start from the same point."""
     robot = cached_robot("ur5")
     rng = np.random.default_rng(4)
-    n = 60  # the numpy batch hands its last 16 targets to single solves (fresh damping)
+    n = 60
     poses = [robot.transform_frame_to_world(q) for q in robot.random_configurations(n, rng)]
     starts = robot.random_configurations(n, rng)
     starts[:, 0], starts[:, 3] = 7.5, -8.0
