@@ -66,6 +66,15 @@ Pinocchio forward kinematics pass (``forwardKinematics`` and ``updateFramePlacem
 ``pin.log3``, in ``solve_ik_batch``) and ``success`` is true only when the position error <=
 ``position_tolerance``, the orientation error <= ``orientation_tolerance`` (both on the task
 axes) and ``q`` is within the joint limits.
+
+Modules: :mod:`~robojac.ik.targets` (poses and task axes), :mod:`~robojac.ik.problem` (the
+residual and its Jacobian on Pinocchio), :mod:`~robojac.ik.damped` (lm and dls: one start, each
+rule a named function), :mod:`~robojac.ik.newton` (the chapter's), :mod:`~robojac.ik.restarts`
+(seeds, random starts, the restart driver and the polish), :mod:`~robojac.ik.check` (the
+independent check and the statuses), :mod:`~robojac.ik.options` (the validated options),
+:mod:`~robojac.ik.results`, :mod:`~robojac.ik.solve` (:func:`solve_ik`),
+:mod:`~robojac.ik.batch` (:func:`solve_ik_batch`), :mod:`~robojac.ik.kernel` (the compiled
+kernel's Python side) and :mod:`robojac.ik._numba` (the kernel, compiled from damped's rules).
 """
 
 from robojac.ik.batch import solve_ik_batch
