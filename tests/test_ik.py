@@ -1458,3 +1458,23 @@ def test_kernel_load_covers_every_signature_solves_use():
         solve_ik_batch(robot, [far, near] * 3, restarts=12, kinematics=kin)
         solve_ik_batch(robot, [[1.5, 0.0, 0.5]] * 2, method="dls", restarts=2, kinematics=kin)
     assert {f: set(f.signatures) for f in entry} == before
+
+
+def test_slow_kernel_loading_says_so_on_stderr(monkeypatch, capsys):
+    """Loading (or compiling) the kernel never happens silently: past _SLOW seconds one line
+    on stderr says what is going on; a fast load prints nothing."""
+    import time as _time
+
+    from robojac.ik import _numba
+
+    monkeypatch.setattr(_numba, "_LOADED", False)
+    monkeypatch.setattr(_numba, "_SLOW", 0.05)
+    monkeypatch.setattr(_numba, "_exercise", lambda: _time.sleep(0.4))  # as a compile would
+    assert _numba.load() >= 0.4
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("robojac: loading the compiled IK solver")
+    monkeypatch.setattr(_numba, "_LOADED", False)
+    monkeypatch.setattr(_numba, "_exercise", lambda: None)
+    monkeypatch.setattr(_numba, "_SLOW", 5.0)
+    _numba.load()
+    assert capsys.readouterr().err == ""
