@@ -48,8 +48,9 @@ _REASONS = (*_KERNEL_REASONS, "time")  # the reason codes of a start (the kernel
 
 # --------------------------------------------------------------------------------------------
 # The rules of the method, each once: plain Python on floats, called by the Pinocchio loop below
-# and compiled into the kernel (robojac.ik._numba inlines them; its RULES_SHA256 names this
-# file's contents, so that an edit here reaches numba's cache, which is keyed to that file)
+# and compiled into the kernel (robojac.ik._numba inlines them; its RULES_SHA256 names their
+# source and this module's constants, rules_digest(), so that an edit of a rule reaches numba's
+# cache, which is keyed to that file)
 
 
 def initial_damping(diag_max: float) -> tuple[float, float]:

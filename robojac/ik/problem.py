@@ -83,7 +83,7 @@ class _Static:
         # the solvers' pin.Data (_Problem.evaluate, _Static.seed_table), apart from the robot's
         # own so that IK never disturbs its cached kinematics
         self.data = robot.model.createData()
-        # the independent check's own pin.Data (_Problem.verify, _batch_finish): no solver uses it
+        # the independent check's own pin.Data (check.verify, _batch_finish): no solver uses it
         self.check_data = robot.model.createData()
         self._kernel: _Kernel | bool | None = False  # False: not built yet
         self._seeds: tuple[np.ndarray, np.ndarray, float, np.ndarray] | None = None
