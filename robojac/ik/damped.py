@@ -212,9 +212,9 @@ def _descend(
         )  # fmt: skip
         reason = _KERNEL_REASONS[code]
         return _Attempt(out, err, its, "time" if late and reason != "converged" else reason)
-    lower, upper = prob.lower, prob.upper
     clip_lo, clip_hi = prob.clip_lower, prob.clip_upper
     evaluate = prob.evaluate
+    eye = np.eye(prob.m)
     lm = opts.lm
     f, J = evaluate(theta)
     E = f.dot(f)
@@ -238,7 +238,7 @@ def _descend(
             reason = 3  # time
             break
         damp = damping(lm, lam, E, lam_scale)
-        new, h, y, exact = _limit_step(prob, theta, f, J, damp, lower, upper, clip_lo, clip_hi)
+        new, h, y, exact = _limit_step(prob, theta, f, J, damp, eye, clip_lo, clip_hi)
         # full-turn joints are not clipped: their angle is brought back into the limits (the
         # same pose) when the answer is tidied
         it += 1
@@ -300,24 +300,25 @@ def _limit_step(
     f: np.ndarray,
     J: np.ndarray,
     damp: float,
-    lower: np.ndarray,
-    upper: np.ndarray,
+    eye: np.ndarray,
     clip_lo: np.ndarray,
     clip_hi: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
-    """The damped step ``h = J^T (J J^T + damp I)^-1 f`` projected on the joint limits by the
-    rule of :func:`freeze` (joints pushed through a limit they are at are frozen and the step
-    re-solved without them, then every joint clipped into its range). -> (theta - h, h, y,
-    whether h is the undistorted damped step)."""
+    """The damped step ``h = J^T (J J^T + damp I)^-1 f`` (``eye``: I (m, m)) projected on the
+    joint limits by the rule of :func:`freeze` (joints pushed through a limit they are at are
+    frozen and the step re-solved without them, then every joint clipped into its range).
+    -> (theta - h, h, y, whether h is the undistorted damped step)."""
     m = len(f)
-    y = eigenpy.LLT(J.dot(J.T) + damp * np.eye(m)).solve(f).reshape(m)
+    A = J.dot(J.T)
+    A += damp * eye
+    y = eigenpy.LLT(A).solve(f).reshape(m)
     h = J.T.dot(y)
     new = theta - h
     if not prob.has_clipped:
         return new, h, y, True
     rule = list(
-        map(freeze, theta.tolist(), new.tolist(), lower.tolist(), upper.tolist(),
-            clip_lo.tolist(), clip_hi.tolist())
+        map(freeze, theta.tolist(), new.tolist(), prob.lower_list, prob.upper_list,
+            prob.clip_lower_list, prob.clip_upper_list)
     )  # fmt: skip
     if not any(rule):
         return new, h, y, True
@@ -325,7 +326,9 @@ def _limit_step(
     if frozen.any():
         Jf = J.copy()
         Jf[:, frozen] = 0.0
-        yf = eigenpy.LLT(Jf.dot(Jf.T) + damp * np.eye(m)).solve(f).reshape(m)
+        A = Jf.dot(Jf.T)
+        A += damp * eye
+        yf = eigenpy.LLT(A).solve(f).reshape(m)
         new = theta - Jf.T.dot(yf)
     new = np.minimum(np.maximum(new, clip_lo), clip_hi)
     return new, theta - new, y, False

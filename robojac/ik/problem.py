@@ -57,6 +57,8 @@ class _Static:
         self.has_wraps = bool(self.wraps.any())
         self.clip_lower = np.where(self.clipped, self.lower, -np.inf)
         self.clip_upper = np.where(self.clipped, self.upper, np.inf)
+        self.clip_lower_list = self.clip_lower.tolist()  # for the limit rule, joint by joint
+        self.clip_upper_list = self.clip_upper.tolist()
         self.lower_list = self.lower.tolist()  # for checks of one q without numpy's overhead
         self.upper_list = self.upper.tolist()
         self.revolute_list = np.flatnonzero(self.revolute).tolist()
