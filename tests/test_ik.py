@@ -1308,7 +1308,7 @@ def test_compiled_and_python_loops_take_the_same_steps(name):
         q0 = robot.random_configuration(rng)
         a = solve_ik(robot, target, q0=q0, axes=axes, kinematics="numba")
         b = solve_ik(robot, target, q0=q0, axes=axes, kinematics="pinocchio")
-        assert a.success and b.success
+        assert a.success and b.success and a.status == b.status == "converged"
         if (a.iterations, a.restarts) == (b.iterations, b.restarts) and np.allclose(
             a.q, b.q, atol=1e-8
         ):
@@ -1385,7 +1385,7 @@ def test_batch_clips_q0_as_solve_ik_does(kinematics):
     solve_ik_batch as by solve_ik, so both start from the same point."""
     robot = cached_robot("ur5")
     rng = np.random.default_rng(4)
-    n = 60  # the numpy batch hands its last 16 targets to single solves (fresh damping)
+    n = 60
     poses = [robot.transform_frame_to_world(q) for q in robot.random_configurations(n, rng)]
     starts = robot.random_configurations(n, rng)
     starts[:, 0], starts[:, 3] = 7.5, -8.0
@@ -1464,3 +1464,23 @@ def test_kernel_load_covers_every_signature_solves_use():
         solve_ik_batch(robot, [far, near] * 3, restarts=12, kinematics=kin)
         solve_ik_batch(robot, [[1.5, 0.0, 0.5]] * 2, method="dls", restarts=2, kinematics=kin)
     assert {f: set(f.signatures) for f in entry} == before
+
+
+def test_slow_kernel_loading_says_so_on_stderr(monkeypatch, capsys):
+    """Loading (or compiling) the kernel never happens silently: past _SLOW seconds one line
+    on stderr says what is going on; a fast load prints nothing."""
+    import time as _time
+
+    from robojac.ik import _numba
+
+    monkeypatch.setattr(_numba, "_LOADED", False)
+    monkeypatch.setattr(_numba, "_SLOW", 0.05)
+    monkeypatch.setattr(_numba, "_exercise", lambda: _time.sleep(0.4))  # as a compile would
+    assert _numba.load() >= 0.4
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("robojac: loading the compiled IK solver")
+    monkeypatch.setattr(_numba, "_LOADED", False)
+    monkeypatch.setattr(_numba, "_exercise", lambda: None)
+    monkeypatch.setattr(_numba, "_SLOW", 5.0)
+    _numba.load()
+    assert capsys.readouterr().err == ""

@@ -57,6 +57,8 @@ class _Static:
         self.has_wraps = bool(self.wraps.any())
         self.clip_lower = np.where(self.clipped, self.lower, -np.inf)
         self.clip_upper = np.where(self.clipped, self.upper, np.inf)
+        self.clip_lower_list = self.clip_lower.tolist()  # for the limit rule, joint by joint
+        self.clip_upper_list = self.clip_upper.tolist()
         self.lower_list = self.lower.tolist()  # for checks of one q without numpy's overhead
         self.upper_list = self.upper.tolist()
         self.revolute_list = np.flatnonzero(self.revolute).tolist()
@@ -83,7 +85,7 @@ class _Static:
         # the solvers' pin.Data (_Problem.evaluate, _Static.seed_table), apart from the robot's
         # own so that IK never disturbs its cached kinematics
         self.data = robot.model.createData()
-        # the independent check's own pin.Data (_Problem.verify, _batch_finish): no solver uses it
+        # the independent check's own pin.Data (check.verify, _batch_finish): no solver uses it
         self.check_data = robot.model.createData()
         self._kernel: _Kernel | bool | None = False  # False: not built yet
         self._seeds: tuple[np.ndarray, np.ndarray, float, np.ndarray] | None = None
