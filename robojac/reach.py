@@ -51,7 +51,10 @@ import pinocchio as pin
 from robojac.exceptions import InvalidArgument, RobojacError
 from robojac.model import Robot
 
-DEFAULT_RESTARTS = 8  # a map's IK starts per pose: 1 + restarts (see _SEEDED)
+# a map's IK restarts per pose (1 + restarts starts). On 1500 UR5 poses a map marked unreachable
+# in voxels that reach some pose (0.1 m, 20 orientations), 200 restarts reach 18; 8 restarts
+# (another seed) found 11 of them, 16, 32 and 64 all 18 (315, 557, 735, 1471 us a pose).
+DEFAULT_RESTARTS = 16
 _SEEDED = 3  # solve_ik_batch's own seeded restarts (its table of nearest configurations)
 BLOCK = 256  # poses per solve_ik_batch call (the unit of seeding): ~0.4 ms a call is noise
 CHUNK_POSES = 2048  # poses per task: Dask's ~1 ms per task disappears behind ~20 ms of IK

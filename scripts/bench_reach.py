@@ -8,8 +8,9 @@ Steps (one run; every figure below comes from this run):
 
 1. The map: ``reachability_map(robot, resolution, orientations, workers=N)`` on a Dask
    ``LocalCluster`` of N worker processes (default one per core), the cluster's start
-   included in the wall time. Core-seconds = wall time x N (an upper bound: it counts idle
-   workers and the client's own work as busy).
+   included in the wall time. Core-seconds: the CPU time the worker processes used (from their
+   start) plus this process's, measured; wall time x N is printed too (an upper bound that
+   counts a worker waiting for a shared core as busy).
 2. Per-pose times, in this process (one thread): ``robojac.reach.reachable`` with the map's
    budget on a random sample of the map's reachable poses, and on one of its unreachable poses
    in voxels whose centre the position pre-pass reaches (those are solved in full), and the
@@ -93,26 +94,36 @@ def main(argv: list[str] | None = None) -> int:
     reachable(robot, np.tile(np.eye(4), (4, 1, 1)), args.frame, restarts=1)
 
     # 1. the whole map on a local cluster
+    from robojac.engine import Engine
+
     t0 = time.perf_counter()
-    m = reachability_map(
-        robot,
-        resolution=args.resolution,
-        orientations=args.orientations,
-        frame=args.frame,
-        workers=args.workers,
-        progress=sys.stderr.isatty(),
-    )
+    c0 = time.process_time()
+    with Engine(workers=args.workers) as engine:
+        m = reachability_map(
+            robot,
+            resolution=args.resolution,
+            orientations=args.orientations,
+            frame=args.frame,
+            client=engine.client,
+            progress=sys.stderr.isatty(),
+        )
+        # the CPU the worker processes used (start-up included) and this process's
+        worker_cpu = sum(engine.client.run(time.process_time).values())
+        workers = engine.workers
     wall = time.perf_counter() - t0
+    client_cpu = time.process_time() - c0
     s = m.to_dict()
-    core_s = wall * m.workers
+    bound = wall * workers
+    core_s = worker_cpu + client_cpu
     print(
         f"{args.robot} {m.frame}: {args.resolution} m, {args.orientations} orientations: "
         f"{m.voxels} voxels, {m.poses} poses, {s['poses_reachable']} reachable "
         f"({100 * m.fraction_reachable:.2f}%)"
     )
     print(
-        f"  map: {wall:.1f} s wall on {m.workers} worker processes (cluster start included), "
-        f"{m.poses / wall:,.0f} poses/s; core-seconds <= {core_s:.1f}"
+        f"  map: {wall:.1f} s wall on {workers} worker processes (cluster start included), "
+        f"{m.poses / wall:,.0f} poses/s; CPU {core_s:.1f} core-s (workers {worker_cpu:.1f}, "
+        f"client {client_cpu:.1f}; wall x workers {bound:.1f})"
     )
 
     # 2. per-pose costs in this process, with the map's budget
@@ -182,6 +193,7 @@ def main(argv: list[str] | None = None) -> int:
         rtb.update(
             per_pose_us=1e6 * rtb_per, extrapolated_core_seconds=rtb_core,
             robojac_sample_per_pose_us=1e6 * ours_per, ratio_core_seconds=core_s / rtb_core,
+            ratio_wall_x_workers=bound / rtb_core,
             ratio_same_sample=ours_per / rtb_per, rtb_success=float(ok_rtb.mean()),
             robojac_success=float(ours.reachable.mean()), map_success=float(truth.mean()),
             rtb_only=int((ok_rtb & ~truth).sum()), map_only=int((truth & ~ok_rtb).sum()),
@@ -190,7 +202,8 @@ def main(argv: list[str] | None = None) -> int:
             f"  RTB ik_LM on {n} of the map's poses: {1e6 * rtb_per:.0f} us a pose "
             f"(robojac on the same poses, one thread: {1e6 * ours_per:.1f} us, "
             f"{ours_per / rtb_per:.3f}x); extrapolated to the map {rtb_core:.0f} core-s; "
-            f"robojac's map {core_s:.1f} core-s = {core_s / rtb_core:.3f}x RTB"
+            f"robojac's map {core_s:.1f} CPU core-s = {core_s / rtb_core:.3f}x RTB "
+            f"(wall x workers: {bound / rtb_core:.3f}x)"
         )
         print(
             f"    reached: RTB {ok_rtb.mean():.3f}, the map {truth.mean():.3f} "
@@ -234,7 +247,8 @@ def main(argv: list[str] | None = None) -> int:
         "robot": args.robot, "frame": m.frame, "resolution": args.resolution,
         "orientations": args.orientations, "voxels": m.voxels, "poses": m.poses,
         "fraction_reachable": m.fraction_reachable, "wall_seconds": wall,
-        "workers": m.workers, "poses_per_second": m.poses / wall,
+        "workers": workers, "poses_per_second": m.poses / wall, "cpu_core_seconds": core_s,
+        "worker_cpu_seconds": worker_cpu, "client_cpu_seconds": client_cpu,
         "per_reachable_pose_us": 1e6 * per_reach, "per_unreachable_pose_us": 1e6 * per_unreach,
         "per_prepass_voxel_us": 1e6 * per_pre, "rtb": rtb, "false_negatives": fn,
         "budget": m.budget,
