@@ -300,8 +300,9 @@ def _loops_of(robot: Robot) -> Loops:
 
 def _closure(robot: Robot) -> _Closure:
     cache = robot.__dict__.get("_loop_closure")
-    if cache is None or cache.robot is not robot:
-        cache = _Closure(robot, _loops_of(robot).closures)
+    loops = _loops_of(robot)
+    if cache is None or cache.robot is not robot or cache.closures is not loops.closures:
+        cache = _Closure(robot, loops.closures)
         robot.__dict__["_loop_closure"] = cache
     return cache
 

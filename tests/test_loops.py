@@ -616,3 +616,39 @@ def test_numerical_jacobian_of_a_closed_chain_differences_on_the_manifold(rpr):
     fd = robojac.numerical_jacobian(rpr, q, "platform", "local")
     assert fd.shape == (6, 3)
     assert np.allclose(fd, robojac.jacobian(rpr, q, "platform", "local"), atol=1e-8)
+
+
+def test_delta_serial_singularity_where_leg_1_has_no_lever():
+    """Along hip1 = t (hips 2 and 3 at 0.4), leg 1's entry of B, b1 = n1 . dE1/dt1, changes sign
+    between -1.45 and -1.6 (at t = -1.498: the elbow raised, the forearm folded back along the
+    upper arm's line): there the platform cannot move along n1 (A dp = B dt gives n1 . dp = 0
+    whatever the rates) and hip 1 alone moves without moving it (type I)."""
+    delta = robojac.load("delta")
+    R, r, la = 0.2, 0.05, 0.2
+
+    def leg1(t, start=None):
+        config = configuration(delta, [t, 0.4, 0.4], start=start)
+        p = delta.frame_position(config.joints, "platform")
+        W = p + np.array([r, 0, 0])  # leg 1's frame is the base's (gamma_1 = 0)
+        E = np.array([R + la * math.cos(t), 0, -la * math.sin(t)])
+        dE = np.array([-la * math.sin(t), 0, -la * math.cos(t)])
+        return config, W - E, float((W - E) @ dE)
+
+    lo, hi = -1.45, -1.6
+    c_lo, _, b_lo = leg1(lo)
+    _, _, b_hi = leg1(hi, c_lo.joints)
+    assert b_lo * b_hi < 0
+    start = c_lo.joints
+    for _ in range(50):
+        mid = (lo + hi) / 2
+        c_mid, n1, b_mid = leg1(mid, start)
+        if b_mid * b_lo > 0:
+            lo, b_lo, start = mid, b_mid, c_mid.joints
+        else:
+            hi = mid
+    report = robojac.singularity(delta, c_mid, axes="x,y,z")
+    assert report.classification.kinds == ("serial",)
+    (lost,) = report.lost_directions
+    assert abs(abs(lost.vector @ (n1 / np.linalg.norm(n1))) - 1) < 1e-6
+    (null,) = report.null_space
+    assert null.dominant == ("hip1",)
