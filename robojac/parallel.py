@@ -40,15 +40,14 @@ from robojac.model import Robot
 __all__ = ["ClosedIKResult", "closed_singularity", "inverse_jacobian", "solve_closed_ik"]
 
 
-def _svd_measure(A: np.ndarray) -> tuple[float, np.ndarray]:
-    """-> (sigma_min / sigma_max over the columns, right singular vectors Vt)."""
-    if A.size == 0:
-        return 1.0, np.zeros((A.shape[1], A.shape[1]))
-    _, s, Vt = np.linalg.svd(A)
+def _column_svd(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """-> (n,) singular values padded with zeros to one per column, descending, and the (n, n)
+    right singular vectors Vt of the (m, n) matrix ``A``."""
     n = A.shape[1]
-    if s.size < n:  # fewer rows than columns: the missing singular values are 0
-        s = np.concatenate([s, np.zeros(n - s.size)])
-    return (float(s[-1] / s[0]) if s[0] > 0 else 0.0), Vt
+    if A.size == 0:
+        return np.zeros(n), np.eye(n)
+    _, s, Vt = np.linalg.svd(A)
+    return np.concatenate([s, np.zeros(max(0, n - s.size))]), Vt
 
 
 def _dominant(names: Sequence[str], vec: np.ndarray) -> tuple[str, ...]:
@@ -113,14 +112,14 @@ def closed_singularity(
     passive = [names[i] for i in p_idx]
 
     # type II: passive motions with the actuators locked
-    parallel_measure, Vt = _svd_measure(Cp)
-    _, s_cp, _ = np.linalg.svd(Cp) if Cp.size else (None, np.zeros(0), None)
-    s_cp = np.concatenate([s_cp, np.zeros(max(0, p_idx.size - s_cp.size))])
-    free = [Vt[i] for i in range(p_idx.size) if s_cp[i] <= geometry_tol * max(s_cp[0], 1e-300)]
+    s_cp, Vt = _column_svd(Cp)
+    top = float(s_cp[0]) if s_cp.size else 0.0
+    parallel_measure = float(s_cp[-1] / top) if top > 0 else (0.0 if s_cp.size else 1.0)
+    free = [(Vt[i], float(s_cp[i])) for i in range(s_cp.size) if s_cp[i] <= geometry_tol * top]
     parallel = bool(free)
     parallel_lost: list[LostDirection] = []
     parallel_joints: list[str] = []
-    for v in free:
+    for v, sigma in free:
         twist = Jt[:, p_idx] @ v
         parallel_joints += [n for n in _dominant(passive, v) if n not in parallel_joints]
         norm = float(np.linalg.norm(twist))
@@ -129,7 +128,7 @@ def closed_singularity(
         vec = _canonical_sign(twist / norm)
         words = direction_words(vec, labels).replace("no ", "", 1)
         parallel_lost.append(
-            LostDirection(vec, labels, 0.0, f"uncontrolled {words} (actuators locked)")
+            LostDirection(vec, labels, sigma, f"uncontrolled {words} (actuators locked)")
         )
     # type I: J loses rank (meaningful away from type II)
     serial_measure = float(report.inverse_condition)
