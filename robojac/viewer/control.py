@@ -76,6 +76,11 @@ default."""
 SOLVE_MAX_TIME = 2.0
 """Time budget [s] of one IK solve from the page."""
 
+SOLVE_KINEMATICS = "pinocchio"
+"""The page's IK solves run :func:`robojac.solve_ik`'s Pinocchio loop, not its compiled kernel:
+a first solve on a fresh install compiles the kernel for ~20 s, which a live page must not wait
+for (the loop solves a UR5 target in a fraction of a second; ``max_time`` bounds it)."""
+
 
 class InvalidMessage(InvalidArgument):
     """A browser's control message that is refused (the reason goes back to that page)."""
@@ -525,7 +530,7 @@ class ControlChannel:
         import robojac
 
         viewer = self.viewer
-        options: dict[str, Any] = {"max_time": SOLVE_MAX_TIME}
+        options: dict[str, Any] = {"max_time": SOLVE_MAX_TIME, "kinematics": SOLVE_KINEMATICS}
         if mode == "drag":
             options["restarts"] = DRAG_RESTARTS
         result = robojac.solve_ik(
