@@ -41,6 +41,12 @@ from robojac.viewer.server import (
 class Viewer(_Overlays):
     """A robot in meshcat, served to browsers, with the analyses as overlays.
 
+    The page at :attr:`url` has a control panel (sliders, readouts, overlay toggles, an IK
+    target, see :mod:`robojac.viewer.page`); every page shows the same pose, :attr:`q` is the
+    pose shown (set from Python or from a page) and :meth:`on_change` registers a callback for
+    the poses pages set. Off the loopback the URL carries an access token (:attr:`token`).
+    The viewer's methods may be called from any thread (they hold the viewer's lock).
+
     Attributes:
         robot: the robot shown.
         frame: the frame the tool overlays (ellipsoid, lost directions) are drawn at.
