@@ -24,7 +24,9 @@ changes the scene's pixels and the readouts, which equal ``robojac.singularity``
 pose; the IK fields and solve put the tool on the target (forward kinematics of the sliders);
 dragging the handle solves for the new target; a second page follows the first within a
 second; a storm of 100 input events a second for 10 s ends at the last pose; a page without
-its token is refused.
+its token is refused; an overlay toggle draws and removes its overlay; copy q gives text that
+``--q`` reads back to the sliders' pose, reset goes back to the start; continuous joints'
+sliders span -pi..pi and a mimic follower's slider moves with its leader.
 
 Skipped, with the reason, only when Chromium or chromedriver is not installed (``scripts/test``
 installs Debian's ``chromium`` and ``chromium-driver``).
@@ -592,3 +594,69 @@ def test_the_page_is_refused_without_its_token(browser):
         browser.get(viewer.url.split("?")[0] + "?token=wrong")
         # the cookie the good visit left does not help a wrong token in the URL
         assert "403" in browser.page_source
+
+
+def test_overlay_toggles_redraw_the_scene(browser, panel):
+    base = scene_pixels(browser, panel)
+    browser.find_element("css selector", '[data-overlay="ellipsoid"]').click()
+    wait_until(browser, "return window.robojac.state.overlays.ellipsoid")
+    shown = scene_pixels(browser, panel)
+    assert "ellipsoid" in panel._overlays
+    browser.find_element("css selector", '[data-overlay="ellipsoid"]').click()
+    wait_until(browser, "return !window.robojac.state.overlays.ellipsoid")
+    hidden = scene_pixels(browser, panel)
+    assert changed(shown, base).mean() > 0.0015
+    assert changed(hidden, base).mean() < 0.0001
+
+
+def test_copy_q_gives_robojac_q_text_and_reset_goes_back(browser, panel):
+    from robojac.cli._common import joint_positions
+
+    browser.execute_script(_MOVE_SLIDER_JS, "wrist_2_joint", 0.7)
+    wait_until(browser, _PANEL_READY_JS, 6)
+    browser.find_element("css selector", '[data-action="copy"]').click()
+    text = browser.find_element("css selector", "[data-q-text]").get_attribute("value")
+    np.testing.assert_array_equal(
+        joint_positions(panel.robot, text), slider_q(browser, panel.robot)
+    )
+    assert joint_positions(panel.robot, text)[4] == 0.7
+    browser.find_element("css selector", '[data-action="reset"]').click()
+    wait_until(
+        browser, "return window.robojac.state.q.every((v, i) => v === arguments[0][i])", UR5_Q
+    )
+    np.testing.assert_array_equal(slider_q(browser, panel.robot), UR5_Q)
+
+
+def test_continuous_and_mimic_joints_in_the_panel(browser):
+    from conftest import CONTINUOUS, MIMIC
+
+    robot = robojac.load(CONTINUOUS)
+    with Viewer(robot, port=0) as viewer:
+        open_panel(browser, viewer)
+        ranges = dict(
+            browser.execute_script(
+                "return Array.from(document.querySelectorAll('input[type=range][data-joint]'))"
+                ".map(e => [e.dataset.joint, [Number(e.min), Number(e.max)]])"
+            )
+        )
+        for joint in robot.joints:
+            if joint.type == "continuous":
+                assert ranges[joint.name] == pytest.approx([-np.pi, np.pi])
+    robot = robojac.load(MIMIC)
+    follower = next(j for j in robot.joints if j.mimic is not None)
+    with Viewer(robot, port=0) as viewer:
+        open_panel(browser, viewer)
+        leader = follower.mimic.leader
+        lo, hi = (
+            robot.lower[robot.dof_names.index(leader)],
+            robot.upper[robot.dof_names.index(leader)],
+        )
+        value = lo + 0.3 * (hi - lo)
+        browser.execute_script(_MOVE_SLIDER_JS, leader, value)
+        shown = browser.execute_script(
+            "const e = document.querySelector(`input[data-joint='${arguments[0]}']`);"
+            "return [e.disabled, Number(e.value)];",
+            follower.name,
+        )
+        assert shown[0] is True
+        assert shown[1] == pytest.approx(follower.mimic.multiplier * value + follower.mimic.offset)
