@@ -28,6 +28,9 @@ def test_wheel_carries_the_bundled_robots(tmp_path):
         zf.extractall(site)
     expected = sorted(p.name for p in (ROOT / "robots").glob("*.urdf"))
     assert sorted(p.name for p in (site / "robojac" / "robots").glob("*.urdf")) == expected
+    # the viewer's control page: its script and style (package data of robojac.viewer)
+    static = sorted(p.name for p in (site / "robojac" / "viewer" / "static").iterdir())
+    assert static == ["control.css", "control.js"]
     code = (
         "import robojac, robojac.model as m; "
         "print(m.ROBOTS_DIR); print(robojac.__file__); "
