@@ -443,6 +443,25 @@ def test_singularity_json_of_a_closed_chain(capsys):
     assert out["q"] == [1.7, 1.2]
 
 
+def test_closed_chain_singularity_defaults_to_the_planar_task(rpr, capsys):
+    """A planar closed chain is analysed in its plane by default, as a serial planar arm is (and
+    as its error report is): the five-bar with leg 1 stretched is singular in (x, y) although its
+    six rows (wz moves) keep rank 2; the 3-RPR's default is its (x, y, rz) task."""
+    five = robojac.load("five_bar")
+    joints = _five_bar_joints(1.0, 0.0)
+    default = robojac.singularity(five, joints)
+    explicit = robojac.singularity(five, joints, axes="x,y")
+    assert default.plane is not None and default.labels == explicit.labels == ("vx", "vy")
+    assert default.singular and default.classification.kinds == ("serial",)
+    assert not robojac.singularity(five, joints, axes="all").singular
+    q = _rpr_joints(np.array([1.0, 0.6]), 0.6)
+    a, b = robojac.singularity(rpr, q), robojac.singularity(rpr, q, axes="x,y,rz")
+    assert a.labels == b.labels == ("vx", "vy", "wz")
+    assert np.allclose(a.singular_values, b.singular_values, rtol=1e-12, atol=0)
+    assert main(["singularity", "planar_3rpr", "--q", "0.9,0.85,0.7"]) == 0
+    assert "planar mechanism" in capsys.readouterr().out
+
+
 def test_3rpr_inverse_jacobian_in_closed_form(rpr):
     from robojac.parallel import inverse_jacobian
 
