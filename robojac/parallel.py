@@ -297,7 +297,9 @@ def solve_closed_ik(
         robot: a closed-chain robot.
         target: a (3,) position [m] or a ``pin.SE3`` pose.
         frame: the frame (default: the tool).
-        axes: task axes, default all six for a pose, ``x y z`` for a position.
+        axes: task axes, default all six for a pose, ``x y z`` for a position; for a planar
+            mechanism and a target in its plane its planar task, as :func:`robojac.solve_ik`
+            (:func:`robojac.planar.default_ik_axes`).
         q0: start (anything :func:`robojac.loops.configuration` accepts; default the
             reference assembly).
         max_iterations: step budget.
@@ -322,9 +324,15 @@ def solve_closed_ik(
         if p.size != 3 or not np.all(np.isfinite(p)):
             raise InvalidArgument(f"target position: expected 3 finite numbers, got {target!r}")
         goal, default_axes = pin.SE3(np.eye(3), p), "x,y,z"
-    rows, _ = task_rows("local_world_aligned", axes if axes is not None else default_axes)
-    names = tuple(AXES[i] for i in rows)
     frame_name = robot.tool_frame if frame is None else frame
+    if axes is None:  # a planar mechanism and a target in its plane: the planar task
+        from robojac.planar import default_ik_axes
+
+        has_rotation = default_axes is None
+        planar = default_ik_axes(robot, frame_name, goal.translation, goal.rotation, has_rotation)
+        axes = planar if planar is not None else default_axes
+    rows, _ = task_rows("local_world_aligned", axes)
+    names = tuple(AXES[i] for i in rows)
     config = configuration(robot, q0 if q0 is not None else loops.reference[loops.actuated_index])
     a_idx, p_idx = loops.actuated_index, loops.passive_index
     lo, hi = robot.lower[a_idx], robot.upper[a_idx]

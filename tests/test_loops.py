@@ -534,6 +534,30 @@ def test_3rpr_ik_returns_the_closed_form_leg_lengths(rpr):
         assert set(result.joints) == set(rpr.dof_names)
 
 
+def test_closed_chain_ik_defaults_to_the_planar_task(rpr, capsys):
+    """As for a serial planar arm, a target in the plane of a planar closed chain is solved in
+    its planar task: the 3-RPR's pose in (x, y, rz) gives the closed-form leg lengths; the
+    five-bar (2 dof) with a pose target solves its position (x, y), where the six rows traded
+    position for an orientation it cannot reach; a target off the plane keeps the full task."""
+    import pinocchio as pin
+
+    from robojac.parallel import solve_closed_ik
+
+    p, phi = np.array([1.05, 0.55]), 0.5
+    result = solve_closed_ik(rpr, pin.SE3(pin.rpy.rpyToMatrix(0, 0, phi), np.array([*p, 0.0])))
+    assert result.axes == ("x", "y", "rz") and result.success
+    assert np.allclose(result.q, rpr_lengths(p, phi), atol=1e-9)
+    five = robojac.load("five_bar")
+    P = np.array([0.2, 0.4, 0.0])
+    result = solve_closed_ik(five, pin.SE3(pin.rpy.rpyToMatrix(0, 0, 1.0), P))
+    assert result.axes == ("x", "y") and result.success, result.status
+    tool = five.transform_frame_to_world(list(result.joints.values()), "tool").translation
+    assert np.allclose(tool, P, atol=1e-9)
+    assert solve_closed_ik(five, np.array([0.2, 0.4, 0.1])).axes == ("x", "y", "z")
+    assert main(["ik", "five_bar", "--position", "0.2,0.4,0", "--rpy", "0,0,1"]) == 0
+    assert "planar mechanism" in capsys.readouterr().out
+
+
 def test_delta_ik_satisfies_the_closed_form_leg_equations():
     """|Rz(-gamma_i) p + (r, 0, 0) - E_i(t_i)| = l_b for the target p and the returned hips."""
     from robojac.parallel import solve_closed_ik

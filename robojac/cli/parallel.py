@@ -51,6 +51,7 @@ def cmd_closed_ik(args: argparse.Namespace, robot) -> int:
         print(
             f"robot {robot.name} (closed chain), frame {result.frame}, axes {' '.join(result.axes)}"
         )
+        _planar_note(robot, args, result, has_rotation=target is not position)
         print(f"target position ({', '.join(format_number(v) for v in position)}) m")
         print()
         verdict = "solved" if result.success else "NOT solved"
@@ -84,3 +85,13 @@ def cmd_closed_ik(args: argparse.Namespace, robot) -> int:
         )
         return 1
     return 0
+
+
+def _planar_note(robot, args, result, *, has_rotation: bool) -> None:
+    """The line serial IK prints when it chose a planar mechanism's task by default."""
+    from robojac.planar import default_ik_axes, detect_plane, planar_note
+
+    planar = default_ik_axes(robot, args.frame, has_rotation=has_rotation)
+    if args.axes is None and planar and set(planar.split(",")) == set(result.axes):
+        note = planar_note(detect_plane(robot, args.frame), result.axes)
+        print(note.replace("--axes all for all six rows", "--axes overrides"))
