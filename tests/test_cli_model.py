@@ -54,6 +54,15 @@ def test_inspect_json_schema(capsys):
     assert data["dof"] == 3
 
 
+def test_inspect_table_and_json_agree_on_a_closed_chains_dof(capsys):
+    """The five-bar has 4 tree joints and mobility 2 (4 - rank 2): both outputs say dof 2."""
+    _, out, _ = run(capsys, "inspect", "five_bar", "--json")
+    data = json.loads(out)
+    assert (data["dof"], data["tree_dof"]) == (2, 4)
+    code, out, _ = run(capsys, "inspect", "five_bar")
+    assert code == 0 and "nq = 4, nv = 4, dof = 2 (tree dof 4)," in out
+
+
 def test_inspect_unknown_robot_exits_1(capsys):
     code, _, err = run(capsys, "inspect", "pumma560")
     assert code == 1 and "Did you mean: puma560" in err

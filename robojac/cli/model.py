@@ -65,8 +65,11 @@ def cmd_inspect(args: argparse.Namespace) -> int:
         print_json(robot.summary())
         return 0
     print(f"robot {robot.name}  ({robot.source})")
+    dof = f"{robot.dof}"  # a closed chain: its mobility, as inspect --json's dof
+    if robot.loops is not None:
+        dof = f"{robot.loops.mobility} (tree dof {robot.dof})"
     print(
-        f"nq = {robot.nq}, nv = {robot.nv}, dof = {robot.dof}, "
+        f"nq = {robot.nq}, nv = {robot.nv}, dof = {dof}, "
         f"floating base: {'yes' if robot.floating_base else 'no'}, tool frame: {robot.tool_frame}"
     )
     print()
