@@ -270,7 +270,9 @@ def reachable(
         FrameNotFound: unknown frame.
     """
     from robojac.ik import solve_ik_batch
+    from robojac.loops import require_open_chain
 
+    require_open_chain(robot, "reachable")  # the batched IK solves the tree alone
     if int(restarts) != restarts or restarts < 0:
         raise InvalidArgument(f"restarts must be an integer >= 0, got {restarts!r}")
     if not isinstance(poses, np.ndarray):
@@ -328,6 +330,9 @@ def workspace_bound(robot: Robot, frame: str | None = None) -> _Workspace:
         raise InvalidArgument(
             f"robot {robot.name!r} has a floating base: a reachability map needs a fixed base"
         )
+    from robojac.loops import require_open_chain
+
+    require_open_chain(robot, "a reachability map")  # its IK and bound treat the tree alone
     model = robot.model
     fid = robot.frame_id(frame)
     fr = model.frames[fid]

@@ -558,6 +558,27 @@ def test_closed_chain_ik_defaults_to_the_planar_task(rpr, capsys):
     assert "planar mechanism" in capsys.readouterr().out
 
 
+def test_tree_ik_and_reachability_refuse_a_closed_chain(rpr, capsys, tmp_path):
+    """solve_ik / solve_ik_batch solve a tree: on the 3-RPR they 'solved' a target with the
+    loops open (leg 1 alone). They, reachable and reachability_map refuse it by name; `robojac
+    ik` runs the closed-chain solver and `robojac reach` says it does not handle loops."""
+    from robojac.exceptions import RobojacError
+    from robojac.reach import reachable
+
+    target = np.array([1.0, 0.6, 0.0])
+    for call in (
+        lambda: robojac.solve_ik(rpr, target),
+        lambda: robojac.solve_ik_batch(rpr, target[None]),
+        lambda: reachable(rpr, target[None]),
+        lambda: robojac.reachability_map(rpr, resolution=0.5, orientations=2),
+    ):
+        with pytest.raises(RobojacError, match="closed chain"):
+            call()
+    argv = ["reach", "five_bar", "--resolution", "0.2", "--orientations", "2", "--workers", "1"]
+    assert main([*argv, "-o", str(tmp_path / "map")]) == 1
+    assert "does not handle closed chains" in capsys.readouterr().err
+
+
 def test_delta_ik_satisfies_the_closed_form_leg_equations():
     """|Rz(-gamma_i) p + (r, 0, 0) - E_i(t_i)| = l_b for the target p and the returned hips."""
     from robojac.parallel import solve_closed_ik

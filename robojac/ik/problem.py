@@ -26,6 +26,12 @@ class _Static:
     """What IK needs of a robot and a frame, built once per (robot, frame) and cached."""
 
     def __init__(self, robot: Robot, fid: int):
+        if robot.loops is not None:  # the tree's IK would ignore the loops: a wrong "success"
+            raise InvalidArgument(
+                f"robot {robot.name!r} is a closed chain ({len(robot.loops.closures)} loop "
+                "closures): solve_ik and solve_ik_batch would solve its tree with the loops "
+                "open; use robojac.parallel.solve_closed_ik (what `robojac ik` runs on it)"
+            )
         for j in robot.joints:
             if j.type not in _SUPPORTED_JOINTS:
                 raise InvalidArgument(
