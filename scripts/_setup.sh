@@ -5,9 +5,15 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 VENV="$ROOT/.venv"
 EXTRAS="${ROBOJAC_EXTRAS:-}"
 PY="${PYTHON:-python3}"
-if [ ! -x "$VENV/bin/python" ]; then
+# a venv without pip is what an interrupted or failed `venv` leaves (Debian without python3-venv):
+# make it again rather than fail on it at every run
+if [ ! -x "$VENV/bin/python" ] || [ ! -x "$VENV/bin/pip" ]; then
   echo "robojac: creating $VENV" >&2
-  "$PY" -m venv "$VENV"
+  "$PY" -m venv --clear "$VENV" || {
+    echo "robojac: '$PY -m venv' failed; install Python's venv module (Debian/Ubuntu:" \
+      "apt-get install python3-venv) and run again" >&2
+    exit 1
+  }
 fi
 stamp="$VENV/.robojac-installed-${EXTRAS:-core}"
 if [ ! -f "$stamp" ] || [ "$ROOT/pyproject.toml" -nt "$stamp" ]; then

@@ -108,3 +108,47 @@ def test_setup_script_installs_no_extra_by_default():
     setup = (ROOT / "scripts" / "_setup.sh").read_text(encoding="utf-8")
     assert 'EXTRAS="${ROBOJAC_EXTRAS:-}"' in setup
     assert "plot" not in setup
+
+
+def test_setup_script_remakes_a_venv_left_without_pip(tmp_path):
+    """A venv whose creation failed (Debian without python3-venv) or was interrupted has
+    bin/python but no pip; scripts/run used to keep it and die on `No module named pip` at
+    every run. A stand-in Python (shell stubs, nothing installed) shows which branch runs."""
+    import os
+    import shutil
+    import subprocess
+
+    root = tmp_path / "proj"
+    (root / "scripts").mkdir(parents=True)
+    for name in ("_setup.sh", "run"):
+        shutil.copy2(ROOT / "scripts" / name, root / "scripts" / name)
+    (root / "pyproject.toml").write_text("[project]\nname = 'probe'\n")
+    log = tmp_path / "log"
+    stub_python = (  # fails on `-m pip` unless pip sits beside it, as a real venv's python
+        "#!/bin/sh\n"
+        f'echo "python $*" >> {log}\n'
+        'case "$*" in *"-m pip"*) [ -x "$(dirname "$0")/pip" ] || exit 1;; esac\n'
+    )
+    fake = tmp_path / "python3"  # `python3 -m venv --clear DIR`: a venv with pip
+    fake.write_text(
+        "#!/bin/sh\n"
+        f'echo "venv $*" >> {log}\n'
+        'for d; do :; done\nmkdir -p "$d/bin"\n'
+        f"cat > \"$d/bin/python\" <<'X'\n{stub_python}X\n"
+        'printf "#!/bin/sh\\n" > "$d/bin/pip"\n'
+        'printf "#!/bin/sh\\necho robojac-stub \\"\\$@\\"\\n" > "$d/bin/robojac"\n'
+        'chmod +x "$d/bin/python" "$d/bin/pip" "$d/bin/robojac"\n'
+    )
+    fake.chmod(0o755)
+    broken = root / ".venv" / "bin"
+    broken.mkdir(parents=True)
+    (broken / "python").write_text(stub_python)
+    (broken / "python").chmod(0o755)
+    env = {**os.environ, "PYTHON": str(fake)}
+    run = subprocess.run(
+        [str(root / "scripts" / "run"), "list"], capture_output=True, text=True, env=env
+    )
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip() == "robojac-stub list"
+    assert f"venv -m venv --clear {root / '.venv'}" in log.read_text()
+    assert (root / ".venv" / ".robojac-installed-core").exists()
