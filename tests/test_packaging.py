@@ -22,6 +22,9 @@ def test_wheel_carries_the_bundled_robots(tmp_path):
         timeout=600,
     )
     assert proc.returncode == 0, proc.stderr
+    # every folder of the package is declared: setuptools' ~40-line "Package ... is absent from
+    # the `packages` configuration" warning printed through `pip -q` on a fresh scripts/run
+    assert "absent from the `packages` configuration" not in proc.stderr, proc.stderr
     (wheel,) = tmp_path.glob("robojac-*.whl")
     site = tmp_path / "site"
     with zipfile.ZipFile(wheel) as zf:
