@@ -64,7 +64,8 @@ class Plane:
         point: (3,) the frame's origin at the zero configuration [m]: the plane is the one
             through it.
         joints: names of the joints that move the frame.
-        dof: number of degrees of freedom that move the frame.
+        dof: number of degrees of freedom that move the frame (a closed chain: at most its
+            mobility, whatever its tree has on the frame's path).
         rotation: (3, 3) the frame's orientation at the zero configuration (every reachable
             orientation is this one turned about the normal).
     """
@@ -216,7 +217,7 @@ def _detect_plane(robot: Robot, fid: int, tol: float) -> Plane | None:
         frame=model.frames[fid].name,
         aligned=aligned,
         joints=tuple(j.name for j in chain),
-        dof=len(dofs),
+        dof=len(dofs) if robot.loops is None else min(len(dofs), robot.loops.mobility),
         **arrays,
     )
 
@@ -304,5 +305,6 @@ def planar_note(plane: Plane, task: Sequence[str] | None = None) -> str:
         task = ", ".join(names)
     return (
         f"planar mechanism: {plane.frame} moves in {plane.describe()}; analysed in that plane "
-        f"({task}; {plane.dof} degrees of freedom); --axes all for all six rows"
+        f"({task}; {plane.dof} degree{'s' if plane.dof != 1 else ''} of freedom); --axes all "
+        "for all six rows"
     )

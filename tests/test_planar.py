@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import cached_robot
+from conftest import DATA, cached_robot
 
 import robojac
 from robojac.cli import main
@@ -332,3 +332,15 @@ def test_a_planar_joint_and_a_parallel_revolute_joint_are_planar():
         '<origin xyz="0 0.5 0"/><axis xyz="1 0 0"/>', '<origin xyz="0 0.5 0"/><axis xyz="0 0 1"/>'
     )
     assert detect_plane(robojac.load(bent)) is None
+
+
+def test_a_closed_chains_plane_counts_its_mobility_not_its_tree(capsys):
+    """The MJCF four-bar's tool rides on crank and coupler (2 tree joints), but the loop leaves
+    one degree of freedom (mobility 1): the plane says 1, and so does the printed note."""
+    four = robojac.load(DATA / "mjcf" / "four_bar.xml")
+    assert four.loops.mobility == 1
+    plane = robojac.detect_plane(four)
+    assert plane is not None and plane.dof == 1 and plane.task == ("x", "y")
+    assert main(["singularity", str(DATA / "mjcf" / "four_bar.xml"), "--q", "0.3"]) == 0
+    assert "(x, y; 1 degree of freedom)" in capsys.readouterr().out
+    assert robojac.detect_plane(robojac.load("planar_3rpr")).dof == 3
