@@ -555,7 +555,9 @@ def test_closed_chain_ik_defaults_to_the_planar_task(rpr, capsys):
     assert np.allclose(tool, P, atol=1e-9)
     assert solve_closed_ik(five, np.array([0.2, 0.4, 0.1])).axes == ("x", "y", "z")
     assert main(["ik", "five_bar", "--position", "0.2,0.4,0", "--rpy", "0,0,1"]) == 0
-    assert "planar mechanism" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "planar mechanism" in out
+    assert "target position (0.2000, 0.4000, 0.0000) m, rpy (0.0000, 0.0000, 1.0000) rad" in out
 
 
 def test_tree_ik_and_reachability_refuse_a_closed_chain(rpr, capsys, tmp_path):

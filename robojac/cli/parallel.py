@@ -52,7 +52,12 @@ def cmd_closed_ik(args: argparse.Namespace, robot) -> int:
             f"robot {robot.name} (closed chain), frame {result.frame}, axes {' '.join(result.axes)}"
         )
         _planar_note(robot, args, result, has_rotation=target is not position)
-        print(f"target position ({', '.join(format_number(v) for v in position)}) m")
+        rot = ""  # the target's rotation as given, as serial `robojac ik` prints it
+        if rpy is not None:
+            rot = f", rpy ({', '.join(format_number(v) for v in rpy)}) rad"
+        elif quat is not None:
+            rot = f", quaternion wxyz ({', '.join(format_number(v) for v in quat)})"
+        print(f"target position ({', '.join(format_number(v) for v in position)}) m{rot}")
         print()
         verdict = "solved" if result.success else "NOT solved"
         print(f"{verdict}: status {result.status}, {result.iterations} iterations")
