@@ -614,6 +614,9 @@ def test_cli_ik_of_a_closed_chain_round_trips_through_q(capsys):
     assert "no solution found" in capsys.readouterr().err
     assert main(["ik", "delta", "--position", "0,0,-0.4", "--trace"]) == 1
     assert "--trace is not available" in capsys.readouterr().err
+    # a time budget the closed-chain solver cannot keep is refused, not ignored
+    assert main(["ik", "delta", "--position", "0,0,-0.4", "--max-time", "0.5"]) == 1
+    assert "--max-time is not available" in capsys.readouterr().err
 
 
 # --------------------------------------------------------------------------------------------

@@ -20,6 +20,7 @@ def cmd_closed_ik(args: argparse.Namespace, robot) -> int:
         ("--trace", args.trace),
         ("--all-solutions", args.all_solutions),
         ("--method newton", args.method == "newton"),
+        ("--max-time", args.max_time is not None),  # its budget is --max-iterations
     ):
         if given:
             raise InvalidArgument(
