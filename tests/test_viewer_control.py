@@ -499,7 +499,9 @@ def test_pages_that_leave_are_dropped_quietly_and_sigterm_still_stops_serve():
         stderr = proc.stderr.read()
     assert "Traceback" not in stderr and "Task exception" not in stderr, stderr[:2000]
     assert stderr == "", stderr[:2000]
-    assert stopped < 1.0, f"serve took {stopped:.2f} s to stop after SIGTERM"
+    # a hang guard, not the speed figure: serve stops within a second after such traffic
+    # (0.28 s measured by scripts/bench_viewer.py); a loaded CI machine must not fail on it
+    assert stopped < 5.0, f"serve took {stopped:.2f} s to stop after SIGTERM"
 
 
 def test_serve_off_the_loopback_prints_a_url_with_a_fresh_token(monkeypatch, capsys):
