@@ -193,6 +193,11 @@ def _describe(element: _Element) -> str:
     return f"<{element.tag} name={name!r}>" if name is not None else f"<{element.tag}>"
 
 
+# a tag or an attribute name with a colon, as bytes (in any ASCII-compatible encoding); may
+# also match inside comments or text, which only costs the slower parse
+_PREFIXED_NAME = re.compile(rb"<[A-Za-z_][\w.-]*:|\s[A-Za-z_][\w.-]*:[\w.-]*\s*=")
+
+
 def _parse_xml(data: bytes, encoding: str | None) -> _Parsed:
     """Parses XML into :class:`_Element` nodes, as urdfdom reads it: a namespace prefix
     without a declaration is no error (its elements and attributes match no URDF tag), it is
@@ -243,6 +248,14 @@ def _parse_xml(data: bytes, encoding: str | None) -> _Parsed:
         stack.pop()
         scopes.pop()
 
+    def start_plain(tag: str, attrib: dict[str, str]) -> None:
+        element = _Element(tag, attrib, parser.CurrentLineNumber)
+        (stack[-1].children if stack else roots).append(element)
+        stack.append(element)
+
+    def end_plain(_tag: str) -> None:
+        stack.pop()
+
     def entity(name: str, *_args: object) -> None:
         # expat would expand it; urdfdom (tinyxml2) does not and reads "&name;" as text
         raise _XMLError(
@@ -251,8 +264,12 @@ def _parse_xml(data: bytes, encoding: str | None) -> _Parsed:
             parser.CurrentLineNumber,
         )
 
-    parser.StartElementHandler = start
-    parser.EndElementHandler = end
+    if _PREFIXED_NAME.search(data):
+        parser.StartElementHandler = start
+        parser.EndElementHandler = end
+    else:  # no name with a colon anywhere: the namespace bookkeeping has nothing to find
+        parser.StartElementHandler = start_plain
+        parser.EndElementHandler = end_plain
     parser.EntityDeclHandler = entity
     try:
         parser.Parse(data, True)
