@@ -200,7 +200,9 @@ def _ring(n: int) -> str:
 
 @pytest.mark.parametrize("source", ["cycle.urdf", "two_parents.urdf", "ring5000"])
 def test_cyclic_and_two_parent_files_rejected_quickly(source):
-    """Hang guard: graph checks are iterative and linear."""
+    """Hang guard: graph checks are iterative and linear. The limit catches a hang or a
+    quadratic walk (25 million steps for the ring), not a slow machine: alone the ring takes
+    0.1-0.3 s, and 1.25-1.85 s while the full suite shared 2 cores at a load average of 6-8."""
     start = time.perf_counter()
     if source == "ring5000":
         result = check_urdf("<string>", text=_ring(5000))
@@ -208,7 +210,7 @@ def test_cyclic_and_two_parent_files_rejected_quickly(source):
         result = check_urdf(BAD / source)
     elapsed = time.perf_counter() - start
     assert not result.ok
-    assert elapsed < 1.0
+    assert elapsed < 10.0
 
 
 def _chain(n: int, close: bool = False) -> str:
