@@ -22,7 +22,10 @@ import hashlib
 import logging
 import os
 import secrets
+import signal
 import sys
+import threading
+import time
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
@@ -37,6 +40,21 @@ _WORKER_ENV = {
     "OPENBLAS_NUM_THREADS": "1",
     "MKL_NUM_THREADS": "1",
 }
+
+
+def _result(fut: Any, i: int) -> Any:
+    try:
+        return fut.result()
+    except RobojacError:
+        raise
+    except Exception as exc:
+        from distributed import KilledWorker
+
+        if isinstance(exc, KilledWorker):
+            raise EngineError(
+                f"task {i} killed every worker that ran it ({exc}); the chunks done so far are kept"
+            ) from None
+        raise
 
 
 class EngineError(RobojacError):
@@ -230,24 +248,28 @@ class Engine:
         for i, task in tasks:
             fut = client.submit(fn, *args, task, key=f"{token}-{i}", pure=False, retries=0)
             futures[fut.key] = (i, fut)
+        # Ctrl-C: Python raises KeyboardInterrupt wherever the main thread is, and one raised
+        # inside a finaliser (a Future's __del__) is printed and dropped, so the run went on
+        # (seen once in a full test run). The handler only takes note; the loop raises.
+        interrupted: list[int] = []
+        old = None
+        if threading.current_thread() is threading.main_thread():
+            old = signal.signal(signal.SIGINT, lambda signum, frame: interrupted.append(signum))
         try:
-            for fut in as_completed([f for _, f in futures.values()]):
-                i, _ = futures.pop(fut.key)
-                try:
-                    result = fut.result()
-                except RobojacError:
-                    raise
-                except Exception as exc:
-                    from distributed import KilledWorker
-
-                    if isinstance(exc, KilledWorker):
-                        raise EngineError(
-                            f"task {i} killed every worker that ran it ({exc}); the chunks "
-                            "done so far are kept"
-                        ) from None
-                    raise
-                on_result(i, result)
-                fut.release()
+            pending = as_completed([f for _, f in futures.values()])
+            while not pending.is_empty():
+                if interrupted:
+                    raise KeyboardInterrupt
+                batch = pending.next_batch(block=False)
+                if not batch:
+                    time.sleep(0.05)
+                    continue
+                for fut in batch:
+                    i, _ = futures.pop(fut.key)
+                    on_result(i, _result(fut, i))
+                    fut.release()
         finally:
+            if old is not None:
+                signal.signal(signal.SIGINT, old)
             if futures:
                 client.cancel([f for _, f in futures.values()], force=True)
