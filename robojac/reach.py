@@ -36,13 +36,11 @@ at each reachable pose's ``q``, its maximum and mean.
 from __future__ import annotations
 
 import hashlib
-import json
 import math
 import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -576,80 +574,6 @@ def solve_chunk(spec: dict, params: dict, task: tuple[int, int, np.ndarray]) -> 
 
 
 # --------------------------------------------------------------------------------------------
-# Checkpoints: finished chunks in DIR/chunks, the map-defining arguments in DIR/reach.args.json
-
-_ARGS_FILE = "reach.args.json"
-_OUTPUTS = ("reach.npz", "reach.json", "reach.h5", "reach_slices.png", "reach_index.png")
-
-
-class _Checkpoint:
-    def __init__(self, out_dir: str | os.PathLike, key: dict, overwrite: bool) -> None:
-        self.dir = Path(out_dir)
-        self.chunks = self.dir / "chunks"
-        self.key = key
-        args_path = self.dir / _ARGS_FILE
-        if self.dir.exists() and not self.dir.is_dir():
-            raise ReachError(f"{self.dir}: exists and is not a folder")
-        old = None
-        if args_path.is_file():
-            try:
-                old = json.loads(args_path.read_text(encoding="utf-8"))
-            except (OSError, ValueError):
-                old = {"unreadable": True}
-        elif any((self.dir / name).exists() for name in _OUTPUTS) and not overwrite:
-            raise ReachError(
-                f"{self.dir} holds reach files robojac did not record arguments for: "
-                "choose another folder or pass --overwrite"
-            )
-        if old is not None and old != key and not overwrite:
-            diff = sorted(k for k in set(old) | set(key) if old.get(k) != key.get(k))
-            raise ReachError(
-                f"{self.dir} holds a map made with different arguments "
-                f"({', '.join(diff)}): choose another folder or pass --overwrite"
-            )
-        if overwrite and (old != key or old is None):
-            self._clear()
-        from robojac._io import atomic_write_text, dumps_json
-
-        self.chunks.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(args_path, dumps_json(key) + "\n")
-
-    def _clear(self) -> None:
-        if self.chunks.is_dir():
-            for p in self.chunks.glob("chunk_*.npz"):
-                p.unlink()
-        for name in _OUTPUTS:
-            p = self.dir / name
-            if p.is_file():
-                p.unlink()
-
-    def path(self, i: int) -> Path:
-        return self.chunks / f"chunk_{i:06d}.npz"
-
-    def load(self, i: int, lo: int, hi: int) -> dict | None:
-        p = self.path(i)
-        if not p.is_file():
-            return None
-        try:
-            with np.load(p) as z:
-                out = {k: z[k] for k in ("reachable", "q", "manipulability")}
-                if int(z["lo"]) != lo or int(z["hi"]) != hi:
-                    return None
-        except (OSError, ValueError, KeyError, EOFError):
-            return None  # a torn file: solve the chunk again
-        return {"lo": lo, "hi": hi, **out}
-
-    def save(self, i: int, result: dict) -> None:
-        import io
-
-        from robojac._io import atomic_write_bytes
-
-        buf = io.BytesIO()
-        np.savez(buf, **result)
-        atomic_write_bytes(self.path(i), buf.getvalue())
-
-
-# --------------------------------------------------------------------------------------------
 # reachability_map
 
 
@@ -706,6 +630,7 @@ def reachability_map(
         EngineError: the cluster failed.
     """
     from robojac.engine import Engine, progress_bar, robot_spec
+    from robojac.reach_io import Checkpoint
 
     start = time.perf_counter()
     plan = plan_map(robot, resolution, orientations, frame, axes, rolls)
@@ -754,7 +679,7 @@ def reachability_map(
             "chunk_poses": int(chunk_poses),
             **budget,
         }
-        store = _Checkpoint(checkpoint, key, overwrite)
+        store = Checkpoint(checkpoint, key, overwrite)
         todo = []
         for i, (a, b) in enumerate(bounds):
             got = store.load(i, a, b)

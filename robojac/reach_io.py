@@ -1,5 +1,7 @@
 """A reachability map's files: ``reach.npz`` (arrays), ``reach.json`` (summary), ``reach.h5``
-(Reuleaux's layout) and PNG plots; and reading a map back.
+(Reuleaux's layout) and PNG plots; reading a map back; and the checkpoint of a run in progress
+(``chunks/chunk_NNNNNN.npz`` as they finish, ``reach.args.json`` the arguments that define the
+map, so that a run started again resumes and one with other arguments is refused).
 
 ``reach.h5`` follows Reuleaux's ``map_creator`` (``hdf5_dataset.cpp``), so its
 ``load_reachability_map`` and inverse-map tools open it:
@@ -21,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from robojac.exceptions import InvalidArgument
-from robojac.reach import ReachabilityMap
+from robojac.reach import ReachabilityMap, ReachError
 
 
 def _quaternions_xyzw(R: np.ndarray) -> np.ndarray:
@@ -205,3 +207,78 @@ def read_reach(out_dir: str | os.PathLike) -> ReachabilityMap:
         )
     except KeyError as exc:
         raise InvalidArgument(f"{d}: the map lacks {exc}") from None
+
+
+# --------------------------------------------------------------------------------------------
+# Checkpoints: finished chunks in DIR/chunks, the map-defining arguments in DIR/reach.args.json
+
+_ARGS_FILE = "reach.args.json"
+_OUTPUTS = ("reach.npz", "reach.json", "reach.h5", "reach_slices.png", "reach_index.png")
+
+
+class Checkpoint:
+    """A map's folder: finished chunks in ``chunks/`` and the arguments that define the map
+    in ``reach.args.json``; refuses a folder holding another map unless ``overwrite``."""
+
+    def __init__(self, out_dir: str | os.PathLike, key: dict, overwrite: bool) -> None:
+        self.dir = Path(out_dir)
+        self.chunks = self.dir / "chunks"
+        self.key = key
+        args_path = self.dir / _ARGS_FILE
+        if self.dir.exists() and not self.dir.is_dir():
+            raise ReachError(f"{self.dir}: exists and is not a folder")
+        old = None
+        if args_path.is_file():
+            try:
+                old = json.loads(args_path.read_text(encoding="utf-8"))
+            except (OSError, ValueError):
+                old = {"unreadable": True}
+        elif any((self.dir / name).exists() for name in _OUTPUTS) and not overwrite:
+            raise ReachError(
+                f"{self.dir} holds reach files robojac did not record arguments for: "
+                "choose another folder or pass --overwrite"
+            )
+        if old is not None and old != key and not overwrite:
+            diff = sorted(k for k in set(old) | set(key) if old.get(k) != key.get(k))
+            raise ReachError(
+                f"{self.dir} holds a map made with different arguments "
+                f"({', '.join(diff)}): choose another folder or pass --overwrite"
+            )
+        if overwrite and (old != key or old is None):
+            self._clear()
+        from robojac._io import atomic_write_text, dumps_json
+
+        self.chunks.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(args_path, dumps_json(key) + "\n")
+
+    def _clear(self) -> None:
+        if self.chunks.is_dir():
+            for p in self.chunks.glob("chunk_*.npz"):
+                p.unlink()
+        for name in _OUTPUTS:
+            p = self.dir / name
+            if p.is_file():
+                p.unlink()
+
+    def path(self, i: int) -> Path:
+        return self.chunks / f"chunk_{i:06d}.npz"
+
+    def load(self, i: int, lo: int, hi: int) -> dict | None:
+        p = self.path(i)
+        if not p.is_file():
+            return None
+        try:
+            with np.load(p) as z:
+                out = {k: z[k] for k in ("reachable", "q", "manipulability")}
+                if int(z["lo"]) != lo or int(z["hi"]) != hi:
+                    return None
+        except (OSError, ValueError, KeyError, EOFError):
+            return None  # a torn file: solve the chunk again
+        return {"lo": lo, "hi": hi, **out}
+
+    def save(self, i: int, result: dict) -> None:
+        from robojac._io import atomic_write_bytes
+
+        buf = io.BytesIO()
+        np.savez(buf, **result)
+        atomic_write_bytes(self.path(i), buf.getvalue())
