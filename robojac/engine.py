@@ -24,6 +24,7 @@ import os
 import secrets
 import sys
 from collections.abc import Callable, Iterable, Sequence
+from pathlib import Path
 from typing import Any
 
 from robojac.exceptions import InvalidArgument, RobojacError
@@ -56,8 +57,26 @@ def robot_spec(robot: Robot) -> dict:
         "nq": robot.nq,
         "nv": robot.nv,
     }
+    if robot.loops is not None:  # a closed chain: its loops travel with it, as text
+        if getattr(robot, "mjcf", None) is not None:
+            spec["source"] = robot.mjcf  # the MJCF's equality loops (its URDF has none)
+        else:
+            spec["loops"] = _loops_text(robot)
     spec["key"] = hashlib.sha256(repr(sorted(spec.items())).encode()).hexdigest()[:16]
     return spec
+
+
+def _loops_text(robot: Robot) -> tuple[str, str]:
+    """(path, text) of a closed-chain URDF's loops file: the worker rebuilds the loops from
+    the text (its file system may not have the file)."""
+    path = robot.loops.source
+    try:
+        return path, Path(path).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise EngineError(
+            f"robot {robot.name!r}: cannot read its loops file {path} to send to the workers: "
+            f"{exc.strerror or exc}"
+        ) from None
 
 
 _ROBOTS: dict[str, Robot] = {}
@@ -75,6 +94,11 @@ def worker_robot(spec: dict) -> Robot:
             package_dirs=spec["package_dirs"],
             tool=spec["tool"],
         )
+        if "loops" in spec:
+            from robojac.loops_file import build_loops, parse_sidecar
+
+            path, text = spec["loops"]
+            robot.loops = build_loops(robot, parse_sidecar(Path(path), text), path)
         if (robot.nq, robot.nv) != (spec["nq"], spec["nv"]):
             raise EngineError(
                 f"worker: reloading {robot.name!r} gave nq={robot.nq}, nv={robot.nv}, "

@@ -168,11 +168,17 @@ class _Closure:
         self.fids = [(robot.frame_id(c.frame_a), robot.frame_id(c.frame_b)) for c in closures]
         self.M = robot.velocity_map
         self.m = sum(c.size for c in closures)
+        # revolute and prismatic joints only: Pinocchio's q is the user's (no cos/sin pairs),
+        # so the sweep's many residuals skip robot.to_pinocchio's checks and conversions
+        self.identity = robot.nq == robot.dof and all(
+            j.type in ("revolute", "prismatic") and j.mimic is None and j.idx_q == j.dof_index
+            for j in robot.joints
+        )
 
     def residual(self, theta: np.ndarray, *, jacobian: bool = False):
         """-> c (m,), and C (m, dof) when ``jacobian``."""
         model, data = self.model, self.data
-        qp = self.robot.to_pinocchio(theta)
+        qp = theta if self.identity else self.robot.to_pinocchio(theta)
         if jacobian:
             pin.computeJointJacobians(model, data, qp)
         else:
@@ -599,16 +605,3 @@ def sample_assemblies(
                 "actuator positions in 20 draws"
             )
     return np.array(out)
-
-
-def require_open_chain(robot: Robot, what: str) -> None:
-    """Raise :class:`RobojacError` when ``robot`` has loop closures and ``what`` (an analysis)
-    treats every joint as independent: its results would describe the tree, not the
-    mechanism."""
-    loops = getattr(robot, "loops", None)
-    if loops is not None:
-        raise RobojacError(
-            f"{what} does not handle closed chains yet: robot {robot.name!r} has "
-            f"{len(loops.closures)} loop closures ({loops.source}); README.md lists what "
-            "robojac analyses on closed chains"
-        )

@@ -66,7 +66,10 @@ def closed_singularity(
     rtol: float = 1e-9,
     geometry_tol: float = 1e-6,
 ):
-    """:func:`robojac.singularity` for a closed-chain robot (see the module docstring).
+    """:func:`robojac.singularity` for a closed-chain robot (see the module docstring). The task
+    rows are :func:`robojac.singularity.task_for`'s: ``axes``, else the planar task of a planar
+    mechanism (its plane and the mechanism's mobility: ``x, y`` for the five-bar, ``x, y, rz``
+    for the 3-RPR; ``report.plane`` says so), else all six.
 
     Returns:
         A :class:`robojac.singularity.SingularityReport` over the actuated joints (``q`` the
@@ -83,18 +86,19 @@ def closed_singularity(
         analyse_jacobian,
         check_reference,
         direction_words,
-        task_rows,
+        task_for,
     )
 
     ref = check_reference(reference)
-    rows, labels = task_rows(ref, axes)
     loops = robot.loops
     config = configuration(robot, q)
     frame_name = robot.tool_frame if frame is None else frame
+    task = task_for(robot, frame_name, ref, axes)  # a planar mechanism's task by default
+    labels = task.labels
     a_idx, p_idx = loops.actuated_index, loops.passive_index
     C = constraint_jacobian(robot, config.joints)
     Ca, Cp = C[:, a_idx], C[:, p_idx]
-    Jt = tree_jacobian(robot, config.joints, frame_name, ref)[rows]  # (m, dof)
+    Jt = task.apply(tree_jacobian(robot, config.joints, frame_name, ref))  # (m, dof)
     S = np.zeros((robot.dof, a_idx.size))
     S[a_idx] = np.eye(a_idx.size)
     S[p_idx] = -_lstsq(Cp, Ca)
@@ -169,7 +173,7 @@ def closed_singularity(
         details=details,
         note="Gosselin-Angeles: serial = type I, parallel = type II",
     )
-    report = replace(report, classification=classification)
+    report = replace(report, classification=classification, plane=task.plane)
     if parallel:  # rank and singular values stay those of the minimum-norm Jacobian
         report = replace(report, singular=True, lost_directions=tuple(parallel_lost))
     return report

@@ -63,8 +63,9 @@ class Plane:
         aligned: index (0, 1, 2) of the world axis the normal is along, or None.
         point: (3,) the frame's origin at the zero configuration [m]: the plane is the one
             through it.
-        joints: names of the joints that move the frame.
-        dof: number of degrees of freedom that move the frame.
+        joints: names of the joints that move the frame (its path in the tree).
+        dof: number of degrees of freedom that move the frame: the path's, and for a closed
+            chain at most the mechanism's mobility (``robot.loops.mobility``).
         rotation: (3, 3) the frame's orientation at the zero configuration (every reachable
             orientation is this one turned about the normal).
     """
@@ -140,7 +141,8 @@ def detect_plane(
         moves it, or its joints do not fix a plane: a single prismatic joint).
     """
     fid = robot.frame_id(frame)
-    key = (id(robot), fid, float(tol))
+    loops = getattr(robot, "loops", None)  # set after the tree is built: part of the key
+    key = (id(robot), fid, float(tol), None if loops is None else int(loops.mobility))
     hit = _CACHE.get(key)
     if hit is not None and hit[0]() is robot:  # IK calls this once per solve: keep it cheap
         return hit[1]
@@ -149,7 +151,7 @@ def detect_plane(
     return plane
 
 
-_CACHE: dict[tuple[int, int, float], tuple[weakref.ref, Plane | None]] = {}
+_CACHE: dict[tuple[int, int, float, int | None], tuple[weakref.ref, Plane | None]] = {}
 
 
 def _detect_plane(robot: Robot, fid: int, tol: float) -> Plane | None:
@@ -196,6 +198,13 @@ def _detect_plane(robot: Robot, fid: int, tol: float) -> Plane | None:
             dofs.add(leader.dof_index)
         else:
             dofs.update(range(j.dof_index, j.dof_index + j.nv))
+    dof = len(dofs)
+    loops = getattr(robot, "loops", None)
+    if loops is not None:
+        # a closed chain: the loops tie the path's joints to the rest of the mechanism, so the
+        # frame has at most the mechanism's mobility (a five-bar's tool on a 3-joint path
+        # still has 2 degrees of freedom: task x, y)
+        dof = min(dof, int(loops.mobility))
     k = first_max_index(np.abs(normal))
     aligned = k if abs(abs(float(normal[k])) - 1.0) <= tol * tol else None
     if aligned is not None:
@@ -216,7 +225,7 @@ def _detect_plane(robot: Robot, fid: int, tol: float) -> Plane | None:
         frame=model.frames[fid].name,
         aligned=aligned,
         joints=tuple(j.name for j in chain),
-        dof=len(dofs),
+        dof=dof,
         **arrays,
     )
 

@@ -11,6 +11,14 @@
   (rad for revolute joints, m for prismatic ones) taken as bounds, with a Monte Carlo check;
 * a workspace sweep (:func:`robojac.sweep`) summary with its plots.
 
+A closed-chain robot (``robot.loops``) gets the same report over its actuated joints: the robot
+summary lists the loops, the actuated joints and the mobility; the configurations are
+assemblies (default: the reference assembly and seeded ones near it,
+:func:`robojac.loops.sample_assemblies`; given ones are actuated positions or every joint by
+name), where the singularity report classifies serial / parallel singularities and the errors
+are the actuators'; the sweep samples the actuators and says how many samples could not be
+assembled (:mod:`robojac.closed_sweep`).
+
 The HTML needs no network: the style sheet is inline and every plot is a base64 PNG data URI,
 so the file can be mailed or archived alone. Both files are written atomically (a temporary
 file, then a rename), the JSON first and ``index.html`` last, so a reader never sees a
@@ -77,7 +85,19 @@ class ReportResult:
 @dataclass(frozen=True)
 class _Configuration:
     label: str
-    q: np.ndarray
+    q: np.ndarray  # user joint positions; a closed chain's actuated positions
+    config: Any = None  # a closed chain's robojac.loops.ClosedConfiguration
+
+    @property
+    def analysed(self) -> Any:
+        """What the analyses take: the assembly of a closed chain, else ``q``."""
+        return self.config if self.config is not None else self.q
+
+    def to_dict(self) -> dict:
+        out = {"label": self.label, "q": self.q.tolist()}
+        if self.config is not None:
+            out["joints"] = self.config.by_name
+        return out
 
 
 def write_report(
@@ -127,12 +147,10 @@ def write_report(
     """
     from robojac import __version__
     from robojac.audit import audit
-    from robojac.loops import require_open_chain
     from robojac.propagation import propagate_errors
     from robojac.singularity import singularity
     from robojac.sweep import _positive_int, plot_histograms, plot_workspace, sweep
 
-    require_open_chain(robot, "the report")
     if not isinstance(out_dir, str | os.PathLike):
         raise InvalidArgument(f"write_report: out_dir must be a folder path, got {out_dir!r}")
     if not (joint_error > 0 and math.isfinite(joint_error)):
@@ -155,11 +173,13 @@ def write_report(
             )
 
     audit_result = audit(robot, frame_name, samples=audit_samples, seed=seed)
-    singularity_reports = [singularity(robot, c.q, frame=frame_name, axes=axes) for c in configs]
+    singularity_reports = [
+        singularity(robot, c.analysed, frame=frame_name, axes=axes) for c in configs
+    ]
     error_reports = [
         propagate_errors(
             robot,
-            c.q,
+            c.analysed,
             joint_error,
             frame=frame_name,
             kind="bound",
@@ -191,7 +211,7 @@ def write_report(
         "command": command,
         "robot": robot.summary(),
         "frame": frame_name,
-        "configurations": [{"label": c.label, "q": c.q.tolist()} for c in configs],
+        "configurations": [c.to_dict() for c in configs],
         "audit": audit_result.to_dict(),
         "singularity": [
             {"label": c.label, **r.to_dict()} for c, r in zip(configs, singularity_reports)
@@ -233,6 +253,8 @@ def write_report(
 def _configurations(
     robot: Robot, q: Sequence[JointPositions] | None, seed: int, n_random: int
 ) -> list[_Configuration]:
+    if robot.loops is not None:
+        return _closed_configurations(robot, q, seed, n_random)
     if q is not None:
         items = list(q)
         if not items:
@@ -242,6 +264,32 @@ def _configurations(
     if n_random:
         Q = robot.random_configurations(n_random, np.random.default_rng(seed))
         out += [_Configuration(f"random {i + 1} (seed {seed})", x) for i, x in enumerate(Q)]
+    return out
+
+
+def _closed_configurations(
+    robot: Robot, q: Sequence[Any] | None, seed: int, n_random: int
+) -> list[_Configuration]:
+    """A closed chain's configurations: each given one assembled (actuated positions) or
+    checked (every joint by name); default the reference assembly and seeded assemblies near
+    it."""
+    from robojac.loops import configuration, sample_assemblies
+
+    def item(label: str, x: Any) -> _Configuration:
+        config = configuration(robot, x)
+        return _Configuration(label, config.actuated.copy(), config)
+
+    if q is not None:
+        items = list(q)
+        if not items:
+            raise InvalidArgument("no configuration given")
+        return [item(f"q{i + 1}", x) for i, x in enumerate(items)]
+    names = robot.dof_names
+    theta = sample_assemblies(robot, n_random, seed)
+    out = [item("reference assembly", dict(zip(names, theta[0])))]
+    out += [
+        item(f"assembly {i} (seed {seed})", dict(zip(names, t))) for i, t in enumerate(theta[1:], 1)
+    ]
     return out
 
 
@@ -371,6 +419,8 @@ def _render(robot, content, audit_result, configs, sing, errs, summary, plots) -
         mimic = f"{j.mimic.multiplier:g} × {j.mimic.leader} {j.mimic.offset:+g}" if j.mimic else ""
         rows.append((j.name, j.type, f"{j.parent} → {j.child}", axis, limits, mimic))
     parts.append(_table(["joint", "type", "parent → child", "axis", "limits", "mimic"], rows))
+    if robot.loops is not None:
+        parts.append(_loops_section(robot))
     body_frames = [f.name for f in robot.frames if f.type == "body"]
     parts.append(
         f"<p>tool frame <code>{_e(robot.tool_frame)}</code>; {len(robot.frames)} frames, "
@@ -461,6 +511,21 @@ def _render(robot, content, audit_result, configs, sing, errs, summary, plots) -
         '<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
         f"<title>robojac report: {_e(robot.name)}</title>\n<style>{_CSS}</style>\n</head>\n"
         f"<body>\n{body}\n</body>\n</html>\n"
+    )
+
+
+def _loops_section(robot: Robot) -> str:
+    """The loop closures of a closed chain, its actuated joints and mobility."""
+    loops = robot.loops
+    rows = [(c.name, c.kind, ", ".join(c.joints)) for c in loops.closures]
+    return "\n".join(
+        [
+            f"<p>closed chain (<code>{_e(loops.source)}</code>): mobility {loops.mobility} "
+            f"(tree dof {robot.dof}, constraint rank {loops.constraint_rank}); actuated joints "
+            f"<code>{_e(', '.join(loops.actuated))}</code>, the columns of every Jacobian "
+            "below.</p>",
+            _table(["loop", "closure", "joints on the loop"], rows),
+        ]
     )
 
 
@@ -604,8 +669,23 @@ def _config_section(robot: Robot, c: _Configuration, r, e) -> str:
 
 
 def _sweep_section(summary, robot: Robot) -> str:
-    parts = [
-        f"<p>{summary.samples} configurations sampled uniformly within the joint limits "
+    parts = []
+    if summary.closed is not None:
+        from robojac.cli.sweep import closed_lines
+
+        c = summary.closed
+        parts.append(f"<p>{_e(closed_lines(c)[0])}.</p>")
+        parts.append(
+            f"<p>near parallel-singular (sigma_min / sigma_max of the passive constraint block "
+            f"C_p &lt; {c.near_parallel_threshold:g}): <b>{c.near_parallel_count}</b> of "
+            f"{c.assembled} ({_e(format_number(100 * c.near_parallel_fraction, 2))}%); "
+            f"sigma_min(C_p) from {_e(format_number(c.passive_sigma_min.min, 4))} to "
+            f"{_e(format_number(c.passive_sigma_min.max, 4))} (median "
+            f"{_e(format_number(c.passive_sigma_min.median, 4))}).</p>"
+        )
+    what = "assemblies" if summary.closed is not None else "configurations"
+    parts += [
+        f"<p>{summary.samples} {what} sampled uniformly within the joint limits "
         f"(seed {_e(summary.seed)}), frame <code>{_e(summary.frame)}</code>, "
         f"task rows <code>{_e(' '.join(summary.rows))}</code>, "
         f"reference <code>{_e(summary.reference)}</code>, {summary.seconds:.2f} s. "

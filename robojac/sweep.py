@@ -154,6 +154,9 @@ class SweepSummary:
             an SVD for accuracy (see the module docstring).
         seconds: wall time of the sweep [s]; ``workers`` the processes used.
         plane: the plane of a planar mechanism when its planar task was chosen by default.
+        closed: for a closed-chain robot, the samples drawn, assembled and dropped and the
+            passive constraint block's measures
+            (:class:`robojac.closed_sweep.ClosedSweepSummary`); None for an open chain.
     """
 
     robot: str
@@ -177,6 +180,7 @@ class SweepSummary:
     seconds: float
     workers: int = 1
     plane: Plane | None = None
+    closed: Any = None  # robojac.closed_sweep.ClosedSweepSummary | None
 
     @property
     def display_scales(self) -> dict[str, float]:
@@ -216,6 +220,7 @@ class SweepSummary:
             "seconds": self.seconds,
             "workers": self.workers,
             "planar": self.plane.to_dict() if self.plane is not None else None,
+            "closed_chain": self.closed.to_dict() if self.closed is not None else None,
         }
 
 
@@ -240,6 +245,10 @@ class SweepResult:
         workers: processes that computed the sweep (1: this one).
         plane: the plane of a planar mechanism when its planar task was chosen by default
             (``axes`` not given; ``rows`` are then its task rows), else None.
+        closed: for a closed-chain robot (:mod:`robojac.closed_sweep`), the assemblies, the
+            dropped samples and the passive constraint block's measures; ``q`` then holds the
+            (N, n_a) actuated positions of the N assembled samples, ``dof_names`` the actuated
+            joints and the Jacobians one column per actuator. None for an open chain.
     """
 
     robot: str
@@ -259,6 +268,7 @@ class SweepResult:
     seconds: float = 0.0
     workers: int = 1
     plane: Plane | None = None
+    closed: Any = None  # robojac.closed_sweep.ClosedSweep | None
 
     @property
     def samples(self) -> int:
@@ -326,6 +336,11 @@ class SweepResult:
             seconds=self.seconds,
             workers=self.workers,
             plane=self.plane,
+            closed=(
+                self.closed.summary(self.near_singular_threshold)
+                if self.closed is not None
+                else None
+            ),
         )
 
     def arrays(self) -> dict[str, np.ndarray]:
@@ -342,6 +357,8 @@ class SweepResult:
         }
         if self.jacobians is not None:
             out["jacobians"] = self.jacobians
+        if self.closed is not None:
+            out.update(self.closed.arrays())
         return out
 
     def to_dict(self, arrays: bool = False) -> dict:
@@ -639,9 +656,6 @@ def sweep(
         FrameNotFound: unknown ``frame``.
         InvalidConfiguration: ``configurations`` of the wrong shape or not finite.
     """
-    from robojac.loops import require_open_chain
-
-    require_open_chain(robot, "sweep")
     start = time.perf_counter()
     if robot.dof == 0:
         raise InvalidArgument(f"robot {robot.name!r} has no degree of freedom to sweep")
@@ -650,6 +664,25 @@ def sweep(
         raise InvalidArgument(f"near_singular must be a finite number >= 0, got {near_singular}")
     if not accuracy >= 0:
         raise InvalidArgument(f"accuracy must be >= 0, got {accuracy}")
+    if robot.loops is not None:  # a closed chain: the actuators sampled, each sample assembled
+        from robojac.closed_sweep import closed_sweep
+
+        return closed_sweep(
+            robot,
+            samples,
+            seed,
+            frame,
+            reference,
+            workers,
+            progress,
+            scheduler=scheduler,
+            client=client,
+            configurations=configurations,
+            axes=axes,
+            near_singular=near_singular,
+            accuracy=accuracy,
+            keep_jacobians=keep_jacobians,
+        )
     plan, rows, plane = _plan(robot, frame, reference, axes)
     if configurations is None:
         samples = _positive_int(samples, "samples")

@@ -338,13 +338,6 @@ def test_cli_jacobian_of_a_closed_chain(capsys):
     assert "cannot be assembled" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("command", [["sweep"], ["report", "-o", "out"]])
-def test_analyses_without_closed_chain_support_refuse_by_name(capsys, command, tmp_path):
-    args = [str(tmp_path / a) if a in ("x.json", "out") else a for a in command[1:]]
-    assert main([command[0], "planar_3rpr", *args]) == 1
-    assert "does not handle closed chains yet" in capsys.readouterr().err
-
-
 # --------------------------------------------------------------------------------------------
 # singularities (Gosselin-Angeles)
 
@@ -559,12 +552,18 @@ def test_3rpr_error_propagation_through_the_closed_form_jacobian(rpr):
     inverse Jacobian; the Monte Carlo check (each sample re-assembled) agrees to first order."""
     p, phi = np.array([1.0, 0.6]), 0.6
     e = np.array([1e-3, 2e-3, 5e-4])
+    # the planar task by default (x, y, rz: the mechanism's mobility is 3); all six on request
     report = robojac.propagate_errors(rpr, rpr_lengths(p, phi), e, monte_carlo=200)
     J = np.linalg.inv(rpr_inverse_jacobian(p, phi))  # rows x, y, phi
-    assert np.allclose(report.worst_case[[0, 1, 5]], np.abs(J) @ e, atol=1e-12)
+    assert report.labels == ("dx", "dy", "drz")
+    assert np.allclose(report.worst_case, np.abs(J) @ e, atol=1e-12)
     assert report.joint_names == ("rho1", "rho2", "rho3")
     assert report.monte_carlo.relative_deviation < 0.01
-    sigma = robojac.propagate_errors(rpr, rpr_lengths(p, phi), e, kind="sigma", monte_carlo=0)
+    full = robojac.propagate_errors(rpr, rpr_lengths(p, phi), e, monte_carlo=0, axes="all")
+    assert np.allclose(full.worst_case[[0, 1, 5]], np.abs(J) @ e, atol=1e-12)
+    sigma = robojac.propagate_errors(
+        rpr, rpr_lengths(p, phi), e, kind="sigma", monte_carlo=0, axes="all"
+    )
     assert np.allclose(sigma.covariance[np.ix_([0, 1, 5], [0, 1, 5])], J @ np.diag(e**2) @ J.T)
 
 

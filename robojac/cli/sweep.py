@@ -22,6 +22,7 @@ from robojac.cli._common import (
     add_json_arg,
     add_reference_arg,
     add_robot_args,
+    joint_positions,
     load_robot,
     number,
     print_json,
@@ -177,6 +178,8 @@ def format_summary(summary) -> str:
     ]
     if summary.plane is not None:
         lines.insert(1, planar_note(summary.plane))
+    if summary.closed is not None:
+        lines[1:1] = closed_lines(summary.closed)
     header = ["", "min", "p5", "p25", "median", "p75", "p95", "max", "mean"]
     rows = []
     scales = summary.display_scales
@@ -198,6 +201,15 @@ def format_summary(summary) -> str:
         f"{summary.near_singular_count} of {summary.samples} "
         f"({100 * summary.near_singular_fraction:.2f}%)"
     )
+    if summary.closed is not None:
+        c = summary.closed
+        lines.append(
+            f"near parallel-singular (sigma_min / sigma_max of C_p < "
+            f"{c.near_parallel_threshold:g}): {c.near_parallel_count} of {c.assembled} "
+            f"({100 * c.near_parallel_fraction:.2f}%); sigma_min(C_p) median "
+            f"{format_number(c.passive_sigma_min.median, 4)}, min "
+            f"{format_number(c.passive_sigma_min.min, 4)}"
+        )
     lo, hi = summary.position_min, summary.position_max
     lines.append(
         "workspace box [m]: "
@@ -233,6 +245,23 @@ def format_summary(summary) -> str:
             )
         )
     return "\n".join(lines)
+
+
+def closed_lines(closed) -> list[str]:
+    """What a closed-chain sweep adds (a :class:`robojac.closed_sweep.ClosedSweepSummary`):
+    the samples drawn, assembled and dropped."""
+    out = (
+        f", {closed.dropped_outside_limits} of them closing only with a passive joint outside "
+        "its limits"
+        if closed.dropped_outside_limits
+        else ""
+    )
+    return [
+        f"closed chain (mobility {closed.mobility}; actuated joints {', '.join(closed.actuated)} "
+        f"sampled within their limits): {closed.drawn} drawn, {closed.assembled} assembled, "
+        f"{closed.dropped} dropped (could not be assembled by continuation from the reference "
+        f"assembly{out})"
+    ]
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -278,7 +307,10 @@ def cmd_report(args: argparse.Namespace) -> int:
     robot = load_robot(args)
     q = None
     if args.q:
-        q = [robot.as_array(parse_joint_values(text)) for text in args.q]
+        if robot.loops is not None:  # actuated joints, or every joint by name: assembled
+            q = [joint_positions(robot, text) for text in args.q]
+        else:
+            q = [robot.as_array(parse_joint_values(text)) for text in args.q]
     result = write_report(
         robot,
         args.out,
