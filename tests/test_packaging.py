@@ -33,6 +33,9 @@ def test_wheel_carries_the_bundled_robots(tmp_path):
         sidecars
         and sorted(p.name for p in (site / "robojac" / "robots").glob("*.loops.yaml")) == sidecars
     )
+    # the viewer's control page: its script and style (package data of robojac.viewer)
+    static = sorted(p.name for p in (site / "robojac" / "viewer" / "static").iterdir())
+    assert static == ["control.css", "control.js"]
     code = (
         "import robojac, robojac.model as m; "
         "print(m.ROBOTS_DIR); print(robojac.__file__); "
