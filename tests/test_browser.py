@@ -660,3 +660,34 @@ def test_continuous_and_mimic_joints_in_the_panel(browser):
         )
         assert shown[0] is True
         assert shown[1] == pytest.approx(follower.mimic.multiplier * value + follower.mimic.offset)
+
+
+def test_a_reachability_map_has_a_toggle_legend_and_its_points_in_the_scene(browser, tmp_path):
+    from robojac.reach import reachability_map
+
+    robot = robojac.load("planar_3r")
+    m = reachability_map(robot, resolution=0.5, orientations=8, progress=False)
+    with Viewer(robot, port=0) as viewer:
+        viewer.show_reach(m)
+        open_panel(browser, viewer)
+        box = wait_until(browser, "return document.querySelector('[data-overlay=\"reach\"]')")
+        assert box.is_selected()
+        legend = browser.find_element("css selector", "[data-reach-legend]").text
+        assert "reachability index D" in legend and f"{m.voxels} voxels" in legend
+        read_cloud = (
+            "const n = window.viewer.scene_tree.find(['meshcat', 'robojac', 'reach']);"
+            "const o = n.object && n.object.children.length ? n.object.children[0] : n.object;"
+            "if (!o || !o.geometry) return null;"
+            "return [Array.from(o.geometry.attributes.position.array), n.object.visible];"
+        )
+        positions, visible = wait_until(browser, read_cloud)
+        keep = m.index > 0
+        np.testing.assert_allclose(np.array(positions).reshape(-1, 3), m.centers[keep], atol=1e-6)
+        assert visible is True
+        box.click()
+        wait_until(browser, "return window.robojac.state.reach.visible === false")
+        hidden = (
+            "const n = window.viewer.scene_tree.find(['meshcat', 'robojac', 'reach']);"
+            "return n.object.visible === false;"
+        )
+        wait_until(browser, hidden)

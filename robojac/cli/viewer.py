@@ -79,6 +79,15 @@ def register(sub: argparse._SubParsersAction) -> None:
         "'trace' is a list of them or of {'q': [...]} iterates (`robojac ik --trace --json`)",
     )
     p.add_argument(
+        "--reach",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="draw the reachability map `robojac reach ROBOT -o DIR` wrote: the voxels that "
+        "reach a pose, coloured by the reachability index D (viridis, 0 to 100 %%), with a "
+        "toggle and the colour scale in the panel",
+    )
+    p.add_argument(
         "--export",
         type=Path,
         default=None,
@@ -156,6 +165,11 @@ def run(args: argparse.Namespace) -> int:
     robot = load_robot(args)
     q = joint_positions(robot, args.q)
     trace = read_trace(args.trace) if args.trace is not None else None
+    reach_map = None
+    if args.reach is not None:  # read first: a bad folder fails before the server starts
+        from robojac.viewer.reachmap import load_map
+
+        reach_map, _ = load_map(robot, args.reach)
 
     with warnings.catch_warnings():  # printed below as one-line warnings
         warnings.simplefilter("ignore", UserWarning)
@@ -179,6 +193,8 @@ def run(args: argparse.Namespace) -> int:
         drawn = viewer.show(n for n in args.show if n != "trace")
         if "lost" in drawn and not drawn["lost"].singular:
             warn(f"{viewer.frame!r} loses no direction at this configuration (not singular)")
+        if reach_map is not None:
+            viewer.show_reach(reach_map)
         if trace is not None:
             viewer.animate(trace)
         exported = viewer.export(args.export) if args.export is not None else None
@@ -220,6 +236,7 @@ def _report(args: argparse.Namespace, viewer: Any, exported: Path | None) -> Non
             "q": viewer.q.tolist(),
             "show": args.show,
             "export": str(exported) if exported is not None else None,
+            "reach": viewer.reach.summary() if viewer.reach is not None else None,
             "camera": viewer.camera.to_dict() if viewer.camera is not None else None,
             "warnings": viewer.warnings,
         }

@@ -26,6 +26,8 @@ The package, one concept a module:
 * :mod:`~robojac.viewer.scene` — the meshcat plumbing, posing, the camera framing, the
   results drawn (:class:`CameraView`, :class:`ScrewAxis`, ...);
 * :mod:`~robojac.viewer.overlays` — screws, frames, ellipsoid, lost directions, trace;
+* :mod:`~robojac.viewer.reachmap` — a reachability map's voxels coloured by D
+  (:meth:`Viewer.show_reach`, ``serve --reach DIR``);
 * :mod:`~robojac.viewer.server` — the web server and its routes (the page, the scene's
   websocket, the control channel), the access token and the Origin check;
 * :mod:`~robojac.viewer.control` — the control channel: browsers' messages validated, the

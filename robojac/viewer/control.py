@@ -8,7 +8,9 @@ with :class:`ControlChannel`:
   value), ``{"type": "ik", "target": {"x", "y", "z", "roll", "pitch", "yaw"}, "mode":
   "solve" | "drag", "seq": n}`` (metres, radians, ``R = Rz(yaw) Ry(pitch) Rx(roll)`` as
   ``robojac ik --rpy``), ``{"type": "overlay", "name": ..., "visible": bool}``,
-  ``{"type": "reset"}``;
+  ``{"type": "reset"}``; ``{"type": "overlay", "name": "reach", ...}`` toggles a reachability
+  map shown with :meth:`robojac.Viewer.show_reach` (the state's ``reach`` holds its summary and
+  legend, None without a map);
 * Python -> browser: ``{"type": "init", ...}`` once (the robot, its sliders, the page's id),
   ``{"type": "state", ...}`` after every change (the pose, the readouts, the IK target and
   status, the overlays shown), ``{"type": "error", "message": ...}`` to the page whose message
@@ -335,6 +337,7 @@ class ControlChannel:
         self._target: np.ndarray | None = None  # the IK target; None: at the tool
         self._ik_status = ""
         self._shown: dict[str, bool] = dict.fromkeys(TOGGLES, False)
+        self._reach_shown = False  # the reachability map's toggle (once a map is shown)
         self._init = {
             "type": "init",
             "robot": viewer.robot.name,
@@ -374,6 +377,8 @@ class ControlChannel:
         with self._wake:
             if overlays:
                 self._shown.update({k: v for k, v in overlays.items() if k in TOGGLES})
+                if "reach" in overlays:
+                    self._reach_shown = bool(overlays["reach"])
             self._target = None
             self._pending.refresh = True
             self._wake.notify()
@@ -446,7 +451,9 @@ class ControlChannel:
             motion = {"kind": "reset", "page": page, "seq": seq}
         elif kind == "overlay":
             name, visible = data.get("name"), data.get("visible")
-            if name not in TOGGLES:
+            if name == "reach" and self.viewer.reach is None:
+                raise InvalidMessage("no reachability map is shown (serve --reach DIR)")
+            if name not in TOGGLES and name != "reach":
                 raise InvalidMessage(
                     f"unknown overlay {str(name)[:40]!r}; use {', '.join(TOGGLES)}"
                 )
@@ -494,6 +501,10 @@ class ControlChannel:
         clipped: list[str] = []
         with viewer._lock:
             for name, visible in pending.overlays.items():
+                if name == "reach":
+                    viewer._show_reach_quietly(visible)
+                    self._reach_shown = visible
+                    continue
                 if visible:
                     viewer._show_quietly(name)
                 else:
@@ -576,10 +587,20 @@ class ControlChannel:
             "target": [float(v) for v in target],
             "ik_status": self._ik_status,
             "overlays": dict(self._shown),
+            "reach": _reach_state(viewer, self._reach_shown),
             "clipped": clipped,
             "page": motion["page"] if motion else 0,
             "seq": motion["seq"] if motion else 0,
         }
+
+
+def _reach_state(viewer: Viewer, shown: bool) -> dict[str, Any] | None:
+    """The state's reachability map: None without one, else its summary (counts, legend) and
+    whether it is shown."""
+    cloud = viewer.reach
+    if cloud is None:
+        return None
+    return {**cloud.summary(), "visible": bool(shown)}
 
 
 def _refuse_constant(name: str) -> float:

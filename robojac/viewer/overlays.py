@@ -49,12 +49,17 @@ class _Overlays(_Scene):
 
     @_locked
     def set_visible(self, name: str, visible: bool = True) -> None:
-        """Show or hide ``robot`` or an overlay (``screws``, ``ellipsoid``, ``frames``,
-        ``lost``, ``trace``) without recomputing it."""
-        if name not in ("robot", *OVERLAYS):
+        """Show or hide ``robot``, an overlay (``screws``, ``ellipsoid``, ``frames``,
+        ``lost``, ``trace``) or the reachability map (``reach``, see
+        :meth:`~robojac.Viewer.show_reach`) without recomputing it."""
+        if name not in ("robot", "reach", *OVERLAYS):
             raise InvalidArgument(
-                f"unknown scene part {name!r}; use one of: robot, {', '.join(OVERLAYS)}"
+                f"unknown scene part {name!r}; use one of: robot, reach, {', '.join(OVERLAYS)}"
             )
+        if name == "reach":
+            self._show_reach_quietly(visible)
+            self._changed({"reach": bool(visible)})
+            return
         self._send(self._node(name).set_property, "visible", bool(visible))
 
     @_locked

@@ -26,6 +26,7 @@ from robojac.viewer.control import ControlChannel
 from robojac.viewer.geometry import _build_visual_model
 from robojac.viewer.overlays import _Overlays
 from robojac.viewer.page import control_page
+from robojac.viewer.reachmap import _Reach
 from robojac.viewer.scene import ROOT_NODE, CameraView, _locked
 from robojac.viewer.server import (
     DEFAULT_HOST,
@@ -38,11 +39,12 @@ from robojac.viewer.server import (
 )
 
 
-class Viewer(_Overlays):
+class Viewer(_Overlays, _Reach):
     """A robot in meshcat, served to browsers, with the analyses as overlays.
 
     The page at :attr:`url` has a control panel (sliders, readouts, overlay toggles, an IK
-    target, see :mod:`robojac.viewer.page`); every page shows the same pose, :attr:`q` is the
+    target, see :mod:`robojac.viewer.page`; a reachability map's toggle and legend once
+    :meth:`show_reach` drew one); every page shows the same pose, :attr:`q` is the
     pose shown (set from Python or from a page) and :meth:`on_change` registers a callback for
     the poses pages set. Off the loopback the URL carries an access token (:attr:`token`).
     The viewer's methods may be called from any thread (they hold the viewer's lock).

@@ -143,6 +143,7 @@
       rj.overlays[name] = box;
     }
     panel.appendChild(toggles);
+    rj.toggles = toggles;
 
     panel.appendChild(el("h2", { text: "IK target (drag the sphere, or type)" }));
     const grid = el("div", { class: "rj-ik" });
@@ -253,7 +254,10 @@
       dd.textContent = state.readouts[name];
     }
     rj.readouts.singular.className = state.values.singular ? "rj-singular" : "";
-    for (const [name, box] of Object.entries(rj.overlays)) box.checked = !!state.overlays[name];
+    if (state.reach && !rj.overlays.reach) buildReach(state.reach);
+    for (const [name, box] of Object.entries(rj.overlays)) {
+      box.checked = name === "reach" ? !!(state.reach && state.reach.visible) : !!state.overlays[name];
+    }
     const fields = rj.init.ik_fields;
     const editing = fields.some((n) => document.activeElement === rj.ik[n]);
     if (!rj.ikDirty && !editing) {
@@ -266,6 +270,26 @@
     rj.qtext.value = state.q_text;
     rj.error.textContent = state.clipped.length ? `clipped to the limits: ${state.clipped.join(", ")}` : "";
     if (!dragging) placeHandle(state.target);
+  }
+
+  // the reachability map (serve --reach): a toggle and the colour scale of D
+  function buildReach(reach) {
+    const box = el("input", { type: "checkbox", "data-overlay": "reach" });
+    box.addEventListener("change", () => send({ type: "overlay", name: "reach", visible: box.checked }));
+    rj.toggles.appendChild(el("label", {}, box, document.createTextNode(" reach")));
+    rj.overlays.reach = box;
+    const stops = reach.legend.map((t) => `${t.color} ${t.index}%`).join(", ");
+    const bar = el("div", { class: "rj-reach-bar" });
+    bar.style.background = `linear-gradient(to right, ${stops})`;
+    const ticks = el("div", { class: "rj-reach-ticks" });
+    for (const t of reach.legend) ticks.appendChild(el("span", { text: String(t.index) }));
+    const legend = el(
+      "div", { class: "rj-reach", "data-reach-legend": "" },
+      el("div", { text: `reachability index D [%] of ${reach.frame} (viridis): ` +
+        `${reach.shown} of ${reach.voxels} voxels reach a pose, ${reach.resolution} m` }),
+      bar, ticks
+    );
+    rj.toggles.after(legend);
   }
 
   function connect() {
