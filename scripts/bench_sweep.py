@@ -148,7 +148,7 @@ def stages(robot, n: int, seed: int, repeat: int) -> dict[str, float]:
     """Where the time of (e) goes: its stages timed one by one (best of ``repeat``)."""
     model = robot.model
     data = model.createData()
-    plan, _ = _plan(robot, None, "local_world_aligned", None)
+    plan, _, _ = _plan(robot, None, "local_world_aligned", None)
     timings: dict[str, float] = {}
 
     def timed(label, fn):
