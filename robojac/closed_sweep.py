@@ -43,6 +43,8 @@ __all__ = ["ClosedSweep", "ClosedSweepSummary", "closed_sweep"]
 _TRIES = 2  # assembled neighbours a sample is continued from before it is dropped
 _STEP = 0.05  # largest actuator step of a continuation, in fractions of the limits' span
 _MAX_STEPS = 25
+_BRIDGE = 4  # widest gap between samples a continuation bridges, in grid cells ...
+_BRIDGE_MIN = 0.05  # ... or in fractions of the limits' span (1-D samples leave wide gaps)
 _ITERATIONS = 10  # Gauss-Newton steps of one closure (converges in 2-4 from a prediction)
 
 
@@ -334,21 +336,49 @@ def run_block(robot: Robot, plan: Any, Qa: np.ndarray) -> dict:
             break
         if attempt(int(i), -1):
             queue.append(int(i))
-    while queue:
-        j = queue.popleft()
-        near = [
-            i
-            for off in offsets
-            for i in grid.get(tuple(cells[j] + off), ())
-            if not out["ok"][i] and tries[i] < _TRIES
-        ]
-        if not near:
-            continue
-        d = np.max(np.abs(U[near] - U[j]), axis=1)
+
+    def flood() -> None:
+        while queue:
+            j = queue.popleft()
+            near = [
+                i
+                for off in offsets
+                for i in grid.get(tuple(cells[j] + off), ())
+                if not out["ok"][i] and tries[i] < _TRIES
+            ]
+            if not near:
+                continue
+            d = np.max(np.abs(U[near] - U[j]), axis=1)
+            for k in np.argsort(d, kind="stable"):
+                i = near[k]
+                if not out["ok"][i] and tries[i] < _TRIES and attempt(i, j):
+                    queue.append(i)
+
+    flood()
+    # gaps wider than a cell (random samples leave some, in one dimension often): each sample
+    # not tried yet and within the bridge distance of an assembly is tried from the nearest
+    while True:
+        untried = np.flatnonzero((tries == 0) & ~out["ok"])
+        done = np.flatnonzero(out["ok"])
+        if untried.size == 0 or done.size == 0:
+            break
+        d = np.empty(untried.size)
+        nearest = np.empty(untried.size, int)
+        for a in range(0, untried.size, 256):
+            D = np.max(np.abs(U[untried[a : a + 256], None] - U[done][None]), axis=2)
+            nearest[a : a + 256] = done[np.argmin(D, axis=1)]
+            d[a : a + 256] = D[np.arange(D.shape[0]), np.argmin(D, axis=1)]
+        progress = False
         for k in np.argsort(d, kind="stable"):
-            i = near[k]
-            if not out["ok"][i] and tries[i] < _TRIES and attempt(i, j):
+            if d[k] > max(_BRIDGE * h, _BRIDGE_MIN):
+                break
+            i = int(untried[k])
+            if tries[i] == 0 and not out["ok"][i] and attempt(i, int(nearest[k])):
                 queue.append(i)
+                flood()
+                progress = True
+        if not progress:
+            break
     return out
 
 

@@ -322,3 +322,27 @@ def test_report_of_a_closed_chain(tmp_path, capsys):
     assert printed["singularity"][0]["axes"] == ["vx", "vy", "wz"]
     expected = configuration(robojac.load("planar_3rpr"), [0.9, 0.85, 0.7]).by_name
     assert printed["configurations"][0]["joints"] == pytest.approx(expected, abs=1e-12)
+
+
+def test_mjcf_four_bar_sweep_assembles_what_assemble_does():
+    """A MJCF loop of mobility 1: along the crank the straight-line continuation of
+    robojac.loops.assemble is the only path, so a sample is assembled by the sweep exactly when
+    assemble closes it from the reference within the joints' limits; the engine's spec carries
+    the MJCF text (its equality loop) to the workers."""
+    from conftest import DATA
+
+    from robojac.engine import robot_spec, worker_robot
+
+    bar = robojac.load(DATA / "mjcf" / "four_bar.xml")
+    res = sweep(bar, samples=120, seed=0)
+    drawn = np.concatenate([res.q[:, 0], res.closed.dropped[:, 0]])
+    assembled = set(res.q[:, 0].tolist())
+    for x in drawn:
+        try:
+            ok = bar.within_limits(assemble(bar, [x]).joints)
+        except AssemblyError:
+            ok = False
+        assert ok == (x in assembled), x
+    assert 0 < res.samples < 120
+    again = worker_robot(robot_spec(bar))
+    assert again.loops is not None and again.loops.actuated == bar.loops.actuated
