@@ -6,13 +6,19 @@ sweep:
 
 1. samples the ACTUATED joints uniformly within their limits (``robot.loops.actuated``; the
    passive joints are not free: the loops fix them);
-2. assembles each sample by continuation (:mod:`robojac.loops`): samples are visited in order
-   of distance from the reference assembly, and each is closed by Gauss-Newton on the passive
-   joints from the nearest sample already assembled (predicted along that sample's rate map
-   ``S``, a first-order step along the constraint manifold), so every assembly is on the
-   reference's branch, reached by small steps. A sample that no neighbour (nor a second pass
-   from the neighbours assembled later) closes to :data:`robojac.loops.CLOSURE_TOL` within
-   the passive joints' limits is *dropped* and counted (out of reach, or beyond a singularity);
+2. assembles each sample by continuation (:mod:`robojac.loops`): each is closed by
+   Gauss-Newton on the passive joints from a neighbouring sample already assembled (predicted
+   along that sample's rate map ``S``, a first-order step along the constraint manifold; if
+   one step fails, steps of 5% of the limits' span), so every assembly is on the reference's
+   branch, reached by small steps. A sample that no neighbour closes to
+   :data:`robojac.loops.CLOSURE_TOL` within the passive joints' limits is *dropped* and
+   counted (out of reach, or beyond a singularity). In detail: a flood fill from the samples
+   near the reference through grid cells of about 1.5 sample spacings, then across wider
+   gaps (up to 4 cells or 5% of the limits' span) from the nearest assembly; a change of sign
+   of ``det(U0^T C_p)`` between a start and its continuation is refused (a crossing of a
+   parallel singularity, into another assembly mode). The assembled set is what
+   continuation at the sampling density reaches: a few samples joined to the rest only
+   through thin regions may be dropped (the five-bar's test measures it);
 3. analyses the closed-chain Jacobian ``J = J_t S`` (task rows, one column per actuator) of
    every assembly, batched as in the open-chain sweep, and the passive constraint block
    ``C_p``: its ``sigma_min`` and ``sigma_min / sigma_max`` (Gosselin and Angeles' type II

@@ -621,6 +621,11 @@ def sweep(
 ) -> SweepResult:
     """Sample configurations within the limits and analyse the Jacobian of each, batched.
 
+    A closed-chain robot (``robot.loops``) is swept by :func:`robojac.closed_sweep.closed_sweep`:
+    its actuated joints are sampled, each sample assembled by continuation (the ones that
+    cannot be are dropped and counted in ``result.closed``) and the closed-chain Jacobian (one
+    column per actuator) analysed; ``configurations`` are then (N, n_a) actuated positions.
+
     Args:
         robot: the robot.
         samples: number of configurations (ignored when ``configurations`` is given).
