@@ -6,13 +6,19 @@ sweep:
 
 1. samples the ACTUATED joints uniformly within their limits (``robot.loops.actuated``; the
    passive joints are not free: the loops fix them);
-2. assembles each sample by continuation (:mod:`robojac.loops`): samples are visited in order
-   of distance from the reference assembly, and each is closed by Gauss-Newton on the passive
-   joints from the nearest sample already assembled (predicted along that sample's rate map
-   ``S``, a first-order step along the constraint manifold), so every assembly is on the
-   reference's branch, reached by small steps. A sample that no neighbour (nor a second pass
-   from the neighbours assembled later) closes to :data:`robojac.loops.CLOSURE_TOL` within
-   the passive joints' limits is *dropped* and counted (out of reach, or beyond a singularity);
+2. assembles each sample by continuation (:mod:`robojac.loops`): each is closed by
+   Gauss-Newton on the passive joints from a neighbouring sample already assembled (predicted
+   along that sample's rate map ``S``, a first-order step along the constraint manifold; if
+   one step fails, steps of 5% of the limits' span), so every assembly is on the reference's
+   branch, reached by small steps. A sample that no neighbour closes to
+   :data:`robojac.loops.CLOSURE_TOL` within the passive joints' limits is *dropped* and
+   counted (out of reach, or beyond a singularity). In detail: a flood fill from the samples
+   near the reference through grid cells of about 1.5 sample spacings, then across wider
+   gaps (up to 4 cells or 5% of the limits' span) from the nearest assembly; a change of sign
+   of ``det(U0^T C_p)`` between a start and its continuation is refused (a crossing of a
+   parallel singularity, into another assembly mode). The assembled set is what
+   continuation at the sampling density reaches: a few samples joined to the rest only
+   through thin regions may be dropped (the five-bar's test measures it);
 3. analyses the closed-chain Jacobian ``J = J_t S`` (task rows, one column per actuator) of
    every assembly, batched as in the open-chain sweep, and the passive constraint block
    ``C_p``: its ``sigma_min`` and ``sigma_min / sigma_max`` (Gosselin and Angeles' type II
@@ -43,6 +49,8 @@ __all__ = ["ClosedSweep", "ClosedSweepSummary", "closed_sweep"]
 _TRIES = 2  # assembled neighbours a sample is continued from before it is dropped
 _STEP = 0.05  # largest actuator step of a continuation, in fractions of the limits' span
 _MAX_STEPS = 25
+_BRIDGE = 4  # widest gap between samples a continuation bridges, in grid cells ...
+_BRIDGE_MIN = 0.05  # ... or in fractions of the limits' span (1-D samples leave wide gaps)
 _ITERATIONS = 10  # Gauss-Newton steps of one closure (converges in 2-4 from a prediction)
 
 
@@ -334,21 +342,49 @@ def run_block(robot: Robot, plan: Any, Qa: np.ndarray) -> dict:
             break
         if attempt(int(i), -1):
             queue.append(int(i))
-    while queue:
-        j = queue.popleft()
-        near = [
-            i
-            for off in offsets
-            for i in grid.get(tuple(cells[j] + off), ())
-            if not out["ok"][i] and tries[i] < _TRIES
-        ]
-        if not near:
-            continue
-        d = np.max(np.abs(U[near] - U[j]), axis=1)
+
+    def flood() -> None:
+        while queue:
+            j = queue.popleft()
+            near = [
+                i
+                for off in offsets
+                for i in grid.get(tuple(cells[j] + off), ())
+                if not out["ok"][i] and tries[i] < _TRIES
+            ]
+            if not near:
+                continue
+            d = np.max(np.abs(U[near] - U[j]), axis=1)
+            for k in np.argsort(d, kind="stable"):
+                i = near[k]
+                if not out["ok"][i] and tries[i] < _TRIES and attempt(i, j):
+                    queue.append(i)
+
+    flood()
+    # gaps wider than a cell (random samples leave some, in one dimension often): each sample
+    # not tried yet and within the bridge distance of an assembly is tried from the nearest
+    while True:
+        untried = np.flatnonzero((tries == 0) & ~out["ok"])
+        done = np.flatnonzero(out["ok"])
+        if untried.size == 0 or done.size == 0:
+            break
+        d = np.empty(untried.size)
+        nearest = np.empty(untried.size, int)
+        for a in range(0, untried.size, 256):
+            D = np.max(np.abs(U[untried[a : a + 256], None] - U[done][None]), axis=2)
+            nearest[a : a + 256] = done[np.argmin(D, axis=1)]
+            d[a : a + 256] = D[np.arange(D.shape[0]), np.argmin(D, axis=1)]
+        progress = False
         for k in np.argsort(d, kind="stable"):
-            i = near[k]
-            if not out["ok"][i] and tries[i] < _TRIES and attempt(i, j):
+            if d[k] > max(_BRIDGE * h, _BRIDGE_MIN):
+                break
+            i = int(untried[k])
+            if tries[i] == 0 and not out["ok"][i] and attempt(i, int(nearest[k])):
                 queue.append(i)
+                flood()
+                progress = True
+        if not progress:
+            break
     return out
 
 
