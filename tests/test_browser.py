@@ -691,3 +691,32 @@ def test_a_reachability_map_has_a_toggle_legend_and_its_points_in_the_scene(brow
             "return n.object.visible === false;"
         )
         wait_until(browser, hidden)
+
+
+def test_a_closed_chain_has_a_slider_per_actuator_and_the_passive_joints_follow(browser):
+    robot = robojac.load("planar_3rpr")
+    loops = robot.loops
+    with Viewer(robot, port=0, q=[0.95, 0.9, 0.7]) as viewer:
+        open_panel(browser, viewer)
+        enabled = browser.execute_script(
+            "return Array.from(document.querySelectorAll('input[type=range][data-joint]'))"
+            ".filter(e => !e.disabled).map(e => e.dataset.joint)"
+        )
+        assert enabled == list(loops.actuated)
+        before = slider_q(browser, robot)
+        browser.execute_script(_MOVE_SLIDER_JS, "rho2", 0.8)
+        wait_until(browser, _PANEL_READY_JS, robot.dof)
+        wait_until(browser, "return Math.abs(window.robojac.state.q[4] - 0.8) < 1e-12")
+        after = slider_q(browser, robot)
+        np.testing.assert_allclose(after, viewer.q, atol=1e-5)  # the sliders show the pose
+        assert np.max(np.abs(after - before)[loops.passive_index]) > 1e-3
+        deadline = time.monotonic() + 20
+        while not shown_pose(browser, viewer, viewer.q):  # the scene's commands arrive
+            assert time.monotonic() < deadline, "the page's scene never showed the pose"
+            time.sleep(0.05)
+        # a value that cannot be assembled: the sliders go back, the panel says why
+        browser.execute_script(_MOVE_SLIDER_JS, "rho1", 0.2)
+        message = wait_until(browser, "return document.querySelector('[data-error]').textContent")
+        assert "cannot be assembled" in message
+        wait_until(browser, _PANEL_READY_JS, robot.dof)
+        np.testing.assert_allclose(slider_q(browser, robot), viewer.q, atol=1e-5)

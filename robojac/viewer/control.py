@@ -16,6 +16,12 @@ with :class:`ControlChannel`:
   status, the overlays shown), ``{"type": "error", "message": ...}`` to the page whose message
   was refused.
 
+A closed-chain robot (``robot.loops``) has a slider per actuated joint; its passive joints are
+listed (``"passive": true``, disabled) and follow by assembly: a pose moves the actuators, the
+loops are closed again from the pose shown, and where they cannot be the robot stays and the
+state's ``status`` says why. The state's ``q`` is every tree joint's position; ``q_text`` names
+every joint (``--q a1=...,rho1=...``).
+
 Every message is validated before it reaches the robot: an unknown joint, a mimic follower, a
 non-number or a non-finite number refuses the message (an ``error`` reply); a joint position
 outside the limits is clipped to them (the state says which were). Nothing a browser sends can
@@ -137,6 +143,8 @@ def parse_pose(robot: Robot, q: Any, current: np.ndarray) -> tuple[np.ndarray, l
         InvalidMessage: unknown name (or a mimic follower), not a number, not finite, wrong
             length.
     """
+    if robot.loops is not None:
+        return _parse_actuated(robot, q, current)
     out = np.array(current, dtype=float)
     names = robot.dof_names
     if isinstance(q, dict):
@@ -161,6 +169,41 @@ def parse_pose(robot: Robot, q: Any, current: np.ndarray) -> tuple[np.ndarray, l
     lower, upper = robot.lower, robot.upper
     clipped = np.clip(out, lower, upper)
     moved = [names[i] for i in np.flatnonzero(clipped != out)]
+    return clipped, moved
+
+
+def _parse_actuated(robot: Robot, q: Any, current: np.ndarray) -> tuple[np.ndarray, list[str]]:
+    """:func:`parse_pose` of a closed-chain robot: only the actuated joints move (a dict of
+    some of them, or a list of all in ``loops.actuated`` order); the result is ``current``
+    (dof,) with the actuated entries replaced, clipped to their limits (the passive entries
+    are stale until the loops are closed again)."""
+    loops = robot.loops
+    out = np.array(current, dtype=float)
+    index = {n: int(i) for n, i in zip(loops.actuated, loops.actuated_index)}
+    if isinstance(q, dict):
+        for key, value in q.items():
+            if key not in index:
+                if key in robot.dof_names:
+                    raise InvalidMessage(
+                        f"joint {key!r} is passive: the loops move it; move an actuated joint "
+                        f"({', '.join(loops.actuated)})"
+                    )
+                raise InvalidMessage(f"robot {robot.name!r} has no joint {str(key)[:60]!r}")
+            out[index[key]] = _number(value, f"joint {key!r}")
+    elif isinstance(q, list):
+        if len(q) != len(loops.actuated):
+            raise InvalidMessage(
+                f"expected {len(loops.actuated)} actuated joint positions "
+                f"({', '.join(loops.actuated)}), got {len(q)}"
+            )
+        for name, value in zip(loops.actuated, q):
+            out[index[name]] = _number(value, f"joint {name!r}")
+    else:
+        raise InvalidMessage("'q' must be an object {joint: value} or a list of numbers")
+    a_idx = loops.actuated_index
+    clipped = out.copy()
+    clipped[a_idx] = np.clip(out[a_idx], robot.lower[a_idx], robot.upper[a_idx])
+    moved = [robot.dof_names[i] for i in a_idx if clipped[i] != out[i]]
     return clipped, moved
 
 
@@ -204,9 +247,12 @@ def _finite(x: float | None) -> float | None:
     return None if x is None or not math.isfinite(float(x)) else float(x)
 
 
-def q_text(q: np.ndarray) -> str:
+def q_text(q: np.ndarray, robot: Robot | None = None) -> str:
     """Joint positions as ``robojac --q`` text: comma-separated, each number in full (it reads
-    back to the same float)."""
+    back to the same float). For a closed-chain ``robot``, every joint as ``name=value`` (the
+    assembly shown, whatever branch: ``--q`` checks it closed instead of assembling)."""
+    if robot is not None and robot.loops is not None:
+        return ",".join(f"{n}={float(v)!r}" for n, v in zip(robot.dof_names, q))
     return ",".join(repr(float(v)) for v in q)
 
 
@@ -234,7 +280,12 @@ def readouts(robot: Robot, q: np.ndarray, frame: str) -> dict[str, Any]:
             text[name] = "- (no joints)"
             values[name] = None
         return {"text": text, "values": values}
-    report = singularity(robot, q, frame=frame)
+    if robot.loops is not None:  # the closed chain's report, at the assembly shown
+        from robojac.loops import check_closed
+
+        report = singularity(robot, check_closed(robot, q), frame=frame)
+    else:
+        report = singularity(robot, q, frame=frame)
     k = report.singular_values.size
     lost = [d.text for d in report.lost_directions]
     text |= {
@@ -262,6 +313,8 @@ def joint_table(robot: Robot) -> list[dict[str, Any]]:
     leader + offset``)."""
     lo, hi = slider_ranges(robot)
     rows: list[dict[str, Any]] = []
+    if robot.loops is not None:
+        return _closed_joint_table(robot, lo, hi)
     for i, name in enumerate(robot.dof_names):
         rows.append(
             {
@@ -290,6 +343,28 @@ def joint_table(robot: Robot) -> list[dict[str, Any]]:
                 "angle": joint.type in ("revolute", "continuous"),
             }
         )
+    return rows
+
+
+def _closed_joint_table(robot: Robot, lo: np.ndarray, hi: np.ndarray) -> list[dict[str, Any]]:
+    """:func:`joint_table` of a closed chain: a slider per actuated joint, then the passive
+    joints (disabled, ``"passive": true``: the loops move them). ``index`` is the joint's
+    position in the tree's user coordinates (the state's ``q``)."""
+    loops = robot.loops
+    rows: list[dict[str, Any]] = []
+    for passive, indices in ((False, loops.actuated_index), (True, loops.passive_index)):
+        for i in indices:
+            name = robot.dof_names[i]
+            row = {
+                "name": name,
+                "index": int(i),
+                "min": float(lo[i]),
+                "max": float(hi[i]),
+                "angle": _is_angle(robot, name),
+            }
+            if passive:
+                row["passive"] = True
+            rows.append(row)
     return rows
 
 
@@ -336,6 +411,7 @@ class ControlChannel:
         self._state: dict[str, Any] | None = None  # the last state sent
         self._target: np.ndarray | None = None  # the IK target; None: at the tool
         self._ik_status = ""
+        self._status = ""  # why the last pose asked for was not shown (a closed chain's)
         self._shown: dict[str, bool] = dict.fromkeys(TOGGLES, False)
         self._reach_shown = False  # the reachability map's toggle (once a map is shown)
         self._init = {
@@ -513,9 +589,11 @@ class ControlChannel:
             if motion is not None:
                 self.computed += 1
                 kind = motion["kind"]
+                self._status = ""
                 if kind == "pose":
                     q, clipped = parse_pose(viewer.robot, motion["q"], viewer._q)
                     self._target, self._ik_status = None, ""
+                    q = self._assembled(q)
                 elif kind == "reset":
                     q = self.start.copy()
                     self._target, self._ik_status = None, ""
@@ -535,12 +613,30 @@ class ControlChannel:
                     print("robojac viewer: an on_change callback failed:", file=sys.stderr)
                     traceback.print_exc()
 
+    def _assembled(self, q: np.ndarray) -> np.ndarray:
+        """A closed chain's pose asked for (its actuators in ``q``) with the loops closed,
+        continuing from the pose shown; where it cannot be assembled, the pose shown (the
+        status says why). An open chain's ``q`` as it is."""
+        viewer = self.viewer
+        loops = viewer.robot.loops
+        if loops is None:
+            return q
+        from robojac.loops import AssemblyError, assemble
+
+        try:
+            return assemble(viewer.robot, q[loops.actuated_index], start=viewer._q).joints
+        except AssemblyError as exc:
+            self._status = f"not moved: {exc}"
+            return viewer._q.copy()
+
     def _solve(self, target: np.ndarray, mode: str) -> np.ndarray:
         """Solve IK for ``target`` from the pose shown; the solution, or the best effort (the
         status says which)."""
         import robojac
 
         viewer = self.viewer
+        if viewer.robot.loops is not None:
+            return self._solve_closed(target)
         options: dict[str, Any] = {"max_time": SOLVE_MAX_TIME, "kinematics": SOLVE_KINEMATICS}
         if mode == "drag":
             options["restarts"] = DRAG_RESTARTS
@@ -565,6 +661,31 @@ class ControlChannel:
             self._ik_status = f"not solved ({why}): best effort shown, {', '.join(errors)}"
         return np.asarray(result.q, dtype=float)
 
+    def _solve_closed(self, target: np.ndarray) -> np.ndarray:
+        """IK of a closed chain (:func:`robojac.parallel.solve_closed_ik`, from the pose
+        shown): the assembled solution, or the best effort (the status says which)."""
+        from robojac.loops import check_closed
+        from robojac.parallel import solve_closed_ik
+
+        viewer = self.viewer
+        robot = viewer.robot
+        result = solve_closed_ik(
+            robot, target_se3(target), frame=viewer.frame, q0=check_closed(robot, viewer._q)
+        )
+        self._target = np.array(target, dtype=float)
+        if result.success:
+            self._ik_status = "solved"
+        else:
+            errors = []
+            if result.position_error is not None:
+                errors.append(f"position error {result.position_error:.3g} m")
+            if result.orientation_error is not None:
+                errors.append(f"orientation error {result.orientation_error:.3g} rad")
+            self._ik_status = (
+                f"not solved ({result.status}): best effort shown, {', '.join(errors)}"
+            )
+        return robot.as_array(result.joints)
+
     def _state_message(self, motion: dict[str, Any] | None, clipped: list[str]) -> dict:
         viewer = self.viewer
         q = viewer._q
@@ -580,7 +701,8 @@ class ControlChannel:
         return {
             "type": "state",
             "q": q.tolist(),
-            "q_text": q_text(q),
+            "q_text": q_text(q, viewer.robot),
+            "status": self._status,
             "followers": followers,
             "readouts": data["text"],
             "values": data["values"],

@@ -123,7 +123,7 @@ class _Overlays(_Scene):
         the world origin); for a prismatic joint ``v = s / |s|``. Joints with several degrees
         of freedom (free-flyer, planar) are skipped.
         """
-        theta = self._q if q is None else self.robot.as_array(q)
+        theta = self._q if q is None else self._tree_q(q)
         out: list[ScrewAxis] = []
         if self.robot.nv == 0:  # Pinocchio's Jacobians crash the process without joints
             return out
@@ -233,7 +233,7 @@ class _Overlays(_Scene):
     @_locked
     def ellipsoid(self, q: JointPositions | None = None) -> Ellipsoid:
         """The translational manipulability ellipsoid of the viewer's frame at ``q``."""
-        theta = self._q if q is None else self.robot.as_array(q)
+        theta = self._q if q is None else self._tree_q(q)
         Jv = self._jacobian(theta)[:3]
         U, S, _ = np.linalg.svd(Jv, full_matrices=True)  # U (3, 3), S (min(3, dof),)
         radii = np.zeros(3)
@@ -285,17 +285,14 @@ class _Overlays(_Scene):
             q: configuration (default: shown).
             tol: singular values below ``tol * sigma_max`` count as zero.
         """
-        theta = self._q if q is None else self.robot.as_array(q)
+        theta = self._q if q is None else self._tree_q(q)
         J = self._jacobian(theta)  # (6, dof)
         S = np.linalg.svd(J, compute_uv=False)
         smax = max(float(S.max()) if S.size else 0.0, 1e-12)
         threshold = tol * smax
         rank = int(np.count_nonzero(np.greater(S, threshold)))
         # the generic range: the span of the Jacobian a little away from q (seeded)
-        rng = np.random.default_rng(0)
-        step = rng.normal(size=theta.size)
-        step *= 1e-3 / max(float(np.linalg.norm(step)), 1e-12)
-        Jn = self._jacobian(theta + step)
+        Jn = self._jacobian(self._near(theta))
         Un, Sn, _ = np.linalg.svd(Jn)
         generic = int(np.sum(Sn > tol * max(float(Sn.max()) if Sn.size else 0.0, 1e-12)))
         directions = np.zeros((0, 6))
@@ -307,6 +304,27 @@ class _Overlays(_Scene):
                 directions[k] = canonical_sign(directions[k])
         self._back_to_shown()
         return LostDirections(self.frame, directions, S, rank, max(generic, rank))
+
+    def _near(self, theta: np.ndarray) -> np.ndarray:
+        """A configuration 1e-3 (rad or m) from ``theta`` in a seeded direction: for a closed
+        chain the actuators move and the loops are closed again (``theta`` itself when no
+        neighbour assembles)."""
+        rng = np.random.default_rng(0)
+        loops = self.robot.loops
+        n = theta.size if loops is None else len(loops.actuated)
+        step = rng.normal(size=n)
+        step *= 1e-3 / max(float(np.linalg.norm(step)), 1e-12)
+        if loops is None:
+            return theta + step
+        from robojac.loops import AssemblyError, assemble
+
+        for sign in (1.0, -1.0):
+            try:
+                actuated = theta[loops.actuated_index] + sign * step
+                return assemble(self.robot, actuated, start=theta).joints
+            except AssemblyError:
+                continue
+        return theta
 
     @_locked
     def show_lost_directions(self, tol: float = 1e-6) -> LostDirections:
@@ -359,7 +377,15 @@ class _Overlays(_Scene):
         """
         import meshcat.animation as ma
 
-        configs = [self.robot.as_array(q) for q in _configurations(trace)]
+        configs = []
+        shown = self._q
+        try:
+            for q in _configurations(trace):  # a closed chain: each assembled from the last
+                configs.append(self._tree_q(q))
+                if self.robot.loops is not None:
+                    self._q = configs[-1]
+        finally:
+            self._q = shown
         if fps <= 0:
             raise InvalidArgument(f"animate(): fps must be positive, got {fps}")
         tool = [self.robot.frame_position(q, self.frame) for q in configs]

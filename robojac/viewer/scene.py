@@ -477,10 +477,38 @@ class _Scene:
         """Pose the robot at ``q`` (user joint positions, or an object with ``.q``) and redraw
         the overlays that are shown. The first call points the camera at the robot; later
         calls leave the camera where it is (see :meth:`frame_camera`). The pages' control
-        panels follow."""
-        q = getattr(q, "q", q)
-        self._pose(self.robot.as_array(q))
+        panels follow.
+
+        For a closed-chain robot (``robot.loops``) the pose shown is always assembled: ``q``
+        is the actuated joint positions (``loops.actuated`` order, or a dict of them by name),
+        which are assembled continuing from the pose shown (the same branch), or every joint
+        (a dict by name, a (dof,) vector such as :attr:`q`, or a
+        :class:`robojac.loops.ClosedConfiguration`), which must close the loops.
+
+        Raises:
+            InvalidConfiguration: wrong length, unknown names, not finite;
+            AssemblyError: a closed chain cannot be assembled at ``q`` (the pose shown stays).
+        """
+        if isinstance(getattr(q, "joints", None), dict):  # a closed chain's IK result
+            q = q.joints
+        elif not _is_closed_configuration(q):
+            q = getattr(q, "q", q)
+        self._pose(self._tree_q(q))
         self._changed()
+
+    def _tree_q(self, q: Any) -> np.ndarray:
+        """(dof,) tree joint positions of what :meth:`display` accepts: for a closed chain,
+        assembled (continuing from the pose shown) or checked closed."""
+        loops = self.robot.loops
+        if loops is None:
+            return self.robot.as_array(q)
+        from robojac.loops import check_closed, configuration
+
+        every_joint = np.size(q) == self.robot.dof != len(loops.actuated)
+        if isinstance(q, (list, tuple, np.ndarray)) and every_joint:
+            return check_closed(self.robot, np.asarray(q, dtype=float)).joints.copy()
+        start = getattr(self, "_q", None)
+        return configuration(self.robot, q, start=start).joints.copy()
 
     def _changed(self, overlays: dict[str, bool] | None = None) -> None:
         """The scene changed from Python (the pose, or ``overlays`` shown or hidden): the
@@ -513,7 +541,7 @@ class _Scene:
         Returns:
             The :class:`CameraView` set.
         """
-        theta = self._q if q is None else self.robot.as_array(q)
+        theta = self._q if q is None else self._tree_q(q)
         if direction is not None:
             direction = np.asarray(direction, dtype=float)
         return self._frame(self._robot_points(theta), direction)
@@ -640,4 +668,29 @@ class _Scene:
 
         if self.robot.nv == 0:
             return np.zeros((6, 0))
+        if self.robot.loops is not None:
+            return _closed_jacobian(self.robot, theta, self.frame, reference)
         return jacobian(self.robot, theta, self.frame, reference=reference)
+
+
+def _is_closed_configuration(q: Any) -> bool:
+    from robojac.loops import ClosedConfiguration
+
+    return isinstance(q, ClosedConfiguration)
+
+
+def _closed_jacobian(robot: Any, theta: np.ndarray, frame: str, reference: str) -> np.ndarray:
+    """(6, n_a) Jacobian of a closed mechanism at the assembled tree configuration ``theta``:
+    ``J_tree S`` with ``S = [I; -C_p^+ C_a]`` (:func:`robojac.loops.closed_jacobian`'s), the
+    passive rates by a rank-revealing least-squares solve as :func:`robojac.singularity` does,
+    so that at a parallel singularity the overlays still draw (the minimum-norm rates)."""
+    from robojac.jacobian import tree_jacobian
+    from robojac.loops import _lstsq, constraint_jacobian
+
+    loops = robot.loops
+    a_idx, p_idx = loops.actuated_index, loops.passive_index
+    C = constraint_jacobian(robot, theta)
+    S = np.zeros((robot.dof, a_idx.size))
+    S[a_idx] = np.eye(a_idx.size)
+    S[p_idx] = -_lstsq(C[:, p_idx], C[:, a_idx])
+    return tree_jacobian(robot, theta, frame, reference) @ S

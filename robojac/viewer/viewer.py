@@ -99,7 +99,12 @@ class Viewer(_Overlays, _Reach):
         self._direction: np.ndarray | None = None  # towards the camera; None: the default
         self._robot_radius: float | None = None  # [m] the robot's size, fixed at first framing
         self._ellipsoid_scale: float | None = None
-        self._q = robot.neutral() if q is None else robot.as_array(q)
+        if robot.loops is not None:  # a closed chain: shown assembled (the reference one)
+            self._q = robot.loops.reference.copy()
+        else:
+            self._q = robot.neutral()
+        if q is not None:
+            self._q = self._tree_q(q)
         self._lock = threading.RLock()  # the browsers' worker and the caller share the scene
         self._window = None
         if token is None and needs_token(host):
@@ -169,7 +174,9 @@ class Viewer(_Overlays, _Reach):
     @property
     def q(self) -> np.ndarray:
         """The configuration shown (user joint positions): the last one set from Python or
-        from a browser's panel."""
+        from a browser's panel. For a closed-chain robot every tree joint's position (dof,)
+        of the assembled pose (``q[robot.loops.actuated_index]`` are the actuators);
+        :meth:`display` takes it back."""
         return self._q.copy()
 
     @property

@@ -86,13 +86,16 @@
 
   function build(init) {
     rj.init = init;
-    rj.q = init.joints.filter((j) => j.leader === undefined).map(() => 0);
+    // indices into the state's q (a closed chain's passive joints have one too)
+    const indices = init.joints.filter((j) => j.index !== undefined).map((j) => j.index);
+    rj.q = new Array(indices.length ? Math.max(...indices) + 1 : 0).fill(0);
     panel.textContent = "";
     panel.appendChild(el("h1", { text: `${init.robot} · ${init.frame}` }));
 
     panel.appendChild(el("h2", { text: "joints" }));
     for (const j of init.joints) {
-      const follower = j.leader !== undefined;
+      // a mimic follower moves with its leader, a closed chain's passive joint with the loops
+      const follower = j.leader !== undefined || j.passive === true;
       const range = el("input", {
         type: "range", min: j.min, max: j.max, step: "any", "data-joint": j.name,
         "aria-label": j.name,
@@ -101,12 +104,13 @@
         type: "number", step: j.angle ? "0.01" : "0.001", "data-joint-value": j.name,
         "aria-label": `${j.name} value`,
       });
-      const title = follower ? `${j.name} (mimics ${j.leader})` : j.name;
+      const title = j.passive ? `${j.name} (passive)` : follower ? `${j.name} (mimics ${j.leader})` : j.name;
       const label = el("label", { text: title, title: title });
       if (follower) {
         range.disabled = true;
         number.disabled = true;
-        range.setAttribute("data-mimics", j.leader);
+        if (j.passive) range.setAttribute("data-passive", "");
+        else range.setAttribute("data-mimics", j.leader);
       } else {
         range.addEventListener("input", () => moved(j, Number(range.value)));
         number.addEventListener("change", () => {
@@ -194,7 +198,9 @@
     if (document.activeElement !== s.number) s.number.value = format(v);
     followLeaders();
     const q = {};
-    rj.init.joints.forEach((j) => { if (j.leader === undefined) q[j.name] = rj.q[j.index]; });
+    rj.init.joints.forEach((j) => {
+      if (j.leader === undefined && !j.passive) q[j.name] = rj.q[j.index];
+    });
     send({ type: "pose", q });
   }
 
@@ -268,7 +274,9 @@
     rj.ik.status.className =
       "rj-status" + (status === "solved" ? " rj-good" : status ? " rj-bad" : "");
     rj.qtext.value = state.q_text;
-    rj.error.textContent = state.clipped.length ? `clipped to the limits: ${state.clipped.join(", ")}` : "";
+    rj.error.textContent = state.status
+      ? state.status
+      : state.clipped.length ? `clipped to the limits: ${state.clipped.join(", ")}` : "";
     if (!dragging) placeHandle(state.target);
   }
 
