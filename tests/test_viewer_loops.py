@@ -174,17 +174,25 @@ def test_panel_sliders_are_the_actuators_and_move_the_passive_joints(rpr):
             page.close()
 
 
-def test_readouts_equal_the_singularity_command(five):
-    with Viewer(five, port=0, q=[1.6, 1.3]) as v:
+@pytest.mark.parametrize(
+    "name, start, move, actuated",
+    [
+        ("five_bar", [1.6, 1.3], {"q1": 1.7}, "1.7,1.3"),
+        ("planar_3rpr", [0.95, 0.9, 0.7], {"rho2": 0.85}, "0.95,0.85,0.7"),
+    ],
+)
+def test_readouts_equal_the_singularity_command(name, start, move, actuated):
+    robot = robojac.load(name)
+    with Viewer(robot, port=0, q=start) as v:
         page = Page(v.url)
         try:
-            page.send(type="pose", q={"q1": 1.7})
+            page.send(type="pose", q=move)
             state = page.state_for()
         finally:
             page.close()
     # the copied q (every joint by name) read back by the command
-    assert state["q_text"].startswith("q1=")
-    code, out, err = run_cli("singularity", "five_bar", "--q", state["q_text"], "--json")
+    assert state["q_text"].startswith(f"{robot.dof_names[0]}=")
+    code, out, err = run_cli("singularity", name, "--q", state["q_text"], "--json")
     assert code == 0, err
     report = json.loads(out)
     values = state["values"]
@@ -192,8 +200,9 @@ def test_readouts_equal_the_singularity_command(five):
     assert values["singular"] == report["singular"]
     assert values["manipulability"] == pytest.approx(report["manipulability"], rel=1e-9)
     assert values["sigma_min"] == pytest.approx(report["distance_to_singularity"], rel=1e-9)
+    assert state["readouts"]["manipulability"].startswith(f"{report['manipulability']:.6g}")
     # and by its actuated joints (assembled from the reference: the same branch here)
-    code, out, _ = run_cli("singularity", "five_bar", "--q", "1.7,1.3", "--json")
+    code, out, _ = run_cli("singularity", name, "--q", actuated, "--json")
     assert json.loads(out)["manipulability"] == pytest.approx(values["manipulability"], rel=1e-9)
 
 
