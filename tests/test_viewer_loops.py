@@ -245,3 +245,15 @@ def test_the_ik_target_is_solved_by_the_closed_chain_solver(rpr):
     q = np.array(state["q"])
     assert loops_closed(rpr, q) < 1e-9
     np.testing.assert_allclose(rpr_legs(rpr, q), [1.0, 0.85, 0.75], atol=1e-6)
+
+
+def test_display_takes_a_closed_ik_result_as_its_joints(rpr):
+    from robojac.parallel import solve_closed_ik
+
+    goal = assemble(rpr, [1.0, 0.85, 0.75]).joints
+    result = solve_closed_ik(rpr, rpr.transform_frame_to_world(goal, "tool"))
+    assert result.success
+    with Viewer(rpr, port=0) as v:
+        v.display(result)
+        np.testing.assert_allclose(v.q, rpr.as_array(result.joints), atol=0)
+        np.testing.assert_allclose(rpr_legs(rpr, v.q), [1.0, 0.85, 0.75], atol=1e-6)

@@ -489,7 +489,8 @@ class _Scene:
             InvalidConfiguration: wrong length, unknown names, not finite;
             AssemblyError: a closed chain cannot be assembled at ``q`` (the pose shown stays).
         """
-        if isinstance(getattr(q, "joints", None), dict):  # a closed chain's IK result
+        closed_ik = self.robot.loops is not None and isinstance(getattr(q, "joints", None), dict)
+        if closed_ik:  # a closed chain's IK result: every joint by name
             q = q.joints
         elif not _is_closed_configuration(q):
             q = getattr(q, "q", q)
