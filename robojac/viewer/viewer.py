@@ -79,7 +79,8 @@ class Viewer(_Overlays, _Reach):
             strict_port: raise :class:`RobojacError` when ``port`` is busy.
             frame: frame for the tool overlays; default ``robot.tool_frame``.
             q: the configuration to show first (and the panel's reset); default the zero
-                configuration.
+                configuration (a closed chain: the actuated joints or every joint, as
+                :meth:`display` takes them; default its reference assembly).
             token: the access token every request must carry (in ``viewer.url``); default a
                 new random one when ``host`` is not the loopback, none on the loopback.
 
