@@ -606,3 +606,16 @@ def sample_assemblies(
                 "actuator positions in 20 draws"
             )
     return np.array(out)
+
+
+def require_open_chain(robot: Robot, what: str) -> None:
+    """Raise :class:`RobojacError` when ``robot`` has loop closures and ``what`` (an analysis)
+    treats every joint as independent: its results would describe the tree, not the
+    mechanism."""
+    loops = getattr(robot, "loops", None)
+    if loops is not None:
+        raise RobojacError(
+            f"{what} does not handle closed chains yet: robot {robot.name!r} has "
+            f"{len(loops.closures)} loop closures ({loops.source}); README.md lists what "
+            "robojac analyses on closed chains"
+        )

@@ -313,5 +313,6 @@ def planar_note(plane: Plane, task: Sequence[str] | None = None) -> str:
         task = ", ".join(names)
     return (
         f"planar mechanism: {plane.frame} moves in {plane.describe()}; analysed in that plane "
-        f"({task}; {plane.dof} degrees of freedom); --axes all for all six rows"
+        f"({task}; {plane.dof} degree{'s' if plane.dof != 1 else ''} of freedom); --axes all "
+        "for all six rows"
     )
