@@ -22,8 +22,12 @@ import hashlib
 import logging
 import os
 import secrets
+import signal
 import sys
+import threading
+import time
 from collections.abc import Callable, Iterable, Sequence
+from pathlib import Path
 from typing import Any
 
 from robojac.exceptions import InvalidArgument, RobojacError
@@ -37,6 +41,21 @@ _WORKER_ENV = {
     "OPENBLAS_NUM_THREADS": "1",
     "MKL_NUM_THREADS": "1",
 }
+
+
+def _result(fut: Any, i: int) -> Any:
+    try:
+        return fut.result()
+    except RobojacError:
+        raise
+    except Exception as exc:
+        from distributed import KilledWorker
+
+        if isinstance(exc, KilledWorker):
+            raise EngineError(
+                f"task {i} killed every worker that ran it ({exc}); the chunks done so far are kept"
+            ) from None
+        raise
 
 
 class EngineError(RobojacError):
@@ -56,8 +75,26 @@ def robot_spec(robot: Robot) -> dict:
         "nq": robot.nq,
         "nv": robot.nv,
     }
+    if robot.loops is not None:  # a closed chain: its loops travel with it, as text
+        if getattr(robot, "mjcf", None) is not None:
+            spec["source"] = robot.mjcf  # the MJCF's equality loops (its URDF has none)
+        else:
+            spec["loops"] = _loops_text(robot)
     spec["key"] = hashlib.sha256(repr(sorted(spec.items())).encode()).hexdigest()[:16]
     return spec
+
+
+def _loops_text(robot: Robot) -> tuple[str, str]:
+    """(path, text) of a closed-chain URDF's loops file: the worker rebuilds the loops from
+    the text (its file system may not have the file)."""
+    path = robot.loops.source
+    try:
+        return path, Path(path).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise EngineError(
+            f"robot {robot.name!r}: cannot read its loops file {path} to send to the workers: "
+            f"{exc.strerror or exc}"
+        ) from None
 
 
 _ROBOTS: dict[str, Robot] = {}
@@ -75,6 +112,11 @@ def worker_robot(spec: dict) -> Robot:
             package_dirs=spec["package_dirs"],
             tool=spec["tool"],
         )
+        if "loops" in spec:
+            from robojac.loops_file import build_loops, parse_sidecar
+
+            path, text = spec["loops"]
+            robot.loops = build_loops(robot, parse_sidecar(Path(path), text), path)
         if (robot.nq, robot.nv) != (spec["nq"], spec["nv"]):
             raise EngineError(
                 f"worker: reloading {robot.name!r} gave nq={robot.nq}, nv={robot.nv}, "
@@ -230,24 +272,28 @@ class Engine:
         for i, task in tasks:
             fut = client.submit(fn, *args, task, key=f"{token}-{i}", pure=False, retries=0)
             futures[fut.key] = (i, fut)
+        # Ctrl-C: Python raises KeyboardInterrupt wherever the main thread is, and one raised
+        # inside a finaliser (a Future's __del__) is printed and dropped, so the run went on
+        # (seen once in a full test run). The handler only takes note; the loop raises.
+        interrupted: list[int] = []
+        old = None
+        if threading.current_thread() is threading.main_thread():
+            old = signal.signal(signal.SIGINT, lambda signum, frame: interrupted.append(signum))
         try:
-            for fut in as_completed([f for _, f in futures.values()]):
-                i, _ = futures.pop(fut.key)
-                try:
-                    result = fut.result()
-                except RobojacError:
-                    raise
-                except Exception as exc:
-                    from distributed import KilledWorker
-
-                    if isinstance(exc, KilledWorker):
-                        raise EngineError(
-                            f"task {i} killed every worker that ran it ({exc}); the chunks "
-                            "done so far are kept"
-                        ) from None
-                    raise
-                on_result(i, result)
-                fut.release()
+            pending = as_completed([f for _, f in futures.values()])
+            while not pending.is_empty():
+                if interrupted:
+                    raise KeyboardInterrupt
+                batch = pending.next_batch(block=False)
+                if not batch:
+                    time.sleep(0.05)
+                    continue
+                for fut in batch:
+                    i, _ = futures.pop(fut.key)
+                    on_result(i, _result(fut, i))
+                    fut.release()
         finally:
+            if old is not None:
+                signal.signal(signal.SIGINT, old)
             if futures:
                 client.cancel([f for _, f in futures.values()], force=True)

@@ -65,7 +65,10 @@ def closed_singularity(
     rtol: float = 1e-9,
     geometry_tol: float = 1e-6,
 ):
-    """:func:`robojac.singularity` for a closed-chain robot (see the module docstring).
+    """:func:`robojac.singularity` for a closed-chain robot (see the module docstring). The task
+    rows are :func:`robojac.singularity.task_for`'s: ``axes``, else the planar task of a planar
+    mechanism (its plane and the mechanism's mobility: ``x, y`` for the five-bar, ``x, y, rz``
+    for the 3-RPR; ``report.plane`` says so), else all six.
 
     Returns:
         A :class:`robojac.singularity.SingularityReport` over the actuated joints (``q`` the
@@ -89,7 +92,7 @@ def closed_singularity(
     loops = robot.loops
     config = configuration(robot, q)
     frame_name = robot.tool_frame if frame is None else frame
-    task = task_for(robot, frame_name, ref, axes)  # a planar mechanism: its planar task
+    task = task_for(robot, frame_name, ref, axes)  # a planar mechanism's task by default
     labels = task.labels
     a_idx, p_idx = loops.actuated_index, loops.passive_index
     C = constraint_jacobian(robot, config.joints)

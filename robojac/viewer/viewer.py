@@ -26,6 +26,7 @@ from robojac.viewer.control import ControlChannel
 from robojac.viewer.geometry import _build_visual_model
 from robojac.viewer.overlays import _Overlays
 from robojac.viewer.page import control_page
+from robojac.viewer.reachmap import _Reach
 from robojac.viewer.scene import ROOT_NODE, CameraView, _locked
 from robojac.viewer.server import (
     DEFAULT_HOST,
@@ -38,11 +39,12 @@ from robojac.viewer.server import (
 )
 
 
-class Viewer(_Overlays):
+class Viewer(_Overlays, _Reach):
     """A robot in meshcat, served to browsers, with the analyses as overlays.
 
     The page at :attr:`url` has a control panel (sliders, readouts, overlay toggles, an IK
-    target, see :mod:`robojac.viewer.page`); every page shows the same pose, :attr:`q` is the
+    target, see :mod:`robojac.viewer.page`; a reachability map's toggle and legend once
+    :meth:`show_reach` drew one); every page shows the same pose, :attr:`q` is the
     pose shown (set from Python or from a page) and :meth:`on_change` registers a callback for
     the poses pages set. Off the loopback the URL carries an access token (:attr:`token`).
     The viewer's methods may be called from any thread (they hold the viewer's lock).
@@ -77,7 +79,8 @@ class Viewer(_Overlays):
             strict_port: raise :class:`RobojacError` when ``port`` is busy.
             frame: frame for the tool overlays; default ``robot.tool_frame``.
             q: the configuration to show first (and the panel's reset); default the zero
-                configuration.
+                configuration (a closed chain: the actuated joints or every joint, as
+                :meth:`display` takes them; default its reference assembly).
             token: the access token every request must carry (in ``viewer.url``); default a
                 new random one when ``host`` is not the loopback, none on the loopback.
 
@@ -97,7 +100,12 @@ class Viewer(_Overlays):
         self._direction: np.ndarray | None = None  # towards the camera; None: the default
         self._robot_radius: float | None = None  # [m] the robot's size, fixed at first framing
         self._ellipsoid_scale: float | None = None
-        self._q = robot.neutral() if q is None else robot.as_array(q)
+        if robot.loops is not None:  # a closed chain: shown assembled (the reference one)
+            self._q = robot.loops.reference.copy()
+        else:
+            self._q = robot.neutral()
+        if q is not None:
+            self._q = self._tree_q(q)
         self._lock = threading.RLock()  # the browsers' worker and the caller share the scene
         self._window = None
         if token is None and needs_token(host):
@@ -167,7 +175,9 @@ class Viewer(_Overlays):
     @property
     def q(self) -> np.ndarray:
         """The configuration shown (user joint positions): the last one set from Python or
-        from a browser's panel."""
+        from a browser's panel. For a closed-chain robot every tree joint's position (dof,)
+        of the assembled pose (``q[robot.loops.actuated_index]`` are the actuators);
+        :meth:`display` takes it back."""
         return self._q.copy()
 
     @property

@@ -86,13 +86,16 @@
 
   function build(init) {
     rj.init = init;
-    rj.q = init.joints.filter((j) => j.leader === undefined).map(() => 0);
+    // indices into the state's q (a closed chain's passive joints have one too)
+    const indices = init.joints.filter((j) => j.index !== undefined).map((j) => j.index);
+    rj.q = new Array(indices.length ? Math.max(...indices) + 1 : 0).fill(0);
     panel.textContent = "";
     panel.appendChild(el("h1", { text: `${init.robot} · ${init.frame}` }));
 
     panel.appendChild(el("h2", { text: "joints" }));
     for (const j of init.joints) {
-      const follower = j.leader !== undefined;
+      // a mimic follower moves with its leader, a closed chain's passive joint with the loops
+      const follower = j.leader !== undefined || j.passive === true;
       const range = el("input", {
         type: "range", min: j.min, max: j.max, step: "any", "data-joint": j.name,
         "aria-label": j.name,
@@ -101,12 +104,13 @@
         type: "number", step: j.angle ? "0.01" : "0.001", "data-joint-value": j.name,
         "aria-label": `${j.name} value`,
       });
-      const title = follower ? `${j.name} (mimics ${j.leader})` : j.name;
+      const title = j.passive ? `${j.name} (passive)` : follower ? `${j.name} (mimics ${j.leader})` : j.name;
       const label = el("label", { text: title, title: title });
       if (follower) {
         range.disabled = true;
         number.disabled = true;
-        range.setAttribute("data-mimics", j.leader);
+        if (j.passive) range.setAttribute("data-passive", "");
+        else range.setAttribute("data-mimics", j.leader);
       } else {
         range.addEventListener("input", () => moved(j, Number(range.value)));
         number.addEventListener("change", () => {
@@ -143,6 +147,7 @@
       rj.overlays[name] = box;
     }
     panel.appendChild(toggles);
+    rj.toggles = toggles;
 
     panel.appendChild(el("h2", { text: "IK target (drag the sphere, or type)" }));
     const grid = el("div", { class: "rj-ik" });
@@ -193,7 +198,9 @@
     if (document.activeElement !== s.number) s.number.value = format(v);
     followLeaders();
     const q = {};
-    rj.init.joints.forEach((j) => { if (j.leader === undefined) q[j.name] = rj.q[j.index]; });
+    rj.init.joints.forEach((j) => {
+      if (j.leader === undefined && !j.passive) q[j.name] = rj.q[j.index];
+    });
     send({ type: "pose", q });
   }
 
@@ -253,7 +260,10 @@
       dd.textContent = state.readouts[name];
     }
     rj.readouts.singular.className = state.values.singular ? "rj-singular" : "";
-    for (const [name, box] of Object.entries(rj.overlays)) box.checked = !!state.overlays[name];
+    if (state.reach && !rj.overlays.reach) buildReach(state.reach);
+    for (const [name, box] of Object.entries(rj.overlays)) {
+      box.checked = name === "reach" ? !!(state.reach && state.reach.visible) : !!state.overlays[name];
+    }
     const fields = rj.init.ik_fields;
     const editing = fields.some((n) => document.activeElement === rj.ik[n]);
     if (!rj.ikDirty && !editing) {
@@ -264,8 +274,30 @@
     rj.ik.status.className =
       "rj-status" + (status === "solved" ? " rj-good" : status ? " rj-bad" : "");
     rj.qtext.value = state.q_text;
-    rj.error.textContent = state.clipped.length ? `clipped to the limits: ${state.clipped.join(", ")}` : "";
+    rj.error.textContent = state.status
+      ? state.status
+      : state.clipped.length ? `clipped to the limits: ${state.clipped.join(", ")}` : "";
     if (!dragging) placeHandle(state.target);
+  }
+
+  // the reachability map (serve --reach): a toggle and the colour scale of D
+  function buildReach(reach) {
+    const box = el("input", { type: "checkbox", "data-overlay": "reach" });
+    box.addEventListener("change", () => send({ type: "overlay", name: "reach", visible: box.checked }));
+    rj.toggles.appendChild(el("label", {}, box, document.createTextNode(" reach")));
+    rj.overlays.reach = box;
+    const stops = reach.legend.map((t) => `${t.color} ${t.index}%`).join(", ");
+    const bar = el("div", { class: "rj-reach-bar" });
+    bar.style.background = `linear-gradient(to right, ${stops})`;
+    const ticks = el("div", { class: "rj-reach-ticks" });
+    for (const t of reach.legend) ticks.appendChild(el("span", { text: String(t.index) }));
+    const legend = el(
+      "div", { class: "rj-reach", "data-reach-legend": "" },
+      el("div", { text: `reachability index D [%] of ${reach.frame} (viridis): ` +
+        `${reach.shown} of ${reach.voxels} voxels reach a pose, ${reach.resolution} m` }),
+      bar, ticks
+    );
+    rj.toggles.after(legend);
   }
 
   function connect() {
