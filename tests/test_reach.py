@@ -277,3 +277,19 @@ def test_report_adds_the_map(planar_map, tmp_path, capsys):
     assert main(["report", "ur5", "-o", str(out), "--reach", str(tmp_path / "map")]) == 1
     assert "a map of robot 'planar_3r', not 'ur5'" in capsys.readouterr().err
     assert main(["report", "ur5", "-o", str(out), "--reach", str(tmp_path)]) == 1
+
+
+def test_cli_reach_warns_when_the_task_has_more_axes_than_the_robot_moves(tmp_path, capsys):
+    """A 3-dof gripper under the default full-pose task: the warning names --axes x,y,z; the
+    table prints poses per second as a whole number."""
+    from conftest import DATA
+
+    urdf = str(DATA / "mimic_gripper.urdf")
+    args = ["reach", urdf, "--resolution", "0.2", "--orientations", "4", "--workers", "1"]
+    assert main([*args, "-o", str(tmp_path / "full")]) == 0
+    captured = capsys.readouterr()
+    assert "--axes x,y,z maps positions only" in captured.err
+    line = next(x for x in captured.out.splitlines() if "poses per second" in x)
+    assert line.split()[-1].replace(",", "").isdigit(), line
+    assert main([*args, "--axes", "x,y,z", "-o", str(tmp_path / "pos")]) == 0
+    assert "maps positions only" not in capsys.readouterr().err

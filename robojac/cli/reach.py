@@ -8,7 +8,15 @@ import math
 import sys
 
 from robojac._io import format_number, format_table
-from robojac.cli._common import add_json_arg, add_robot_args, load_robot, number, print_json, seed
+from robojac.cli._common import (
+    add_json_arg,
+    add_robot_args,
+    load_robot,
+    number,
+    print_json,
+    seed,
+    warn,
+)
 
 
 def _positive(text: str) -> int:
@@ -165,7 +173,7 @@ def format_reach(summary: dict) -> str:
                       f"{s['orientation_tolerance']:g} rad, seed {s['seed']}"),
         ("wall time", f"{s['seconds']:.2f} s on {s['workers']} worker(s), {s['chunks']} chunks"
                       + (f" ({s['chunks_resumed']} resumed)" if s["chunks_resumed"] else "")),
-        ("poses per second", format_number(s["poses_per_second"] or 0.0, 6)),
+        ("poses per second", f"{s['poses_per_second'] or 0.0:,.0f}"),
     ]  # fmt: skip
     head = (
         f"reachability map of {s['robot']}: frame {s['frame']}, axes {','.join(s['axes'])}, "
@@ -199,6 +207,11 @@ def cmd_reach(args: argparse.Namespace) -> int:
     )
     files = write_reach(m, args.out)
     summary = m.to_dict()
+    if args.axes is None and len(summary["axes"]) > robot.dof:
+        warn(
+            f"{robot.name} has {robot.dof} degrees of freedom for a {len(summary['axes'])}-axis "
+            "task: most poses are out of reach by construction; --axes x,y,z maps positions only"
+        )
     if args.json:
         print_json({**summary, "files": {k: str(v) for k, v in files.items()}})
         return 0
