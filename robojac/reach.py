@@ -291,7 +291,7 @@ def reachable(
             robot, sub, frame=frame, axes=axes, method=method, restarts=int(restarts),
             max_iterations=max_iterations, seed=block_seed(seed, int(b)),
             position_tolerance=position_tolerance, orientation_tolerance=orientation_tolerance,
-            kinematics=kin,
+            kinematics=kin, classify=False,
         )  # fmt: skip
         ok[rows] = res.success
         q[rows[res.success]] = res.q[res.success]

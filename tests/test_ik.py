@@ -1037,6 +1037,33 @@ def test_batch_flags_the_unreachable_targets_only(kinematics):
 
 
 @pytest.mark.parametrize("kinematics", ["pinocchio", NUMBA])
+def test_batch_without_classification_gives_the_same_answers(kinematics):
+    """classify=False: the same success, q, errors, iterations and restarts; a refused answer
+    is 'failed' instead of its reason (which needs a Jacobian per target)."""
+    robot = cached_robot("ur5")
+    rng = np.random.default_rng(3)
+    reach = robot.random_configurations(20, 4)
+    goals = [robot.transform_frame_to_world(q) for q in reach]
+    goals += [target_pose(rng.uniform(-1.5, 1.5, 3), rpy=rng.uniform(-3, 3, 3)) for _ in range(20)]
+    kw = dict(restarts=4, seed=7, kinematics=kinematics)
+    a = solve_ik_batch(robot, goals, **kw)
+    b = solve_ik_batch(robot, goals, classify=False, **kw)
+    assert 0 < a.success.sum() < len(goals)  # both kinds of answer are compared
+    np.testing.assert_array_equal(a.success, b.success)
+    np.testing.assert_array_equal(a.q, b.q)
+    np.testing.assert_array_equal(a.iterations, b.iterations)
+    np.testing.assert_array_equal(a.restarts, b.restarts)
+    np.testing.assert_array_equal(a.position_error, b.position_error)
+    assert all(s == "failed" for s, ok in zip(b.status, b.success) if not ok)
+    assert all(s == "converged" for s, ok in zip(b.status, b.success) if ok)
+    assert {s for s, ok in zip(a.status, a.success) if not ok} <= {
+        "unreachable",
+        "stalled",
+        "max_iterations",
+    }
+
+
+@pytest.mark.parametrize("kinematics", ["pinocchio", NUMBA])
 def test_batch_respects_limits_and_mimic_joints(kinematics):
     robot = cached_robot(MIMIC)
     Q = robot.random_configurations(15, 8)

@@ -46,6 +46,7 @@ def solve_ik_batch(
     position_tolerance: float = 1e-6,
     orientation_tolerance: float = 1e-6,
     kinematics: Literal["auto", "numba", "numpy", "pinocchio"] = "auto",
+    classify: bool = True,
 ) -> IKBatchResult:
     """Solve many targets at once: :func:`solve_ik`'s ``lm``/``dls``, compiled, the targets
     spread over threads.
@@ -77,6 +78,11 @@ def solve_ik_batch(
             asked for 100 targets, this batch included, or loaded the kernel already; else
             Pinocchio). ``"numpy"``, the name of a numpy-batched copy of the method that is
             gone, means ``"pinocchio"``.
+        classify: seek the reason of every refused answer (``"unreachable"`` needs a local
+            minimum of the error: one Jacobian per refused target, about as much as the failed
+            solve itself on a UR5). ``False`` gives them the status ``"failed"``: for callers
+            that need ``success`` and ``q`` alone, such as reachability maps, where most
+            targets are out of reach. ``success`` and ``q`` are the same either way.
 
     Returns:
         An :class:`IKBatchResult` (``result[i]`` is the :class:`IKResult` of target i).
@@ -121,7 +127,7 @@ def solve_ik_batch(
     else:
         solved = _loop_batch(st, task_axes, P, Rt, theta, opts, deadline, rng)
     kin_name = "pinocchio" if kernel is None else kernel.name
-    return _batch_finish(st, task_axes, opts, kin_name, P, Rt, *solved)
+    return _batch_finish(st, task_axes, opts, kin_name, P, Rt, *solved, classify=classify)
 
 
 def _starts(robot: Robot, st: _Static, q0: Any, N: int) -> np.ndarray:

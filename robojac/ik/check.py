@@ -87,11 +87,15 @@ def _batch_finish(
     iterations: np.ndarray,
     n_restarts: np.ndarray,
     reasons: np.ndarray,
+    *,
+    classify: bool = True,
 ) -> IKBatchResult:
     """The independent check of every answer: Pinocchio's forward kinematics
     (``forwardKinematics``, ``updateFramePlacement``) target by target in ``st.check_data``,
     the ``pin.Data`` no solver uses, then the errors for all targets at once, the rotation's
-    with :func:`_log3_batch` (tested against ``pin.log3``)."""
+    with :func:`_log3_batch` (tested against ``pin.log3``). ``classify=False`` gives a refused
+    answer the status ``"failed"`` instead of seeking its reason (a Jacobian per target for the
+    ``unreachable`` / ``stalled`` evidence)."""
     N = len(theta)
     Q = theta.copy()  # wrap continuous joints, bring full-turn joints into their limits
     if st.has_continuous:
@@ -120,7 +124,10 @@ def _batch_finish(
     if has_rot:
         ok &= oe <= opts.orientation_tolerance
     status = ["converged"] * N
-    for k in np.flatnonzero(~ok):
+    if not classify:
+        for k in np.flatnonzero(~ok):
+            status[k] = "failed"
+    for k in np.flatnonzero(~ok) if classify else ():
         prob = _Problem.for_target(st, axes, P[k], Rt[k])
         pe_k = None if math.isnan(pe[k]) else float(pe[k])
         oe_k = None if math.isnan(oe[k]) else float(oe[k])

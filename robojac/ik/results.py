@@ -18,6 +18,7 @@ STATUSES: tuple[str, ...] = (
     "unreachable",  # lm, dls: every start stalled; the best is a local minimum of the error
     "stalled",  # lm, dls: every start stalled, without evidence of a local minimum
     "check_failed",  # the solver converged but the independent check refused the answer
+    "failed",  # solve_ik_batch(classify=False): the check refused the answer, reason not sought
 )
 
 
