@@ -42,12 +42,7 @@ def first_min_index(values, rtol: float = TIE_RTOL, atol: float = 0.0) -> int:
     v = np.asarray(values, dtype=float).ravel()
     if v.size == 0:
         raise ValueError("first_min_index of an empty array")
-    if np.all(np.isnan(v)):
-        return 0
-    low = float(np.nanmin(v))
-    if low == -np.inf:
-        return int(np.flatnonzero(v == low)[0])
-    return int(np.flatnonzero(v <= low + _tolerance(v, rtol, atol))[0])
+    return first_max_index(-v, rtol, atol)  # negation keeps NaN, |v| and so the tolerance
 
 
 def order_descending(values, rtol: float = TIE_RTOL, atol: float = 0.0) -> np.ndarray:
