@@ -62,9 +62,8 @@ def _order(v: np.ndarray, rtol: float, atol: float) -> np.ndarray:
     order = np.argsort(v, kind="stable")
     if v.size < 2:
         return order
-    tol = _tolerance(v[np.isfinite(v)], rtol, atol)
-    gaps = np.diff(v[order]) > tol  # NaN gaps (and inf - inf) are no tie either
-    gaps |= ~np.isfinite(np.diff(v[order]))
+    step = np.diff(v[order])
+    gaps = (step > _tolerance(v, rtol, atol)) | ~np.isfinite(step)  # NaN, inf - inf: no tie
     group = np.concatenate([[0], np.cumsum(gaps)])
     return order[np.lexsort((order, group))]
 
