@@ -485,18 +485,26 @@ def rate_map(robot: Robot, config: ClosedConfiguration) -> np.ndarray:
     """
     loops = _loops_of(robot)
     C = constraint_jacobian(robot, config.joints)
-    a_idx, p_idx = loops.actuated_index, loops.passive_index
-    Ca, Cp = C[:, a_idx], C[:, p_idx]
-    if _rank(Cp) < p_idx.size:
+    p_idx = loops.passive_index
+    if _rank(C[:, p_idx]) < p_idx.size:
         raise AssemblyError(
             f"robot {robot.name!r} is at a parallel singularity at "
             + ", ".join(f"{n}={v:.6g}" for n, v in zip(loops.actuated, config.actuated))
             + ": the passive joints can move with the actuators locked, so the actuator rates "
             "do not determine the motion (see `robojac singularity`)"
         )
+    return least_squares_rate_map(robot, C)
+
+
+def least_squares_rate_map(robot: Robot, C: np.ndarray) -> np.ndarray:
+    """(dof, n_a) ``S = [I; -C_p^+ C_a]`` from the (m, dof) constraint Jacobian ``C``, the
+    passive rates by the rank-revealing least-squares solve and without :func:`rate_map`'s
+    rank check: at a parallel singularity, the minimum-norm passive rates."""
+    loops = _loops_of(robot)
+    a_idx, p_idx = loops.actuated_index, loops.passive_index
     S = np.zeros((robot.dof, a_idx.size))
     S[a_idx] = np.eye(a_idx.size)
-    S[p_idx] = -_lstsq(Cp, Ca)
+    S[p_idx] = -_lstsq(C[:, p_idx], C[:, a_idx])
     return S
 
 

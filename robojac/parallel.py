@@ -34,6 +34,7 @@ from robojac.loops import (
     _lstsq,
     configuration,
     constraint_jacobian,
+    least_squares_rate_map,
 )
 from robojac.model import Robot
 
@@ -94,14 +95,11 @@ def closed_singularity(
     frame_name = robot.tool_frame if frame is None else frame
     task = task_for(robot, frame_name, ref, axes)  # a planar mechanism's task by default
     labels = task.labels
-    a_idx, p_idx = loops.actuated_index, loops.passive_index
+    p_idx = loops.passive_index
     C = constraint_jacobian(robot, config.joints)
-    Ca, Cp = C[:, a_idx], C[:, p_idx]
+    Cp = C[:, p_idx]
     Jt = task.apply(tree_jacobian(robot, config.joints, frame_name, ref))  # (m, dof)
-    S = np.zeros((robot.dof, a_idx.size))
-    S[a_idx] = np.eye(a_idx.size)
-    S[p_idx] = -_lstsq(Cp, Ca)
-    J = Jt @ S  # (m, n_a)
+    J = Jt @ least_squares_rate_map(robot, C)  # (m, n_a)
     report = analyse_jacobian(
         J,
         labels=labels,
@@ -337,7 +335,7 @@ def solve_closed_ik(
     rows, _ = task_rows("local_world_aligned", axes)
     names = tuple(AXES[i] for i in rows)
     config = configuration(robot, q0 if q0 is not None else loops.reference[loops.actuated_index])
-    a_idx, p_idx = loops.actuated_index, loops.passive_index
+    a_idx = loops.actuated_index
     lo, hi = robot.lower[a_idx], robot.upper[a_idx]
 
     def error(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -355,9 +353,7 @@ def solve_closed_ik(
             iterations -= 1
             break
         C = constraint_jacobian(robot, config.joints)
-        S = np.zeros((robot.dof, a_idx.size))
-        S[a_idx] = np.eye(a_idx.size)
-        S[p_idx] = -_lstsq(C[:, p_idx], C[:, a_idx])
+        S = least_squares_rate_map(robot, C)
         J = D @ tree_jacobian(robot, config.joints, frame_name) @ S
         accepted = False
         for _ in range(12):
