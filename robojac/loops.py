@@ -304,6 +304,19 @@ def _loops_of(robot: Robot) -> Loops:
     return loops
 
 
+def require_open_chain(robot: Robot, what: str) -> None:
+    """Raise :class:`RobojacError` when ``robot`` has loop closures and ``what`` (an analysis)
+    treats every joint as independent: its results would describe the tree, not the
+    mechanism."""
+    loops = getattr(robot, "loops", None)
+    if loops is not None:
+        raise RobojacError(
+            f"{what} does not handle closed chains yet: robot {robot.name!r} has "
+            f"{len(loops.closures)} loop closures ({loops.source}); README.md lists what "
+            "robojac analyses on closed chains"
+        )
+
+
 def _closure(robot: Robot) -> _Closure:
     cache = robot.__dict__.get("_loop_closure")
     loops = _loops_of(robot)
@@ -614,16 +627,3 @@ def sample_assemblies(
                 "actuator positions in 20 draws"
             )
     return np.array(out)
-
-
-def require_open_chain(robot: Robot, what: str) -> None:
-    """Raise :class:`RobojacError` when ``robot`` has loop closures and ``what`` (an analysis)
-    treats every joint as independent: its results would describe the tree, not the
-    mechanism."""
-    loops = getattr(robot, "loops", None)
-    if loops is not None:
-        raise RobojacError(
-            f"{what} does not handle closed chains yet: robot {robot.name!r} has "
-            f"{len(loops.closures)} loop closures ({loops.source}); README.md lists what "
-            "robojac analyses on closed chains"
-        )
