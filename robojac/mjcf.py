@@ -90,25 +90,10 @@ def is_mjcf(text: str) -> bool:
     return head.startswith("<mujoco")
 
 
-class _Problems:
-    def __init__(self, label: str):
-        self.label = label
-        self.errors: list = []
-
-    def add(self, message: str, line: int | None, element: str | None = None) -> None:
-        from robojac.preflight import Problem
-
-        self.errors.append(Problem(message, line, element))
-
-    def raise_if_any(self) -> None:
-        if self.errors:
-            from robojac.preflight import CheckResult
-
-            CheckResult(self.label, tuple(self.errors), ()).raise_for_errors()
-
-
 def _preflight(root: _Element, label: str) -> tuple[dict, list[str]]:
     """Checks the MJCF before Pinocchio sees it. -> (facts with lines, warnings)."""
+    from robojac.loops_file import _Problems  # the sidecar's collector: file:line problems
+
     problems = _Problems(label)
     warnings: list[str] = []
     if root.tag != "mujoco":
