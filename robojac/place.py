@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from robojac._ties import TIE_RTOL, first_max_index, order_descending
 from robojac.exceptions import InvalidArgument
 from robojac.model import Robot
 from robojac.reach import ReachabilityMap, reachable
@@ -178,8 +179,11 @@ class _Lookup:
         return v
 
     def orientation(self, R: np.ndarray) -> np.ndarray:
-        flat = R.reshape(-1, 9)
-        return np.argmax(flat @ self.Rk.T, axis=1).reshape(R.shape[:-2])
+        s = R.reshape(-1, 9) @ self.Rk.T  # trace(R Rk^T): largest for the nearest sample
+        # the first sample within the tie rule of the row's best (as _ties.first_max_index)
+        tol = TIE_RTOL * np.abs(s).max(axis=1, keepdims=True)
+        near = s >= s.max(axis=1, keepdims=True) - tol
+        return np.argmax(near, axis=1).reshape(R.shape[:-2])
 
 
 def _score(look: _Lookup, tasks: np.ndarray, cand: np.ndarray, z: float):
@@ -199,6 +203,13 @@ def _score(look: _Lookup, tasks: np.ndarray, cand: np.ndarray, z: float):
         mm = np.where(hit, m.manipulability[np.maximum(v, 0)], 0.0)
         manip[a : a + step] = mm.sum(1) / np.maximum(1, hit.sum(1))
     return reached, manip
+
+
+def _rank(reached: np.ndarray, manip: np.ndarray) -> np.ndarray:
+    """Candidate indices, most task poses reached first; among equal counts the larger mean
+    manipulability first, values within the tie rule (:mod:`robojac._ties`) in index order."""
+    groups = [np.flatnonzero(reached == c) for c in np.unique(reached)[::-1]]
+    return np.concatenate([idx[order_descending(manip[idx])] for idx in groups])
 
 
 def place(
@@ -253,7 +264,7 @@ def place(
     X, Y, W = np.meshgrid(xs, ys, yaws, indexing="ij")
     cand = np.stack([X.ravel(), Y.ravel(), W.ravel()], axis=1)
     reached, manip = _score(look, tasks, cand, floor)
-    order = np.lexsort((-manip, -reached))
+    order = _rank(reached, manip)
     top = order[: int(confirm)]
     confirmed = []
     from robojac.reach import _ROWS, _yoshikawa
@@ -282,7 +293,8 @@ def place(
                 manipulability=float(np.mean(mu)) if len(mu) else 0.0,
             )
         )
-    best = max(confirmed, key=lambda p: (p.reached, p.manipulability))
+    most = [p for p in confirmed if p.reached == max(c.reached for c in confirmed)]
+    best = most[first_max_index([p.manipulability for p in most])]
     return PlacementResult(
         robot=robot.name,
         frame=m.frame,

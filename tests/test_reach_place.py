@@ -124,3 +124,21 @@ def test_bad_task_files_and_robots(tmp_path, planar, capsys):
     assert "not 'ur5'" in capsys.readouterr().err
     assert main(["place", "ur5", "--reach", str(tmp_path), "--task", str(bad)]) == 1
     assert "no reachability map" in capsys.readouterr().err
+
+
+def test_nearest_orientation_and_ranking_ties_go_to_the_first_entry():
+    """Entries equal but for rounding are tied (robojac._ties's rule) and go to the first: a
+    second map sample 1e-13 (relatively) nearer the target than the first, a candidate's mean
+    manipulability 0.1 + 0.2 against another's 0.3 (plain argmax / lexsort pick the later)."""
+    from types import SimpleNamespace
+
+    from robojac.place import _Lookup, _rank
+
+    R = pin.rpy.rpyToMatrix(0.1, -0.4, 0.7)
+    Rk = np.stack([R, R * (1 + 1e-13), -R])
+    m = SimpleNamespace(centers=np.zeros((1, 3)), resolution=0.1, rotations=Rk, kind="pose")
+    assert _Lookup(m).orientation(np.stack([R, -R])).tolist() == [0, 2]
+    reached = np.array([1, 2, 1, 2])
+    manip = np.array([0.9, 0.3, 0.2, 0.1 + 0.2])
+    assert manip[3] > manip[1]  # IEEE double: 0.30000000000000004
+    assert _rank(reached, manip).tolist() == [1, 3, 0, 2]
