@@ -385,6 +385,16 @@ class _Pending:
         return self.motion is None and not self.overlays and not self.refresh
 
 
+def _errors(result: Any) -> str:
+    """The residual errors of an IK result that did not succeed, for the status line."""
+    errors = []
+    if result.position_error is not None:
+        errors.append(f"position error {result.position_error:.3g} m")
+    if result.orientation_error is not None:
+        errors.append(f"orientation error {result.orientation_error:.3g} rad")
+    return ", ".join(errors)
+
+
 class ControlChannel:
     """The browsers' control channel of one :class:`robojac.Viewer` (see the module docstring).
 
@@ -647,18 +657,13 @@ class ControlChannel:
         if result.success:
             self._ik_status = "solved"
         else:
-            errors = []
-            if result.position_error is not None:
-                errors.append(f"position error {result.position_error:.3g} m")
-            if result.orientation_error is not None:
-                errors.append(f"orientation error {result.orientation_error:.3g} rad")
             why = {
                 "unreachable": "out of reach",
                 "stalled": "the solver stalled",
                 "max_time": "out of time",
                 "max_iterations": "out of iterations",
             }.get(result.status, result.status)
-            self._ik_status = f"not solved ({why}): best effort shown, {', '.join(errors)}"
+            self._ik_status = f"not solved ({why}): best effort shown, {_errors(result)}"
         return np.asarray(result.q, dtype=float)
 
     def _solve_closed(self, target: np.ndarray) -> np.ndarray:
@@ -676,14 +681,7 @@ class ControlChannel:
         if result.success:
             self._ik_status = "solved"
         else:
-            errors = []
-            if result.position_error is not None:
-                errors.append(f"position error {result.position_error:.3g} m")
-            if result.orientation_error is not None:
-                errors.append(f"orientation error {result.orientation_error:.3g} rad")
-            self._ik_status = (
-                f"not solved ({result.status}): best effort shown, {', '.join(errors)}"
-            )
+            self._ik_status = f"not solved ({result.status}): best effort shown, {_errors(result)}"
         return robot.as_array(result.joints)
 
     def _state_message(self, motion: dict[str, Any] | None, clipped: list[str]) -> dict:
