@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from robojac._ties import first_min_index
 from robojac.exceptions import InvalidArgument
 from robojac.reach import ReachabilityMap, ReachError
 
@@ -62,7 +63,7 @@ def _layer(centers: np.ndarray, axis: int, value: float, resolution: float) -> n
     vals = np.unique(np.round(centers[:, axis] / resolution).astype(int))
     if not len(vals):
         return np.zeros(len(centers), dtype=bool)
-    nearest = vals[np.argmin(np.abs(vals * resolution - value))]
+    nearest = vals[first_min_index(np.abs(vals * resolution - value))]  # midway: the lower
     return np.round(centers[:, axis] / resolution).astype(int) == nearest
 
 

@@ -293,3 +293,16 @@ def test_cli_reach_warns_when_the_task_has_more_axes_than_the_robot_moves(tmp_pa
     assert line.split()[-1].replace(",", "").isdigit(), line
     assert main([*args, "--axes", "x,y,z", "-o", str(tmp_path / "pos")]) == 0
     assert "maps positions only" not in capsys.readouterr().err
+
+
+def test_a_slice_midway_between_two_layers_is_the_lower_one():
+    """robojac._ties's rule: (k + 1/2) h is as near k h as (k + 1) h; in floats some of these
+    come out nearer the upper layer (1.5 * 0.05 = 0.07500000000000001), yet the slice drawn
+    is the lower layer for every k."""
+    from robojac.reach_io import _layer
+
+    h = 0.05
+    for k in range(-8, 8):
+        centers = np.zeros((2, 3))
+        centers[:, 2] = (k * h, (k + 1) * h)
+        assert _layer(centers, 2, (k + 0.5) * h, h).tolist() == [True, False], k
