@@ -124,10 +124,10 @@ def _batch_finish(
     if has_rot:
         ok &= oe <= opts.orientation_tolerance
     status = ["converged"] * N
-    if not classify:
-        for k in np.flatnonzero(~ok):
+    for k in np.flatnonzero(~ok):
+        if not classify:
             status[k] = "failed"
-    for k in np.flatnonzero(~ok) if classify else ():
+            continue
         prob = _Problem.for_target(st, axes, P[k], Rt[k])
         pe_k = None if math.isnan(pe[k]) else float(pe[k])
         oe_k = None if math.isnan(oe[k]) else float(oe[k])
