@@ -119,6 +119,11 @@ def cmd_ik(args: argparse.Namespace) -> int:
         print_json(result)
     else:
         _print_result(robot, result, args, position, rpy, quat)
+    return _exit_code(result)
+
+
+def _exit_code(result) -> int:
+    """0 when solved; else 1, and stderr says the best effort is shown."""
     if not result.success:
         print(
             f"robojac ik: no solution found ({result.status}); the best effort is shown",
@@ -133,23 +138,34 @@ def _vec(values) -> str:
     return "  ".join(f"{(float(v) if abs(float(v)) >= 5e-5 else 0.0):8.4f}" for v in values)
 
 
-def _print_result(robot, result, args, position, rpy, quat) -> None:
+def _planar_note(robot, args, result, *, has_rotation: bool) -> None:
+    """The line saying a planar mechanism's task was chosen by default (serial and
+    closed-chain ik)."""
     from robojac.planar import default_ik_axes, detect_plane, planar_note
 
-    print(
-        f"robot {robot.name}, frame {result.frame}, method {result.method}, "
-        f"axes {' '.join(result.axes)}"
-    )
-    planar = default_ik_axes(robot, args.frame, has_rotation=rpy is not None or quat is not None)
+    planar = default_ik_axes(robot, args.frame, has_rotation=has_rotation)
     if args.axes is None and planar and set(planar.split(",")) == set(result.axes):
         note = planar_note(detect_plane(robot, args.frame), result.axes)
         print(note.replace("--axes all for all six rows", "--axes overrides"))
+
+
+def _print_target(position, rpy, quat) -> None:
+    """The target's line: its position and its rotation as given (--rpy or --quat)."""
     rot = ""
     if rpy is not None:
         rot = f", rpy ({', '.join(format_number(v) for v in rpy)}) rad"
     elif quat is not None:
         rot = f", quaternion wxyz ({', '.join(format_number(v) for v in quat)})"
     print(f"target position ({', '.join(format_number(v) for v in position)}) m{rot}")
+
+
+def _print_result(robot, result, args, position, rpy, quat) -> None:
+    print(
+        f"robot {robot.name}, frame {result.frame}, method {result.method}, "
+        f"axes {' '.join(result.axes)}"
+    )
+    _planar_note(robot, args, result, has_rotation=rpy is not None or quat is not None)
+    _print_target(position, rpy, quat)
     if result.trace:
         print()
         # iterates as the solver had them (no 2 pi shifts), a start column once there are

@@ -4,10 +4,10 @@ joints in ``q``, every joint in ``joints``, and the inverse Jacobian."""
 from __future__ import annotations
 
 import argparse
-import sys
 
 from robojac._io import format_number, format_table, parse_vector
 from robojac.cli._common import joint_positions, print_json
+from robojac.cli.ik import _exit_code, _planar_note, _print_target
 from robojac.exceptions import InvalidArgument
 
 
@@ -53,12 +53,7 @@ def cmd_closed_ik(args: argparse.Namespace, robot) -> int:
             f"robot {robot.name} (closed chain), frame {result.frame}, axes {' '.join(result.axes)}"
         )
         _planar_note(robot, args, result, has_rotation=target is not position)
-        rot = ""  # the target's rotation as given, as serial `robojac ik` prints it
-        if rpy is not None:
-            rot = f", rpy ({', '.join(format_number(v) for v in rpy)}) rad"
-        elif quat is not None:
-            rot = f", quaternion wxyz ({', '.join(format_number(v) for v in quat)})"
-        print(f"target position ({', '.join(format_number(v) for v in position)}) m{rot}")
+        _print_target(position, rpy, quat)  # as serial `robojac ik` prints it
         print()
         verdict = "solved" if result.success else "NOT solved"
         print(f"{verdict}: status {result.status}, {result.iterations} iterations")
@@ -84,20 +79,4 @@ def cmd_closed_ik(args: argparse.Namespace, robot) -> int:
                 ["", *labels],
             )
         )
-    if not result.success:
-        print(
-            f"robojac ik: no solution found ({result.status}); the best effort is shown",
-            file=sys.stderr,
-        )
-        return 1
-    return 0
-
-
-def _planar_note(robot, args, result, *, has_rotation: bool) -> None:
-    """The line serial IK prints when it chose a planar mechanism's task by default."""
-    from robojac.planar import default_ik_axes, detect_plane, planar_note
-
-    planar = default_ik_axes(robot, args.frame, has_rotation=has_rotation)
-    if args.axes is None and planar and set(planar.split(",")) == set(result.axes):
-        note = planar_note(detect_plane(robot, args.frame), result.axes)
-        print(note.replace("--axes all for all six rows", "--axes overrides"))
+    return _exit_code(result)
