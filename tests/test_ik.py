@@ -1054,6 +1054,7 @@ def test_batch_without_classification_gives_the_same_answers(kinematics):
     np.testing.assert_array_equal(a.iterations, b.iterations)
     np.testing.assert_array_equal(a.restarts, b.restarts)
     np.testing.assert_array_equal(a.position_error, b.position_error)
+    np.testing.assert_array_equal(a.orientation_error, b.orientation_error)
     assert all(s == "failed" for s, ok in zip(b.status, b.success) if not ok)
     assert all(s == "converged" for s, ok in zip(b.status, b.success) if ok)
     assert {s for s, ok in zip(a.status, a.success) if not ok} <= {
@@ -1485,11 +1486,10 @@ def test_kernel_load_covers_every_signature_solves_use():
     robot = cached_robot("panda")
     far = target_pose([1.5, 0.0, 0.5])
     near = robot.transform_frame_to_world(robot.random_configuration(2))
-    for kin in ("numba",):
-        solve_ik(robot, far, restarts=5, kinematics=kin)
-        solve_ik(robot, near, kinematics=kin)
-        solve_ik_batch(robot, [far, near] * 3, restarts=12, kinematics=kin)
-        solve_ik_batch(robot, [[1.5, 0.0, 0.5]] * 2, method="dls", restarts=2, kinematics=kin)
+    solve_ik(robot, far, restarts=5, kinematics="numba")
+    solve_ik(robot, near, kinematics="numba")
+    solve_ik_batch(robot, [far, near] * 3, restarts=12, kinematics="numba")
+    solve_ik_batch(robot, [[1.5, 0.0, 0.5]] * 2, method="dls", restarts=2, kinematics="numba")
     assert {f: set(f.signatures) for f in entry} == before
 
 
