@@ -86,7 +86,9 @@ class IKResult:
               target is out of reach, or at least every start fell into the same trap;
             * ``"stalled"`` (lm, dls): every start stalled without that evidence (a slow
               approach to a singular root, a near miss): more iterations or restarts may
-              succeed.
+              succeed;
+            * ``"failed"`` (:func:`solve_ik_batch` with ``classify=False``): the check refused
+              the answer and its reason was not sought.
         q: (dof,) user joint positions [rad or m]: the solution, or the best effort.
         iterations: iterations over all starts.
         restarts: restarts used (seeded and random).
@@ -142,7 +144,8 @@ class IKBatchResult:
     Attributes:
         q: (N, dof) user joint positions [rad or m].
         success: (N,) independent check passed.
-        status: N statuses (see :data:`STATUSES`).
+        status: N statuses (see :data:`STATUSES`; ``"failed"`` for every refused answer
+            with ``classify=False``).
         iterations: (N,) iterations per target, over all its starts.
         restarts: (N,) restarts per target (seeded and random).
         position_error: (N,) [m] (NaN when the task has no position axis).
