@@ -188,29 +188,26 @@ def bench_robot(
     finally:
         os.unlink(urdf)
 
-    numba_note = ""  # numba is a dependency: the compiled rows always run
-    first_calls = {}
+    first_calls = {}  # numba is a dependency: the compiled rows always run
     singles = [
-        (Runs("robojac single (lm, numba)", note=numba_note), "numba"),
+        (Runs("robojac single (lm, numba)"), "numba"),
         (Runs("robojac single (lm, pinocchio loop)"), "pinocchio"),
     ]
     rtb_default = Runs("RTB ik_LM (defaults)", note=rtb_note)
     rtb_tight = Runs("RTB ik_LM (tol=1e-14)", note=rtb_note)
     # a target out of reach: its warm-up solve restarts and polishes (every compiled function)
     far = pin.SE3(np.eye(3), np.array([10.0, 0.0, 0.0]))
-    for runs, kin in singles:  # warm-up (caches, imports, the kernel's machine code)
-        if not runs.note:
-            t0 = time.perf_counter()
-            solve_ik(robot, targets[0], q0=starts[0], kinematics=kin, seed=solver_seed)
-            solve_ik(robot, far, q0=starts[0], kinematics=kin, restarts=4, seed=solver_seed)
-            first_calls[f"single ({kin})"] = time.perf_counter() - t0
-    if not numba_note:
+    for _, kin in singles:  # warm-up (caches, imports, the kernel's machine code)
         t0 = time.perf_counter()
-        solve_ik_batch(
-            robot, [*targets[:4], far], q0=starts[:5], kinematics="numba", restarts=4,
-            seed=solver_seed,
-        )  # fmt: skip
-        first_calls["batched (numba)"] = time.perf_counter() - t0
+        solve_ik(robot, targets[0], q0=starts[0], kinematics=kin, seed=solver_seed)
+        solve_ik(robot, far, q0=starts[0], kinematics=kin, restarts=4, seed=solver_seed)
+        first_calls[f"single ({kin})"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    solve_ik_batch(
+        robot, [*targets[:4], far], q0=starts[:5], kinematics="numba", restarts=4,
+        seed=solver_seed,
+    )  # fmt: skip
+    first_calls["batched (numba)"] = time.perf_counter() - t0
 
     def solve_one(runs: Runs, kin: str, k: int) -> None:
         t0 = time.perf_counter()
@@ -250,16 +247,16 @@ def bench_robot(
     # compiled batch (all N targets in one call, a few tens of ms) runs after each of
     # ``repeats`` slices of that pass, so that a change of machine load hits it as it hits the
     # single solves; its row gives the median of the repeats.
-    (first, first_kin), (second, second_kin) = singles if not numba_note else singles[::-1]
-    fast_batch = Runs("robojac batched (numba kinematics)", note=numba_note)
+    (first, first_kin), (second, second_kin) = singles
+    fast_batch = Runs("robojac batched (numba kinematics)")
     # the same call on one thread, as a control: when it beats the threaded call, a core was
     # not there for the threads (a shared machine's other tenants)
-    one_thread = Runs("robojac batched (numba, 1 thread)", note=numba_note)
+    one_thread = Runs("robojac batched (numba, 1 thread)")
     slices = {min(n, (r + 1) * n // repeats) for r in range(repeats)}
     for k in range(n):
         T, q0 = targets[k], starts[k]
         solve_one(first, first_kin, k)
-        if k + 1 in slices and not numba_note:
+        if k + 1 in slices:
             batch("numba", fast_batch, last=k + 1 == n)  # n is the last slice
             batch("numba", one_thread, last=k + 1 == n, threads=1)
         if ets is None:
@@ -275,9 +272,8 @@ def bench_robot(
             runs.claimed.append(bool(sol.success))
             runs.success.append(check(robot, q, T))
 
-    if not second.note:
-        for k in range(n):
-            solve_one(second, second_kin, k)
+    for k in range(n):
+        solve_one(second, second_kin, k)
     out = [runs for runs, _ in singles]
     out += [fast_batch, one_thread]
     batched = Runs("robojac batched (pinocchio loop)")  # one call: it takes seconds
