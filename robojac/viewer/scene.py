@@ -686,12 +686,7 @@ def _closed_jacobian(robot: Any, theta: np.ndarray, frame: str, reference: str) 
     passive rates by a rank-revealing least-squares solve as :func:`robojac.singularity` does,
     so that at a parallel singularity the overlays still draw (the minimum-norm rates)."""
     from robojac.jacobian import tree_jacobian
-    from robojac.loops import _lstsq, constraint_jacobian
+    from robojac.loops import constraint_jacobian, least_squares_rate_map
 
-    loops = robot.loops
-    a_idx, p_idx = loops.actuated_index, loops.passive_index
-    C = constraint_jacobian(robot, theta)
-    S = np.zeros((robot.dof, a_idx.size))
-    S[a_idx] = np.eye(a_idx.size)
-    S[p_idx] = -_lstsq(C[:, p_idx], C[:, a_idx])
+    S = least_squares_rate_map(robot, constraint_jacobian(robot, theta))  # (dof, n_a)
     return tree_jacobian(robot, theta, frame, reference) @ S
