@@ -967,6 +967,39 @@ def test_batched_log3_equals_pinocchio():
     np.testing.assert_allclose(logs, [pin.log3(R) for R in Rs], atol=1e-10)
 
 
+@pytest.mark.parametrize(
+    "axes", [AXES6, ("x", "y", "z"), ("x", "rz"), ("rx", "ry"), ("y", "rx", "ry", "rz"), ("ry",)]
+)
+def test_single_check_errors_equal_pinocchio_log3(axes):
+    """verify's errors (Python floats, see check._pose_errors) against numpy + pin.log3 of
+    R R*^T on the task's rows: random poses, tiny angles, and angles near a half turn, where
+    the vector part of R R*^T no longer fixes the axis."""
+    from robojac.ik.check import _pose_errors
+    from robojac.ik.problem import _Problem, _static
+
+    robot = cached_robot("ur5")
+    st = _static(robot, None)
+    rng = np.random.default_rng(5)
+    rels = [*rng.normal(size=(30, 3)), np.array([1e-9, -2e-9, 0.0]), np.zeros(3)]
+    rels += [np.array([0.3, -0.4, math.sqrt(1 - 0.25)]) * (math.pi - t) for t in (1e-2, 1e-4, 1e-7)]
+    rows = [AXES6.index(a) for a in axes]
+    for k, rel in enumerate(rels):
+        target = pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(size=3))
+        T = pin.SE3(pin.exp3(rel) @ target.rotation, target.translation + rng.normal(size=3))
+        prob = _Problem.for_pose(st, axes, target.homogeneous)
+        pe, oe = _pose_errors(prob, T.homogeneous)
+        e = np.concatenate(
+            [T.translation - target.translation, pin.log3(T.rotation @ target.rotation.T)]
+        )
+        pos = [i for i in rows if i < 3]
+        rot = [i for i in rows if i >= 3]
+        assert (pe is None) == (not pos) and (oe is None) == (not rot)
+        if pos:
+            assert pe == pytest.approx(np.linalg.norm(e[pos]), rel=1e-12, abs=1e-15), k
+        if rot:
+            assert oe == pytest.approx(np.linalg.norm(e[rot]), rel=1e-9, abs=1e-12), k
+
+
 @pytest.mark.parametrize("kinematics", ["pinocchio", NUMBA])
 def test_batch_solves_many_targets(kinematics):
     robot = cached_robot("ur5")

@@ -908,68 +908,95 @@ def nearest_seeds(poses_T, w, target, K):
     return near
 
 
+@njit(inline="always", **_JIT)
+def _restart_loop(
+    k, th, pool, target, its, n_restarts, best_theta, best_err, best_code,
+    budget, cap, restarts, cfg, mf, ws, seeds, poses_T, w, support, near, d,
+):  # fmt: skip
+    """``robojac.ik.restarts._with_restarts`` (without the polish) for target k, the one rule of
+    restarting that :func:`_solve_many` (many targets, threads) and :func:`solve_one` (one
+    target) share.
+
+    Runs from ``th`` (dof,) (overwritten); while its starts stall, restart r (0-based, counted
+    in ``n_restarts[k]``) runs from the seed (of ``seeds`` (S, dof), their frame poses
+    ``poses_T`` (12, S)) r-th nearest the target while r < K = len(near) (an empty ``near``: no
+    seeds), then from ``pool[0]``, ``pool[1]``, ...; a seed start takes the joints of
+    ``support`` (dof,) (1.0: moves the frame) from the seed. ``w`` (12,): the distance's
+    weights; ``d`` (S,) scratch. In/out: ``its[k]``, ``n_restarts[k]`` spent so far, the best
+    end point ``best_theta[k]`` (dof,), its ``best_err[k]`` |f| and ``best_code[k]`` (reason
+    code).
+
+    Returns:
+        0 converged, 1 restarts spent (unreachable), 2 budget spent, 4 the pool ran out (the
+        caller draws more starts and calls again from the next one, ``n_restarts[k]`` + 1).
+    """
+    dof = th.shape[0]
+    P = pool.shape[0]
+    K = near.shape[0]
+    used = 0
+    found = False
+    while True:
+        e, i, r = _descend(th, target, cfg, mf, ws, budget - its[k], cap, True)
+        its[k] += i
+        if e < best_err[k]:
+            best_err[k] = e
+            best_theta[k, :] = th
+            best_code[k] = r
+        if r == CONVERGED:
+            return 0
+        if its[k] >= budget:
+            return 2
+        if n_restarts[k] >= restarts:
+            return 1
+        r = n_restarts[k]
+        if r < K:  # the seeds nearest the target first
+            if not found:
+                _nearest_seeds(poses_T, w, target, near, d)
+                found = True
+            for j in range(dof):
+                if support[j] != 0.0:
+                    th[j] = seeds[near[r], j]
+        else:
+            if used == P:
+                return 4
+            th[:] = pool[used]
+            used += 1
+        n_restarts[k] += 1
+
+
 @njit(parallel=True, **_JIT)
 def _solve_many(
     starts, pool, targets, its, n_restarts, best_theta, best_err, best_code, status,
     budget, cap, restarts, cfg, mf, seeds, poses_T, w, K, support,
 ):  # fmt: skip
-    """``robojac.ik.restarts._with_restarts`` (without the polish) for N targets in parallel
-    threads.
-
-    Target k runs from ``starts[k]``; while its starts stall, restart r (0-based, counted in
-    ``n_restarts``) runs from the seed (of ``seeds`` (S, dof), their frame poses ``poses_T``
-    (12, S)) r-th nearest the target while r < K (K == 0: no seeds), then
-    from ``pool[k, 0]``, ``pool[k, 1]``, ...; a seed start takes the joints of ``support``
-    (dof,) (1.0: moves the frame) from the seed. ``w`` (12,): the distance's weights. In/out:
-    ``its``, ``n_restarts`` (N,) spent so far, the best end point ``best_theta`` (N, dof), its
-    ``best_err`` |f| and ``best_code`` (reason code). Out: ``status`` (N,): 0 converged,
-    1 restarts spent (unreachable), 2 budget spent, 4 the pool ran out (the caller draws more
-    starts).
-    """
+    """:func:`_restart_loop` for N targets in parallel threads: target k from ``starts[k]``,
+    its random restarts from ``pool[k]``; ``status`` (N,) out: the loop's return value."""
     N, dof = starts.shape
-    P = pool.shape[1]
     shape = workspace_shape(int(mf[0]), dof, int(cfg[4]), _WINDOW)
     chunk = 8  # targets per workspace
     for c in prange((N + chunk - 1) // chunk):
         ws = np.empty(shape)
         th = np.empty(dof)
-        near = np.empty(max(K, 1), dtype=np.int64)
+        near = np.empty(K, dtype=np.int64)
         d = np.empty(poses_T.shape[1])
         for k in range(c * chunk, min(N, (c + 1) * chunk)):
             th[:] = starts[k]
-            used = 0
-            found = False
-            while True:
-                e, i, r = _descend(th, targets[k], cfg, mf, ws, budget - its[k], cap, True)
-                its[k] += i
-                if e < best_err[k]:
-                    best_err[k] = e
-                    best_theta[k, :] = th
-                    best_code[k] = r
-                if r == CONVERGED:
-                    status[k] = 0
-                    break
-                if its[k] >= budget:
-                    status[k] = 2
-                    break
-                if n_restarts[k] >= restarts:
-                    status[k] = 1
-                    break
-                r = n_restarts[k]
-                if r < K:  # the seeds nearest the target first
-                    if not found:
-                        _nearest_seeds(poses_T, w, targets[k], near, d)
-                        found = True
-                    for j in range(dof):
-                        if support[j] != 0.0:
-                            th[j] = seeds[near[r], j]
-                else:
-                    if used == P:
-                        status[k] = 4
-                        break
-                    th[:] = pool[k, used]
-                    used += 1
-                n_restarts[k] += 1
+            status[k] = _restart_loop(
+                k, th, pool[k], targets[k], its, n_restarts, best_theta, best_err, best_code,
+                budget, cap, restarts, cfg, mf, ws, seeds, poses_T, w, support, near, d,
+            )  # fmt: skip
+
+
+@njit(**_JIT)
+def solve_one(th, pool, target, cfg, istate, best_theta, best_err, budget, cap, restarts, mf, ws,
+              seeds, poses_T, w, support, near, d):  # fmt: skip
+    """:func:`_restart_loop` for one target (12,) in this thread, a single solve's starts in one
+    call; ``istate`` (3, 1): the loop's iterations, restarts and best reason code, in/out;
+    ``best_theta`` (1, dof), ``best_err`` (1,) in/out."""
+    return _restart_loop(
+        0, th, pool, target, istate[0], istate[1], best_theta, best_err, istate[2],
+        budget, cap, restarts, cfg, mf, ws, seeds, poses_T, w, support, near, d,
+    )  # fmt: skip
 
 
 def solve_many(
@@ -1011,6 +1038,11 @@ def _exercise() -> None:
         np.zeros((2, 1)), np.zeros((2, 1, 1)), np.zeros((2, 12)), i64.copy(), i64.copy(),
         np.zeros((2, 1)), np.full(2, np.inf), i64.copy(), i64.copy(), 3, 3, 1, cfg, mf,
         np.zeros((4, 1)), np.zeros((12, 4)), np.ones(12), 3, np.ones(1),
+    )  # fmt: skip
+    solve_one(
+        np.zeros(1), np.zeros((1, 1)), target, cfg, np.zeros((3, 1), dtype=np.int64),
+        np.zeros((1, 1)), np.full(1, np.inf), 3, 3, 1, mf, ws, np.zeros((4, 1)),
+        np.zeros((12, 4)), np.ones(12), np.ones(1), np.empty(3, dtype=np.int64), np.empty(4),
     )  # fmt: skip
 
 

@@ -18,7 +18,6 @@ from robojac.ik.options import IKOptions, Method, options
 from robojac.ik.problem import _Problem, _Static, _static
 from robojac.ik.restarts import (
     _BATCH_REASONS,
-    _SEED_RESTARTS,
     _LazyRng,
     _random_starts,
     _with_restarts,
@@ -197,13 +196,8 @@ def _kernel_batch(
     active = np.arange(N)
     starts = np.array(theta, dtype=float)
     base = starts.copy()  # the joints that do not move the frame keep these values
-    w = st.seed_weights(task)
-    if w is None:  # every restart random
-        n_seeded, seeds, poses_T, w = 0, np.zeros((1, dof)), np.zeros((12, 1)), np.zeros(12)
-    else:
-        n_seeded = _SEED_RESTARTS
-        seeds, poses_T = st.seed_table()[0], st.seed_poses_T()
-    support = st.support.astype(float)
+    seeds, poses_T, w, support, near = kernel.seeding(st, task)
+    n_seeded = len(near)
     pool_size = 8  # random starts drawn ahead per target and round
     first = True
     while len(active):

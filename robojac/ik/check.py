@@ -59,21 +59,10 @@ def _finish(
     q = prob.tidy(theta)
     ok, pe, oe, inside = verify(prob, q, opts.position_tolerance, opts.orientation_tolerance)
     status = "converged" if ok else _failure_status(prob, reason, q, pe, oe, opts)
-    return IKResult(
-        success=ok,
-        status=status,
-        q=q,
-        iterations=iterations,
-        restarts=n_restarts,
-        position_error=pe,
-        orientation_error=oe,
-        within_limits=inside,
-        method=opts.method,
-        frame=prob.frame,
-        axes=prob.axes,
-        trace=tuple(rows or ()),
-        solutions=solutions,
-    )
+    return IKResult._of(
+        ok, status, q, iterations, n_restarts, pe, oe, inside, opts.method, prob.frame,
+        prob.axes, tuple(rows or ()), solutions,
+    )  # fmt: skip
 
 
 def _batch_finish(
@@ -160,18 +149,8 @@ def verify(
         limits).
     """
     pin.forwardKinematics(prob.model, prob.check_data, prob.st.q_pin(q))
-    T = pin.updateFramePlacement(prob.model, prob.check_data, prob.fid)
-    pe = oe = None
-    if prob.has_pos:
-        dp = T.translation - prob.p_target
-        if len(prob.pos_rows) < 3:
-            dp = dp[prob.pos_index]
-        pe = math.sqrt(dp.dot(dp))
-    if prob.has_rot:
-        dr = pin.log3(T.rotation.dot(prob.R_target_T))
-        if len(prob.rot_rows) < 3:
-            dr = dr[prob.rot_index]
-        oe = math.sqrt(dr.dot(dr))
+    H = pin.updateFramePlacement(prob.model, prob.check_data, prob.fid).homogeneous
+    pe, oe = _pose_errors(prob, H)
     inside = prob.inside(q)
     ok = (
         inside
@@ -179,6 +158,41 @@ def verify(
         and (oe is None or oe <= orientation_tolerance)
     )
     return bool(ok), pe, oe, inside
+
+
+def _pose_errors(prob: _Problem, H: np.ndarray) -> tuple[float | None, float | None]:
+    """(position error [m], orientation error [rad]) on the task's axes of the frame pose H
+    (4, 4) against the problem's target, None for a task without such axes. In Python floats
+    (numpy spends microseconds on each 3-vector): the rotation vector of R R*^T as
+    :func:`_log3_batch` computes it (tested against ``pin.log3``); ``pin.log3`` itself near a
+    half turn, where the vector part of R R*^T no longer fixes the axis."""
+    (r00, r01, r02, x), (r10, r11, r12, y), (r20, r21, r22, z), _ = H.tolist()
+    t = prob.target_vec.tolist()  # position, then R*^T row-major
+    pe = oe = None
+    if prob.has_pos:
+        d = (x - t[0], y - t[1], z - t[2])
+        pe = math.sqrt(sum(d[i] * d[i] for i in prob.pos_rows))
+    if prob.has_rot:
+        a0, a1, a2, b0, b1, b2, c0, c1, c2 = t[3:]  # M = R R*^T, M_ij = sum_k R_ik R*^T_kj
+        m00 = r00 * a0 + r01 * b0 + r02 * c0
+        m11 = r10 * a1 + r11 * b1 + r12 * c1
+        m22 = r20 * a2 + r21 * b2 + r22 * c2
+        v0 = (r20 * a1 + r21 * b1 + r22 * c1) - (r10 * a2 + r11 * b2 + r12 * c2)  # M21 - M12
+        v1 = (r00 * a2 + r01 * b2 + r02 * c2) - (r20 * a0 + r21 * b0 + r22 * c0)  # M02 - M20
+        v2 = (r10 * a0 + r11 * b0 + r12 * c0) - (r00 * a1 + r01 * b1 + r02 * c1)  # M10 - M01
+        nv = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+        th = math.atan2(0.5 * nv, min(max(0.5 * (m00 + m11 + m22 - 1.0), -1.0), 1.0))
+        if len(prob.rot_rows) == 3:
+            oe = th  # |log3(M)|
+        elif th > math.pi - 1e-3:
+            R = H[:3, :3]
+            dr = pin.log3(R.dot(prob.R_target_T))[prob.rot_index]
+            oe = math.sqrt(dr.dot(dr))
+        else:
+            k = 0.5 + th * th / 12.0 if th < 1e-4 else th / (2.0 * math.sin(th))
+            w = (k * v0, k * v1, k * v2)
+            oe = math.sqrt(sum(w[i - 3] * w[i - 3] for i in prob.rot_rows))
+    return pe, oe
 
 
 def local_minimum(prob: _Problem, theta: np.ndarray) -> bool:

@@ -97,7 +97,7 @@ class _Static:
         self._seeds: tuple[np.ndarray, np.ndarray, float, np.ndarray] | None = None
         self._seed_w: dict[tuple[str, ...], np.ndarray | None] = {}
         self._tasks: dict[tuple[str, ...], dict] = {}
-        self._merged: dict[tuple[str, ...], dict] = {}
+        self._classes: dict[tuple[str, ...], type[_Problem]] = {}
         M = robot.velocity_map
         self.M = None if M.shape[0] == M.shape[1] and np.array_equal(M, np.eye(len(M))) else M
         self.plain = robot.nq == robot.dof and all(
@@ -241,15 +241,19 @@ class _Static:
             self._tasks[axes] = info
         return info
 
-    def problem_dict(self, axes: tuple[str, ...]) -> dict:
-        """The attributes a :class:`_Problem` on these axes starts from (this object's and the
-        task's), merged once per axes."""
-        merged = self._merged.get(axes)
-        if merged is None:
-            merged = {**self.__dict__, **self.task(axes)}
-            merged.pop("_merged")
-            self._merged[axes] = merged
-        return merged
+    def problem_class(self, axes: tuple[str, ...]) -> type[_Problem]:
+        """The :class:`_Problem` subclass of this (robot, frame) on these axes, made once per
+        axes: this object's attributes and the task's (:meth:`task`, also as ``task_info``)
+        are its class attributes, shared and read-only, so that a problem sets only its target
+        (copying the ~90 shared attributes into every problem cost ~3 us a solve)."""
+        cls = self._classes.get(axes)
+        if cls is None:
+            attrs = {**self.__dict__, **self.task(axes), "task_info": self.task(axes)}
+            attrs["st"] = self
+            del attrs["_classes"]
+            cls = type(f"_Problem[{self.frame}: {' '.join(axes)}]", (_Problem,), attrs)
+            self._classes[axes] = cls
+        return cls
 
     @property
     def robot(self) -> Robot:
@@ -258,6 +262,9 @@ class _Static:
             raise RuntimeError("the robot of this IK cache entry is gone")
         return robot
 
+
+# H.T's flat indices of a target vector's entries: (H03, H13, H23), then the columns of R
+_POSE_TO_VECTOR = np.array([12, 13, 14, 0, 1, 2, 4, 5, 6, 8, 9, 10])
 
 _STATIC_CACHE: dict[tuple[int, int], tuple[weakref.ref, _Static]] = {}
 
@@ -282,26 +289,44 @@ class _Problem:
     Jacobian is ``J_pin @ velocity_map``.
     """
 
-    def __init__(self, robot: Robot, frame: str | None, axes: tuple[str, ...], target: pin.SE3):
-        self._setup(_static(robot, frame), axes, target)
+    st: _Static  # the shared attributes: class attributes of problem_class's subclass
+    task_info: dict  # the task's flags (:meth:`_Static.task`)
+
+    def __new__(
+        cls, robot: Robot, frame: str | None, axes: tuple[str, ...], target: pin.SE3
+    ) -> _Problem:
+        prob = object.__new__(_static(robot, frame).problem_class(axes))
+        H = target.homogeneous
+        prob._set_target(H[:3, 3], H[:3, :3])
+        return prob
 
     @classmethod
     def for_target(
         cls, st: _Static, axes: tuple[str, ...], position: np.ndarray, rotation: np.ndarray
     ) -> _Problem:
-        prob = cls.__new__(cls)
-        prob._setup(st, axes, pin.SE3(np.array(rotation), np.array(position)))
+        """The problem of one target: ``position`` (3,) [m], ``rotation`` (3, 3)."""
+        prob = object.__new__(st.problem_class(axes))
+        prob._set_target(position, rotation)
         return prob
 
-    def _setup(self, st: _Static, axes: tuple[str, ...], target: pin.SE3) -> None:
-        self.__dict__.update(st.problem_dict(axes))  # shared, read-only arrays
-        self.st = st
+    @classmethod
+    def for_pose(cls, st: _Static, axes: tuple[str, ...], H: np.ndarray) -> _Problem:
+        """The problem of one target given as its (4, 4) homogeneous matrix H."""
+        prob = object.__new__(st.problem_class(axes))
+        prob._set_vector(H.T.take(_POSE_TO_VECTOR))
+        return prob
+
+    def _set_target(self, position: np.ndarray, rotation: np.ndarray) -> None:
+        vec = np.empty(12)  # _target_vectors' layout, for one target without its overhead
+        vec[:3] = position
+        vec[3:].reshape(3, 3)[:] = rotation.T
+        self._set_vector(vec)
+
+    def _set_vector(self, vec: np.ndarray) -> None:
+        """The target as its vector (12,): position, then the transposed rotation row-major."""
         self.kernel: _Kernel | None = None  # set by the caller that wants the compiled loop
         self.kvec: np.ndarray | None = None  # the kernel's target and settings, see _Kernel
         self.kvec_key: tuple | None = None
-        vec = np.empty(12)  # _target_vectors' layout, for one target without its overhead
-        vec[:3] = target.translation
-        vec[3:].reshape(3, 3)[:] = target.rotation.T
         self.target_vec = vec
         self.p_target = vec[:3]
         self.R_target_T = vec[3:].reshape(3, 3)

@@ -4,11 +4,12 @@ restarts a stalled start and polishes the best effort.
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from robojac.ik.damped import _ATTEMPT_CAP, _Attempt, _descend
+from robojac.ik.damped import _ATTEMPT_CAP, _KERNEL_REASONS, _Attempt, _descend
 from robojac.ik.results import TraceStep
 
 if TYPE_CHECKING:
@@ -88,6 +89,8 @@ def _with_restarts(
     Returns:
         (best theta, iterations, restarts, reason: converged | time | budget | unreachable).
     """
+    if prob.kernel is not None and trace is None and deadline is None:
+        return _kernel_restarts(prob, theta, opts, rng, iterations, n_restarts)
     budget = opts.budget
     best: _Attempt | None = None
     pending: np.ndarray | None = None
@@ -117,7 +120,7 @@ def _with_restarts(
             reason = "unreachable"
             break
         if near is None:
-            near = prob.st.nearest_seeds(prob.__dict__, prob.target_vec, prob.kernel)[0]
+            near = prob.st.nearest_seeds(prob.task_info, prob.target_vec, prob.kernel)[0]
         if n_restarts < len(near):  # the seeds nearest the target first
             theta = prob.st.seed_starts(near[n_restarts : n_restarts + 1], theta[None])[0]
         else:
@@ -143,6 +146,54 @@ def _with_restarts(
         if att.reason == "converged":
             reason = "converged"
     return best.theta, iterations, n_restarts, reason
+
+
+def _kernel_restarts(
+    prob: _Problem,
+    theta: np.ndarray,
+    opts: IKOptions,
+    rng: _LazyRng,
+    iterations: int,
+    n_restarts: int,
+) -> tuple[np.ndarray, int, int, str]:
+    """:func:`_with_restarts` with the compiled kernel and no clock: the starts (seeded, then
+    random ones drawn 8 at a time from ``rng`` as the Python loop draws them) run in one call
+    of ``_numba.solve_one`` (its ``_restart_loop`` is the batches' too) until it needs more
+    random starts; then the polish."""
+    k, st = prob.kernel, prob.st
+    budget = opts.budget
+    cfg = k.cfg(prob.task_info, opts.lm, float(opts.tol), float(opts.accept))
+    th = np.array(theta, dtype=float)
+    state, best_theta, best_err = k.istate, k.best_theta, k.best_err
+    state[0, 0], state[1, 0], state[2, 0] = iterations, n_restarts, -1
+    best_theta[0] = th
+    best_err[0] = math.inf
+    seeds, poses_T, w, support, near = k.seeding(st, prob.task_info)
+    pool = k.no_pool
+    while True:
+        status = k.mod.solve_one(
+            th, pool, prob.target_vec, cfg, state, best_theta, best_err, int(budget),
+            _ATTEMPT_CAP, int(opts.restarts), k.mf, k.ws, seeds, poses_T, w, support, near, k.d,
+        )  # fmt: skip
+        if status != 4:
+            break
+        drawn = _random_starts(st, rng, 8, theta)  # the Python loop's draws, in its order
+        th, pool = drawn[0].copy(), drawn[1:]
+        state[1, 0] += 1
+    reason = _BATCH_REASONS[status]
+    iterations, n_restarts, code = state[:, 0].tolist()
+    theta_best, err = best_theta[0].copy(), float(best_err[0])
+    if needs_polish(reason, _KERNEL_REASONS[code], iterations, budget):
+        att = _descend(
+            prob, theta_best, opts, budget=min(_ATTEMPT_CAP, budget - iterations),
+            deadline=None, plateau=False,
+        )  # fmt: skip
+        iterations += att.iterations
+        if att.error <= err:
+            theta_best = att.theta
+        if att.reason == "converged":
+            reason = "converged"
+    return theta_best, iterations, n_restarts, reason
 
 
 _BATCH_REASONS = ("converged", "unreachable", "budget", "time")  # _with_restarts' reasons

@@ -118,6 +118,34 @@ class IKResult:
     trace: tuple[TraceStep, ...] = ()
     solutions: tuple[np.ndarray, ...] = ()
 
+    @classmethod
+    def _of(
+        cls,
+        success: bool,
+        status: str,
+        q: np.ndarray,
+        iterations: int,
+        restarts: int,
+        position_error: float | None,
+        orientation_error: float | None,
+        within_limits: bool,
+        method: str,
+        frame: str,
+        axes: tuple[str, ...],
+        trace: tuple[TraceStep, ...],
+        solutions: tuple[np.ndarray, ...],
+    ) -> IKResult:
+        """``IKResult(...)`` with every field given in order, without the frozen dataclass's
+        field-by-field ``__init__`` (a third of the cost of a single solve's bookkeeping)."""
+        obj = object.__new__(cls)
+        obj.__dict__.update(
+            success=success, status=status, q=q, iterations=iterations, restarts=restarts,
+            position_error=position_error, orientation_error=orientation_error,
+            within_limits=within_limits, method=method, frame=frame, axes=axes, trace=trace,
+            solutions=solutions,
+        )  # fmt: skip
+        return obj
+
     def to_dict(self) -> dict:
         """What ``robojac ik --json`` prints."""
         return {

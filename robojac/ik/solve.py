@@ -16,10 +16,10 @@ from robojac.ik.damped import _ATTEMPT_CAP, _descend
 from robojac.ik.kernel import _auto_kernel, _Kernel
 from robojac.ik.newton import _NEWTON_ITERATIONS, _newton
 from robojac.ik.options import IKOptions, Method, options
-from robojac.ik.problem import _Problem, _Static
+from robojac.ik.problem import _Problem, _Static, _static
 from robojac.ik.restarts import _LazyRng, _random_starts, _with_restarts
 from robojac.ik.results import IKResult, TraceStep
-from robojac.ik.targets import AXES, _as_target, parse_axes
+from robojac.ik.targets import AXES, _as_target_matrix, parse_axes
 from robojac.model import JointPositions, Robot
 from robojac.planar import default_ik_axes, square_ik_axes
 
@@ -101,10 +101,12 @@ def solve_ik(
         position_tolerance=position_tolerance,
         orientation_tolerance=orientation_tolerance,
     )
-    pose, has_rotation = _as_target(target)
+    H, has_rotation = _as_target_matrix(target)
+    position, rotation = H[:3, 3], H[:3, :3]
     if axes is None:  # a planar mechanism and a target in its plane: the planar task
-        axes = default_ik_axes(robot, frame, pose.translation, pose.rotation, has_rotation)
-    prob = _Problem(robot, frame, parse_axes(axes, has_rotation=has_rotation), pose)
+        axes = default_ik_axes(robot, frame, position, rotation, has_rotation)
+    axes = parse_axes(axes, has_rotation=has_rotation)
+    prob = _Problem.for_pose(_static(robot, frame), axes, H)
     if opts.method == "newton" and prob.m != prob.dof:
         _refuse_non_square(robot, prob, frame, has_rotation)
     prob.kernel = _single_kernel(prob.st, kinematics, opts.method, trace)
@@ -158,7 +160,7 @@ def _start(robot: Robot, prob: _Problem, q0: JointPositions | None) -> np.ndarra
         type(q0) is np.ndarray
         and q0.shape == (prob.dof,)
         and q0.dtype == np.float64
-        and math.isfinite(q0.sum())  # NaN and inf propagate; an overflow takes the long way
+        and math.isfinite(q0.dot(q0))  # NaN and inf propagate; an overflow takes the long way
     ):
         return q0.copy()
     return robot.as_array(robot.neutral() if q0 is None else q0)

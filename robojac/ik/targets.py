@@ -133,16 +133,32 @@ def _rotations_ok(R: np.ndarray) -> np.ndarray:
     return err <= 1e-6  # NaN compares False
 
 
+def _as_target_matrix(target: Any) -> tuple[np.ndarray, bool]:
+    """-> ((4, 4) homogeneous matrix of the pose, whether a rotation was given), checked as
+    :func:`_as_target` checks it (one conversion of a ``pin.SE3``: its ``translation`` and
+    ``rotation`` cost one each)."""
+    if isinstance(target, pin.SE3):
+        H = target.homogeneous
+        _check_se3(H)
+        return H, True
+    pose, has_rotation = _as_target(target)
+    return pose.homogeneous, has_rotation
+
+
+def _check_se3(H: np.ndarray) -> None:
+    r0, r1, r2, _ = H.tolist()
+    if not (_is_rotation((r0[:3], r1[:3], r2[:3])) and math.isfinite(r0[3]) and
+            math.isfinite(r1[3]) and math.isfinite(r2[3])):  # fmt: skip
+        raise InvalidArgument(
+            "target pinocchio.SE3 does not hold a finite position and a rotation matrix "
+            "(R R^T = I and det R = +1 within 1e-6)"
+        )
+
+
 def _as_target(target: Any) -> tuple[pin.SE3, bool]:
     """-> (pose, whether a rotation was given)."""
     if isinstance(target, pin.SE3):
-        r0, r1, r2, _ = target.homogeneous.tolist()
-        if not (_is_rotation((r0[:3], r1[:3], r2[:3])) and math.isfinite(r0[3]) and
-                math.isfinite(r1[3]) and math.isfinite(r2[3])):  # fmt: skip
-            raise InvalidArgument(
-                "target pinocchio.SE3 does not hold a finite position and a rotation matrix "
-                "(R R^T = I and det R = +1 within 1e-6)"
-            )
+        _check_se3(target.homogeneous)
         return target, True  # read only: the problem copies its position and rotation
     try:
         arr = np.asarray(target, dtype=float) if not isinstance(target, str | bytes) else None
