@@ -988,15 +988,30 @@ def _solve_many(
 
 
 @njit(**_JIT)
-def solve_one(th, pool, target, cfg, istate, best_theta, best_err, budget, cap, restarts, mf, ws,
-              seeds, poses_T, w, support, near, d):  # fmt: skip
-    """:func:`_restart_loop` for one target (12,) in this thread, a single solve's starts in one
-    call; ``istate`` (3, 1): the loop's iterations, restarts and best reason code, in/out;
-    ``best_theta`` (1, dof), ``best_err`` (1,) in/out."""
-    return _restart_loop(
-        0, th, pool, target, istate[0], istate[1], best_theta, best_err, istate[2],
-        budget, cap, restarts, cfg, mf, ws, seeds, poses_T, w, support, near, d,
+def solve_one(th, pool, target, cfg, its, n_restarts, budget, cap, restarts, mf, ws, seeds,
+              poses_T, w, support, K, best_theta):  # fmt: skip
+    """:func:`_restart_loop` for one target (12,) in this thread: a single solve's starts in one
+    call. ``th`` is first clipped into the limits; ``its``, ``n_restarts``: spent so far;
+    ``best_theta`` (dof,) out: the best end point; K: the seeded restarts (0: none).
+
+    Returns:
+        (the loop's status, iterations, restarts, the best start's reason code, its |f|).
+    """
+    limits = _unpack(mf)[4]
+    dof = th.shape[0]
+    for j in range(dof):
+        th[j] = min(max(th[j], limits[0, j]), limits[1, j])
+    it = np.full(1, its)
+    nr = np.full(1, n_restarts)
+    code = np.full(1, -1)
+    err = np.full(1, np.inf)
+    best = best_theta.reshape(1, dof)
+    best[0, :] = th
+    status = _restart_loop(
+        0, th, pool, target, it, nr, best, err, code, budget, cap, restarts, cfg, mf, ws,
+        seeds, poses_T, w, support, np.empty(K, dtype=np.int64), np.empty(poses_T.shape[1]),
     )  # fmt: skip
+    return status, it[0], nr[0], code[0], err[0]
 
 
 def solve_many(
@@ -1040,9 +1055,8 @@ def _exercise() -> None:
         np.zeros((4, 1)), np.zeros((12, 4)), np.ones(12), 3, np.ones(1),
     )  # fmt: skip
     solve_one(
-        np.zeros(1), np.zeros((1, 1)), target, cfg, np.zeros((3, 1), dtype=np.int64),
-        np.zeros((1, 1)), np.full(1, np.inf), 3, 3, 1, mf, ws, np.zeros((4, 1)),
-        np.zeros((12, 4)), np.ones(12), np.ones(1), np.empty(3, dtype=np.int64), np.empty(4),
+        np.zeros(1), np.zeros((1, 1)), target, cfg, 0, 0, 3, 3, 1, mf, ws, np.zeros((4, 1)),
+        np.zeros((12, 4)), np.ones(12), np.ones(1), 3, np.zeros(1),
     )  # fmt: skip
 
 

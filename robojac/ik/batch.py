@@ -196,8 +196,7 @@ def _kernel_batch(
     active = np.arange(N)
     starts = np.array(theta, dtype=float)
     base = starts.copy()  # the joints that do not move the frame keep these values
-    seeds, poses_T, w, support, near = kernel.seeding(st, task)
-    n_seeded = len(near)
+    seeds, poses_T, w, support, n_seeded = kernel.seeding(st, task)
     pool_size = 8  # random starts drawn ahead per target and round
     first = True
     while len(active):

@@ -170,8 +170,12 @@ def _pose_errors(prob: _Problem, H: np.ndarray) -> tuple[float | None, float | N
     t = prob.target_vec.tolist()  # position, then R*^T row-major
     pe = oe = None
     if prob.has_pos:
-        d = (x - t[0], y - t[1], z - t[2])
-        pe = math.sqrt(sum(d[i] * d[i] for i in prob.pos_rows))
+        dx, dy, dz = x - t[0], y - t[1], z - t[2]
+        if len(prob.pos_rows) == 3:
+            pe = math.sqrt(dx * dx + dy * dy + dz * dz)
+        else:
+            d = (dx, dy, dz)
+            pe = math.sqrt(sum(d[i] * d[i] for i in prob.pos_rows))
     if prob.has_rot:
         a0, a1, a2, b0, b1, b2, c0, c1, c2 = t[3:]  # M = R R*^T, M_ij = sum_k R_ik R*^T_kj
         m00 = r00 * a0 + r01 * b0 + r02 * c0

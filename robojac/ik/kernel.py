@@ -10,7 +10,7 @@ import numpy as np
 import pinocchio as pin
 
 from robojac.ik.damped import _PLATEAU_WINDOW
-from robojac.ik.restarts import _SEED_RESTARTS, _SEEDS
+from robojac.ik.restarts import _SEED_RESTARTS
 from robojac.screws import skew
 
 if TYPE_CHECKING:
@@ -64,20 +64,14 @@ class _Kernel:
         self.ws = np.empty(mod.workspace_shape(self.n, st.dof, 6, _PLATEAU_WINDOW))
         self._cfgs: dict[tuple, np.ndarray] = {}
         self._seeding: dict[tuple[str, ...], tuple] = {}
-        # solve_one's buffers (a kernel serves one solve at a time, as its workspace ws): the
-        # pool before any random start, the seeds' distances, iterations / restarts / best
-        # reason code, the best end point and its |f|
-        self.no_pool = np.empty((0, st.dof))
-        self.d = np.empty(_SEEDS)
-        self.istate = np.zeros((3, 1), dtype=np.int64)
-        self.best_theta = np.zeros((1, st.dof))
-        self.best_err = np.zeros(1)
+        self.no_pool = np.empty((0, st.dof))  # solve_one's pool before any random start
+        self.best_theta = np.zeros(st.dof)  # solve_one's best end point (one solve at a time)
 
     def seeding(self, st: _Static, task: dict) -> tuple:
         """The seeds' arguments of ``solve_one`` / ``solve_many`` for a task, cached per axes:
         (seeds (S, dof), their poses (12, S), the distance weights (12,), the joints a seed sets
-        (dof,) 1.0 / 0.0, scratch for the K nearest (K,), K = 0 when the task has no row the
-        distance measures)."""
+        (dof,) 1.0 / 0.0, the number K of seeded restarts: 0 when the task has no row the distance
+        measures)."""
         hit = self._seeding.get(task["axes"])
         if hit is None:
             w = st.seed_weights(task)
@@ -86,13 +80,7 @@ class _Kernel:
             else:
                 seeds, poses_T, K = st.seed_table()[0], st.seed_poses_T(), _SEED_RESTARTS
             support = st.support.astype(float)
-            hit = self._seeding[task["axes"]] = (
-                seeds,
-                poses_T,
-                w,
-                support,
-                np.empty(K, dtype=np.int64),
-            )
+            hit = self._seeding[task["axes"]] = (seeds, poses_T, w, support, K)
         return hit
 
     def cfg(self, task: dict, lm: bool, tol: float, accept: float) -> np.ndarray:

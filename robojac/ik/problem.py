@@ -17,6 +17,7 @@ from robojac.ik.kernel import _ChainKinematics, _Kernel, _numba_module
 from robojac.ik.restarts import _SEED_RESTARTS, _SEED_ROTATION_WEIGHT, _SEED_STREAM, _SEEDS
 from robojac.ik.targets import AXES, _target_vectors
 from robojac.model import Robot
+from robojac.planar import detect_plane
 
 _SUPPORTED_JOINTS = ("revolute", "continuous", "prismatic")
 _PLAIN_JOINTS = ("revolute", "prismatic")
@@ -94,6 +95,7 @@ class _Static:
         # the independent check's own pin.Data (check.verify, _batch_finish): no solver uses it
         self.check_data = robot.model.createData()
         self._kernel: _Kernel | bool | None = False  # False: not built yet
+        self._planar: bool | None = None
         self._seeds: tuple[np.ndarray, np.ndarray, float, np.ndarray] | None = None
         self._seed_w: dict[tuple[str, ...], np.ndarray | None] = {}
         self._tasks: dict[tuple[str, ...], dict] = {}
@@ -141,6 +143,13 @@ class _Static:
             qT[iq] = np.cos(a)
             qT[iq + 1] = np.sin(a)
         return q
+
+    def planar(self) -> bool:
+        """Whether the robot is a planar mechanism for this frame
+        (:func:`robojac.planar.detect_plane`), found on first use."""
+        if self._planar is None:
+            self._planar = detect_plane(self.robot, self.frame) is not None
+        return self._planar
 
     def kernel(self) -> _Kernel | None:
         """The compiled lm/dls for this chain (None for a chain it does not model), built on
@@ -291,6 +300,9 @@ class _Problem:
 
     st: _Static  # the shared attributes: class attributes of problem_class's subclass
     task_info: dict  # the task's flags (:meth:`_Static.task`)
+    kernel: _Kernel | None = None  # set by the caller that wants the compiled loop
+    kvec: np.ndarray | None = None  # the kernel's target and settings, see _Kernel.kvec
+    kvec_key: tuple | None = None
 
     def __new__(
         cls, robot: Robot, frame: str | None, axes: tuple[str, ...], target: pin.SE3
@@ -324,12 +336,17 @@ class _Problem:
 
     def _set_vector(self, vec: np.ndarray) -> None:
         """The target as its vector (12,): position, then the transposed rotation row-major."""
-        self.kernel: _Kernel | None = None  # set by the caller that wants the compiled loop
-        self.kvec: np.ndarray | None = None  # the kernel's target and settings, see _Kernel
-        self.kvec_key: tuple | None = None
         self.target_vec = vec
-        self.p_target = vec[:3]
-        self.R_target_T = vec[3:].reshape(3, 3)
+
+    @property
+    def p_target(self) -> np.ndarray:
+        """(3,) the target position [m] (a view of ``target_vec``)."""
+        return self.target_vec[:3]
+
+    @property
+    def R_target_T(self) -> np.ndarray:
+        """(3, 3) the target rotation, transposed (a view of ``target_vec``)."""
+        return self.target_vec[3:].reshape(3, 3)
 
     def evaluate(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """-> (f (m,), df/dtheta (m, dof)) at theta, see the module docstring."""

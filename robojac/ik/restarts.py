@@ -4,7 +4,6 @@ restarts a stalled start and polishes the best effort.
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -162,27 +161,22 @@ def _kernel_restarts(
     random starts; then the polish."""
     k, st = prob.kernel, prob.st
     budget = opts.budget
-    cfg = k.cfg(prob.task_info, opts.lm, float(opts.tol), float(opts.accept))
-    th = np.array(theta, dtype=float)
-    state, best_theta, best_err = k.istate, k.best_theta, k.best_err
-    state[0, 0], state[1, 0], state[2, 0] = iterations, n_restarts, -1
-    best_theta[0] = th
-    best_err[0] = math.inf
-    seeds, poses_T, w, support, near = k.seeding(st, prob.task_info)
+    cfg = k.cfg(prob.task_info, opts.lm, opts.tol, opts.accept)
+    seeds, poses_T, w, support, K = k.seeding(st, prob.task_info)
+    th = np.array(theta, dtype=float)  # clipped into the limits by solve_one
     pool = k.no_pool
     while True:
-        status = k.mod.solve_one(
-            th, pool, prob.target_vec, cfg, state, best_theta, best_err, int(budget),
-            _ATTEMPT_CAP, int(opts.restarts), k.mf, k.ws, seeds, poses_T, w, support, near, k.d,
+        status, iterations, n_restarts, code, err = k.mod.solve_one(
+            th, pool, prob.target_vec, cfg, iterations, n_restarts, int(budget), _ATTEMPT_CAP,
+            int(opts.restarts), k.mf, k.ws, seeds, poses_T, w, support, K, k.best_theta,
         )  # fmt: skip
         if status != 4:
             break
         drawn = _random_starts(st, rng, 8, theta)  # the Python loop's draws, in its order
         th, pool = drawn[0].copy(), drawn[1:]
-        state[1, 0] += 1
+        n_restarts += 1
     reason = _BATCH_REASONS[status]
-    iterations, n_restarts, code = state[:, 0].tolist()
-    theta_best, err = best_theta[0].copy(), float(best_err[0])
+    theta_best = k.best_theta.copy()
     if needs_polish(reason, _KERNEL_REASONS[code], iterations, budget):
         att = _descend(
             prob, theta_best, opts, budget=min(_ATTEMPT_CAP, budget - iterations),

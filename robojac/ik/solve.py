@@ -17,7 +17,7 @@ from robojac.ik.kernel import _auto_kernel, _Kernel
 from robojac.ik.newton import _NEWTON_ITERATIONS, _newton
 from robojac.ik.options import IKOptions, Method, options
 from robojac.ik.problem import _Problem, _Static, _static
-from robojac.ik.restarts import _LazyRng, _random_starts, _with_restarts
+from robojac.ik.restarts import _kernel_restarts, _LazyRng, _random_starts, _with_restarts
 from robojac.ik.results import IKResult, TraceStep
 from robojac.ik.targets import AXES, _as_target_matrix, parse_axes
 from robojac.model import JointPositions, Robot
@@ -103,10 +103,11 @@ def solve_ik(
     )
     H, has_rotation = _as_target_matrix(target)
     position, rotation = H[:3, 3], H[:3, :3]
-    if axes is None:  # a planar mechanism and a target in its plane: the planar task
+    st = _static(robot, frame)
+    if axes is None and st.planar():  # a target in the mechanism's plane: the planar task
         axes = default_ik_axes(robot, frame, position, rotation, has_rotation)
     axes = parse_axes(axes, has_rotation=has_rotation)
-    prob = _Problem.for_pose(_static(robot, frame), axes, H)
+    prob = _Problem.for_pose(st, axes, H)
     if opts.method == "newton" and prob.m != prob.dof:
         _refuse_non_square(robot, prob, frame, has_rotation)
     prob.kernel = _single_kernel(prob.st, kinematics, opts.method, trace)
@@ -119,6 +120,8 @@ def solve_ik(
     if opts.method == "newton":
         att = _newton(prob, start, tol=tol, budget=opts.budget, deadline=deadline, trace=rows)
         theta, iterations, reason, n_restarts = att.theta, att.iterations, att.reason, 0
+    elif prob.kernel is not None and rows is None and deadline is None:  # one kernel call
+        theta, iterations, n_restarts, reason = _kernel_restarts(prob, start, opts, rng, 0, 0)
     else:
         theta, iterations, n_restarts, reason = _with_restarts(
             prob, prob.clip(start), opts, deadline, rng, rows

@@ -96,10 +96,21 @@ def parse_axes(axes: str | Sequence[str] | None, *, has_rotation: bool = True) -
     return tuple(a for a in AXES if a in names)
 
 
-def _is_rotation(R: Sequence[Sequence[float]]) -> bool:
-    """Whether R (3 rows of 3 floats) is finite, orthonormal and of determinant +1, within 1e-6
-    (in Python floats: numpy spends microseconds on 3x3 products)."""
-    (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = R
+def _is_rotation(r0: Sequence[float], r1: Sequence[float], r2: Sequence[float]) -> bool:
+    """Whether the matrix of rows r0, r1, r2 (3 floats each, or more: the first 3 count) is
+    finite, orthonormal and of determinant +1, within 1e-6 (in Python floats: numpy spends
+    microseconds on 3x3 products)."""
+    a0, a1, a2, b0, b1, b2, c0, c1, c2 = (
+        r0[0],
+        r0[1],
+        r0[2],
+        r1[0],
+        r1[1],
+        r1[2],
+        r2[0],
+        r2[1],
+        r2[2],
+    )
     if not math.isfinite(a0 + a1 + a2 + b0 + b1 + b2 + c0 + c1 + c2):  # NaN, inf
         return False
     det = a0 * (b1 * c2 - b2 * c1) - a1 * (b0 * c2 - b2 * c0) + a2 * (b0 * c1 - b1 * c0)
@@ -147,8 +158,7 @@ def _as_target_matrix(target: Any) -> tuple[np.ndarray, bool]:
 
 def _check_se3(H: np.ndarray) -> None:
     r0, r1, r2, _ = H.tolist()
-    if not (_is_rotation((r0[:3], r1[:3], r2[:3])) and math.isfinite(r0[3]) and
-            math.isfinite(r1[3]) and math.isfinite(r2[3])):  # fmt: skip
+    if not (_is_rotation(r0, r1, r2) and math.isfinite(r0[3] + r1[3] + r2[3])):
         raise InvalidArgument(
             "target pinocchio.SE3 does not hold a finite position and a rotation matrix "
             "(R R^T = I and det R = +1 within 1e-6)"
