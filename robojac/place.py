@@ -11,6 +11,14 @@ those voxels. The best ``confirm`` candidates are then solved for real: :func:`r
 reachable` on the task poses in the base frame (independent forward-kinematics check), and the
 placement that reaches the most task poses (then the highest mean manipulability at the
 solutions) is the answer.
+
+A planar map is the robot's plane: a task pose off it (its height above the floor not the
+plane's, or its frame tilted out of the turns about the plane's normal) is refused, naming
+the pose, rather than moved onto the plane. The tolerances are the map's own IK tolerances
+(``position_tolerance``, ``orientation_tolerance``; 1e-6 m and 1e-6 rad by default): the
+robot cannot leave its plane at all, so the voxel size (which only samples x and y) is no
+measure of what it can reach, and any larger slack would let the confirmation report as
+reached a pose the robot misses by that much.
 """
 
 from __future__ import annotations
@@ -212,6 +220,49 @@ def _rank(reached: np.ndarray, manip: np.ndarray) -> np.ndarray:
     return np.concatenate([idx[order_descending(manip[idx])] for idx in groups])
 
 
+def require_on_plane(m: ReachabilityMap, tasks: np.ndarray, floor: float) -> None:
+    """Refuse task poses off a planar map's plane (module docstring).
+
+    Args:
+        m: a planar map; ``tasks`` (T, 4, 4) task poses, world frame; ``floor`` the height the
+            base stands on [m] (a base turns about the vertical only, so heights and tilts are
+            the same from every candidate).
+
+    Raises:
+        InvalidArgument: the first pose off the plane, by index, with its height (or tilt)
+            against the plane's.
+    """
+    plane = float(m.centers[0, 2]) if len(m.centers) else 0.0  # in the robot's frame [m]
+    tol_p = float(m.budget.get("position_tolerance") or 1e-6)
+    tol_r = float(m.budget.get("orientation_tolerance") or 1e-6)
+    height = tasks[:, 2, 3] - floor  # (T,) above the floor: the robot's frame
+    off = np.flatnonzero(np.abs(height - plane) > tol_p)
+    if len(off):
+        i = int(off[0])
+        hint = ""
+        if np.ptp(tasks[:, 2, 3]) <= tol_p:  # one height for all: a floor that fits them
+            hint = f"; every task pose is at z = {tasks[0, 2, 3]:.6g} m: --floor "
+            hint += f"{tasks[0, 2, 3] - plane:.6g} puts the plane there"
+        raise InvalidArgument(
+            f"task pose {i} is {height[i]:.6g} m above the floor (z = {tasks[i, 2, 3]:.6g} m, "
+            f"floor {floor:g} m) but the planar map's plane is at {plane:.6g} m: off by "
+            f"{height[i] - plane:.3g} m, more than the map's position tolerance {tol_p:g} m "
+            f"(a planar robot cannot leave its plane; {len(off)} of {len(tasks)} task poses "
+            f"are off it){hint}"
+        )
+    # the plane's normal in the frame's own axes, from the map's neutral orientation
+    n_frame = m.rotations[0].T @ np.array([0.0, 0.0, 1.0])
+    tilt = np.arccos(np.clip(tasks[:, :3, :3] @ n_frame @ np.array([0.0, 0.0, 1.0]), -1, 1))
+    off = np.flatnonzero(tilt > tol_r)
+    if len(off):
+        i = int(off[0])
+        raise InvalidArgument(
+            f"task pose {i} is tilted {math.degrees(tilt[i]):.4g} deg out of the planar map's "
+            f"plane (its orientations turn about the vertical only), more than the map's "
+            f"orientation tolerance {tol_r:g} rad ({len(off)} of {len(tasks)} task poses)"
+        )
+
+
 def place(
     robot: Robot,
     m: ReachabilityMap,
@@ -236,7 +287,8 @@ def place(
         restarts: IK restarts per task pose when confirming.
 
     Raises:
-        InvalidArgument: a map of another robot, bad counts, no candidate.
+        InvalidArgument: a map of another robot, bad counts, no candidate; a task pose off a
+            planar map's plane (named by its index, with its height against the plane's).
     """
     if m.robot != robot.name or len(m.dof_names) not in (0, robot.dof):
         raise InvalidArgument(f"the map is of robot {m.robot!r}, not {robot.name!r}")
@@ -246,6 +298,8 @@ def place(
     for value, what in ((yaw_steps, "yaw_steps"), (confirm, "confirm")):
         if int(value) != value or value < 1:
             raise InvalidArgument(f"{what} must be a positive integer, got {value!r}")
+    if m.kind == "planar":
+        require_on_plane(m, tasks, float(floor))
     h = float(step if step is not None else m.resolution)
     if not h > 0:
         raise InvalidArgument(f"step must be a positive length [m], got {step!r}")
@@ -276,8 +330,6 @@ def place(
         P, R = _in_base(tasks, np.array([x]), np.array([y]), np.array([yaw]), floor)
         T = np.tile(np.eye(4), (len(tasks), 1, 1))
         T[:, :3, :3], T[:, :3, 3] = R[0], P[0]
-        if m.kind == "planar":  # the plane's height is the robot's, whatever the task says
-            T[:, 2, 3] = m.centers[0, 2] if len(m.centers) else 0.0
         poses = T[:, :3, 3] if m.kind == "position" else T
         res = reachable(robot, poses, m.frame, m.axes, restarts=restarts)
         mu = _yoshikawa(robot, fid, rows, res.q[res.reachable]) if res.reachable.any() else []

@@ -28,7 +28,8 @@ separate Pinocchio forward kinematics (position and orientation within the toler
 task axes, ``q`` within the limits).
 
 Per voxel: the reachability index ``D = 100 * reachable / K`` (Zacharias et al., as Reuleaux),
-the capability (its row of ``reachable``: which orientations) and the manipulability
+the capability (its row of ``reachable``: which orientations, and the cone that sums it up:
+:meth:`ReachabilityMap.capability_cones`, :mod:`robojac.reach_cones`) and the manipulability
 ``sqrt(det(J J^T))`` (Yoshikawa) of the task rows of the ``local_world_aligned`` frame Jacobian
 at each reachable pose's ``q``, its maximum and mean.
 """
@@ -48,6 +49,7 @@ import pinocchio as pin
 
 from robojac.exceptions import InvalidArgument, RobojacError
 from robojac.model import Robot
+from robojac.reach_cones import CapabilityCones, capability_cones
 
 # a map's IK restarts per pose (1 + restarts starts). On 1500 UR5 poses a map marked unreachable
 # in voxels that reach some pose (0.1 m, 20 orientations), 200 restarts reach 18; 8 restarts
@@ -157,6 +159,21 @@ class ReachabilityMap:
     def fraction_reachable(self) -> float:
         return float(self.reachable.mean()) if self.reachable.size else 0.0
 
+    def capability_cones(self) -> CapabilityCones:
+        """Per voxel, the cone of reachable approach directions (planar: the arc of reachable
+        angles), fitted by Zacharias' shape fit error: :mod:`robojac.reach_cones`. Computed
+        once from ``reachable`` and kept."""
+        got = self.__dict__.get("_cones")
+        if got is None:
+            fitted = self.__dict__.get("_cones_fitted")  # read back from reach.npz
+            got = capability_cones(
+                self.kind, self.rotations, self.reachable, self.orientations, self.rolls, fitted
+            )
+            for arr in (got.axis, got.angle, got.error, got.reached):
+                arr.flags.writeable = False
+            self.__dict__["_cones"] = got  # a cache: frozen fields stay untouched
+        return got
+
     def to_dict(self) -> dict:
         """The summary (``reach.json``, ``robojac reach --json``)."""
         reached = self.index > 0
@@ -185,11 +202,14 @@ class ReachabilityMap:
             "workers": self.workers,
             "chunks": self.chunks,
             "chunks_resumed": self.chunks_resumed,
+            **self.capability_cones().summary(),
             **self.budget,
         }
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """What ``reach.npz`` holds."""
+        """What ``reach.npz`` holds (``cone_*``: :meth:`capability_cones`, recomputed from
+        ``reachable`` when a map is read back)."""
+        cones = self.capability_cones()
         return {
             "centers": self.centers,
             "rotations": self.rotations,
@@ -199,6 +219,9 @@ class ReachabilityMap:
             "manipulability": self.manipulability,
             "manipulability_mean": self.manipulability_mean,
             "base": self.base,
+            "cone_axis": cones.axis,
+            "cone_angle": cones.angle,
+            "cone_error": cones.error,
         }
 
 

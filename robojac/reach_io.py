@@ -3,8 +3,10 @@
 (``chunks/chunk_NNNNNN.npz`` as they finish, ``reach.args.json`` the arguments that define the
 map, so that a run started again resumes and one with other arguments is refused).
 
-``reach.h5`` follows Reuleaux's ``map_creator`` (``hdf5_dataset.cpp``), so its
-``load_reachability_map`` and inverse-map tools open it:
+``reach.h5`` follows Reuleaux's ``map_creator`` (ros-industrial-attic/reuleaux,
+``map_creator/src/hdf5_dataset.cpp``: ``saveReachMapsToDataset``, ``saveCapMapsToDataset``,
+``h5ToVectorCap``), so its ``load_reachability_map``, ``load_capability_map`` and inverse-map
+tools open it (each opens only its own groups, so one file holds all three):
 
 * ``/Spheres/sphere_dataset``: (S, 4) float64 rows ``x, y, z, D`` for every voxel with
   ``D > 0``, with a float32 attribute ``Resolution`` [m];
@@ -25,6 +27,7 @@ import numpy as np
 from robojac._ties import first_min_index
 from robojac.exceptions import InvalidArgument
 from robojac.reach import ReachabilityMap, ReachError
+from robojac.reach_cones import rotation_x_to
 
 
 def _quaternions_xyzw(R: np.ndarray) -> np.ndarray:
@@ -35,7 +38,31 @@ def _quaternions_xyzw(R: np.ndarray) -> np.ndarray:
     for k, Rk in enumerate(R):
         c = pin.Quaternion(Rk).coeffs()  # x, y, z, w
         out[k] = c if c[3] >= 0 else -c
-    return out
+    return out + 0.0  # no -0.0
+
+
+CONE, SPHERE = 1.0, 2.0  # Reuleaux's capShape identifiers
+
+
+def capability_rows(m: ReachabilityMap) -> np.ndarray | None:
+    """``/Capability/capability_dataset``'s (S, 10) rows (module docstring); None for a planar
+    or position map."""
+    if m.kind != "pose":
+        return None
+    cones = m.capability_cones()
+    keep = np.flatnonzero(m.index > 0)
+    full = cones.angle[keep] >= np.pi
+    quat = _quaternions_xyzw(rotation_x_to(cones.axis[keep]))
+    quat[full] = (0.0, 0.0, 0.0, 1.0)
+    return np.column_stack(
+        [
+            np.where(full, SPHERE, CONE),
+            m.index[keep],
+            np.where(full, 0.0, np.degrees(cones.angle[keep])),
+            m.centers[keep],
+            quat,
+        ]
+    ).astype(np.float64)
 
 
 def h5_bytes(m: ReachabilityMap) -> bytes:
@@ -55,6 +82,12 @@ def h5_bytes(m: ReachabilityMap) -> bytes:
             "poses_dataset", data=poses.reshape(-1, 10), maxshape=(None, 10),
             chunks=(max(1, min(len(poses), 65536)), 10),
         )  # fmt: skip
+        cap = capability_rows(m)
+        if cap is not None:
+            ds = f.create_group("Capability").create_dataset(
+                "capability_dataset", data=cap.reshape(-1, 10)
+            )
+            ds.attrs.create("Resolution", np.array([m.resolution], dtype=np.float32))
     return buf.getvalue()
 
 
@@ -182,7 +215,7 @@ def read_reach(out_dir: str | os.PathLike) -> ReachabilityMap:
     budget_keys = ("restarts", "max_iterations", "seed", "position_tolerance")
     budget_keys += ("orientation_tolerance", "method", "kinematics", "chunk_poses")
     try:
-        return ReachabilityMap(
+        m = ReachabilityMap(
             robot=meta["robot"],
             frame=meta["frame"],
             axes=tuple(meta["axes"]),
@@ -208,6 +241,10 @@ def read_reach(out_dir: str | os.PathLike) -> ReachabilityMap:
         )
     except KeyError as exc:
         raise InvalidArgument(f"{d}: the map lacks {exc}") from None
+    if all(k in a for k in ("cone_axis", "cone_angle", "cone_error")):
+        # the cones as written (fitted from these rows); a map from before them is fitted anew
+        m.__dict__["_cones_fitted"] = (a["cone_axis"], a["cone_angle"], a["cone_error"])
+    return m
 
 
 # --------------------------------------------------------------------------------------------

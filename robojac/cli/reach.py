@@ -83,7 +83,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Cut the workspace into voxels of side R, give each K orientations (the "
         "frame's z axis along directions spread over the sphere; angles about z for a planar "
         "robot), solve the IK of every pose and write DIR/reach.npz (poses, q), reach.json "
-        "(summary), reach.h5 (Reuleaux's layout) and PNG plots. Finished chunks are kept in "
+        "(summary), reach.h5 (Reuleaux's layout, with its capability map: per voxel the cone of "
+        "reachable approach directions) and PNG plots. Finished chunks are kept in "
         "DIR/chunks: an interrupted run started again with the same arguments resumes.",
     )
     add_robot_args(p)
@@ -159,6 +160,23 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=cmd_place)
 
 
+def _capability_row(s: dict) -> tuple[str, str] | None:
+    """The capability line of the table: the cones' (planar: arcs') mean half-angle over the
+    voxels reached from some but not every direction, those reached from every direction, and
+    the mean shape fit error; None for a position map."""
+    kind = s.get("capability_kind")
+    if kind not in ("cone", "arc"):
+        return None
+    mean = s["capability_cone_angle_mean_deg"]
+    what = "cones" if kind == "cone" else "arcs"
+    text = f"{what}: mean half-angle {mean:.1f} deg" if mean is not None else f"no partial {what}"
+    every = "every direction" if kind == "cone" else "every angle"
+    text += f", {s['capability_voxels_all_directions']} voxels reached from {every}"
+    if s["capability_cone_error_mean"] is not None:
+        text += f", mean fit error {s['capability_cone_error_mean']:.3f}"
+    return ("capability", text)
+
+
 def format_reach(summary: dict) -> str:
     """The text ``robojac reach`` prints for a map's summary."""
     s = summary
@@ -175,6 +193,9 @@ def format_reach(summary: dict) -> str:
                       + (f" ({s['chunks_resumed']} resumed)" if s["chunks_resumed"] else "")),
         ("poses per second", f"{s['poses_per_second'] or 0.0:,.0f}"),
     ]  # fmt: skip
+    cap = _capability_row(s)
+    if cap is not None:
+        rows.insert(4, cap)
     head = (
         f"reachability map of {s['robot']}: frame {s['frame']}, axes {','.join(s['axes'])}, "
         f"{s['resolution']:g} m voxels"
