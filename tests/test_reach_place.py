@@ -142,3 +142,55 @@ def test_nearest_orientation_and_ranking_ties_go_to_the_first_entry():
     manip = np.array([0.9, 0.3, 0.2, 0.1 + 0.2])
     assert manip[3] > manip[1]  # IEEE double: 0.30000000000000004
     assert _rank(reached, manip).tolist() == [1, 3, 0, 2]
+
+
+def _planar_tasks(m, dz=None):
+    """Four task poses on the planar map's plane (z = the plane's height), at angles about z;
+    ``dz``: {index: height offset [m]}."""
+    plane = m.centers[0, 2]
+    out = []
+    for i, (x, y, phi) in enumerate([(1.5, 0.5, 0.3), (1.0, 1.5, 1.2), (2.0, -0.5, -0.4),
+                                     (0.5, 2.0, 2.0)]):  # fmt: skip
+        H = _base(x, y, phi, plane + (dz or {}).get(i, 0.0))
+        out.append(H)
+    return np.array(out)
+
+
+def test_place_refuses_task_poses_off_a_planar_maps_plane(planar, tmp_path, capsys):
+    """A planar robot cannot leave its plane: a task pose above or below it, or tilted out of
+    it, is refused by index (it used to be moved onto the plane silently, and the confirmation
+    then reported as reached a pose the robot misses by the offset). Off by less than the
+    map's position tolerance (1e-6 m) is on the plane."""
+    robot, m = planar
+    plane = float(m.centers[0, 2])
+    tol = m.budget["position_tolerance"]
+    assert tol == 1e-6
+    ok = place(robot, m, _planar_tasks(m, {2: 0.4 * tol}), yaw_steps=8, confirm=1)
+    assert ok.best.reached is not None
+    with pytest.raises(robojac.InvalidArgument, match="task pose 2 ") as exc:
+        place(robot, m, _planar_tasks(m, {2: 1e-3}), yaw_steps=8)
+    msg = str(exc.value)
+    assert f"{plane + 1e-3:.6g} m above the floor" in msg
+    assert f"plane is at {plane:.6g} m" in msg and "off by 0.001 m" in msg
+    with pytest.raises(robojac.InvalidArgument, match="task pose 1 .*off by -0.02 m"):
+        place(robot, m, _planar_tasks(m, {1: -0.02, 3: 0.5}), yaw_steps=8)
+    # the floor counts: the same poses, the floor raised by 0.1 m, are below the plane
+    with pytest.raises(robojac.InvalidArgument, match="task pose 0 .*floor 0.1 m"):
+        place(robot, m, _planar_tasks(m), yaw_steps=8, floor=0.1)
+    # tilted out of the plane by 0.01 rad
+    tilted = _planar_tasks(m)
+    tilted[3, :3, :3] = tilted[3, :3, :3] @ pin.rpy.rpyToMatrix(0.01, 0, 0)
+    with pytest.raises(robojac.InvalidArgument, match="task pose 3 is tilted 0.573 deg"):
+        place(robot, m, tilted, yaw_steps=8)
+    # the CLI: exit 1, the pose named; every pose 0.3 m up: the hint names the floor that fits
+    write_reach(m, tmp_path / "map")
+    up = _planar_tasks(m) + 0.0
+    up[:, 2, 3] += 0.3
+    (tmp_path / "task.json").write_text(json.dumps([H.tolist() for H in up]))
+    args = ["place", "planar_3r", "--reach", str(tmp_path / "map"), "--task",
+            str(tmp_path / "task.json"), "--yaw-steps", "8", "--confirm", "1"]  # fmt: skip
+    assert main(args) == 1
+    err = capsys.readouterr().err
+    assert "task pose 0 " in err and f"--floor {0.3:.6g} puts the plane there" in err
+    assert main([*args, "--floor", "0.3", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["floor"] == 0.3
