@@ -79,12 +79,15 @@ class CapabilityCones:
     error: np.ndarray
 
     def summary(self) -> dict:
-        """Counts and means over the voxels that reach a direction (``reach.json``)."""
+        """``reach.json``'s capability: the voxels with a cone (some directions reached, not
+        all) and their mean half-angle [deg], the voxels reached from every direction, and the
+        mean fit error over both."""
         some = np.isfinite(self.angle)
         full = some & (self.angle >= math.pi)
         part = some & ~full
         return {
             "capability_kind": self.kind,
+            "capability_voxels_cones": int(part.sum()),
             "capability_voxels_all_directions": int(full.sum()),
             "capability_cone_angle_mean_deg": float(np.degrees(self.angle[part].mean()))
             if part.any()

@@ -10,6 +10,7 @@ the names and column layout of Reuleaux's own source."""
 
 from __future__ import annotations
 
+import json
 import math
 
 import h5py
@@ -223,7 +224,7 @@ def test_cones_in_npz_summary_and_cli(ur5_map, tmp_path, capsys):
     assert s["capability_voxels_all_directions"] == int((c0.reached.all(1)).sum())
     assert s["capability_cone_angle_mean_deg"] == pytest.approx(np.degrees(c0.angle[part]).mean())
     assert np.isnan(c0.angle[m.index == 0]).all()
-    assert "capability" in format_reach(s) and "cones: mean half-angle" in format_reach(s)
+    assert f"{part.sum()} cones, mean half-angle" in format_reach(s)
 
 
 def test_planar_and_position_maps_have_no_reuleaux_capability():
@@ -237,3 +238,27 @@ def test_planar_and_position_maps_have_no_reuleaux_capability():
     c = q.capability_cones()
     assert c.kind == "none" and np.isnan(c.angle).all()
     assert q.to_dict()["capability_cone_angle_mean_deg"] is None
+
+
+def test_cli_reach_prints_the_cones(tmp_path, capsys):
+    from robojac.cli import main
+
+    out = tmp_path / "map"
+    args = ["reach", "ur5", "--frame", "tool0", "--resolution", "0.3", "--orientations", "8",
+            "--workers", "1", "-o", str(out)]  # fmt: skip
+    assert main([*args, "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    with np.load(out / "reach.npz") as z:
+        angle, err, reach = z["cone_angle"], z["cone_error"], z["reachable"]
+    part = np.isfinite(angle) & (angle < math.pi)
+    assert s["capability_kind"] == "cone"
+    assert s["capability_voxels_all_directions"] == int(reach.all(axis=1).sum())
+    assert s["capability_cone_angle_mean_deg"] == pytest.approx(np.degrees(angle[part]).mean())
+    assert s["capability_cone_error_mean"] == pytest.approx(np.nanmean(err))
+    assert main(args) == 0  # resumed: the table
+    text = capsys.readouterr().out
+    row = next(line for line in text.splitlines() if line.startswith("capability"))
+    assert s["capability_voxels_cones"] == int(part.sum()) > 0
+    mean = s["capability_cone_angle_mean_deg"]
+    assert f"{part.sum()} cones, mean half-angle {mean:.1f} deg" in row
+    assert f"; {s['capability_voxels_all_directions']} voxels reached from every direction" in row

@@ -169,9 +169,10 @@ def _capability_row(s: dict) -> tuple[str, str] | None:
         return None
     mean = s["capability_cone_angle_mean_deg"]
     what = "cones" if kind == "cone" else "arcs"
-    text = f"{what}: mean half-angle {mean:.1f} deg" if mean is not None else f"no partial {what}"
+    n = s["capability_voxels_cones"]
+    text = f"{n} {what}, mean half-angle {mean:.1f} deg" if mean is not None else f"no {what}"
     every = "every direction" if kind == "cone" else "every angle"
-    text += f", {s['capability_voxels_all_directions']} voxels reached from {every}"
+    text += f"; {s['capability_voxels_all_directions']} voxels reached from {every}"
     if s["capability_cone_error_mean"] is not None:
         text += f", mean fit error {s['capability_cone_error_mean']:.3f}"
     return ("capability", text)
