@@ -18,7 +18,8 @@ unreachable ones inside it. Here, per voxel:
   misses when the directions are spread unevenly) and every lattice direction, in that order;
 * for each axis, every cut of the directions sorted by their angle to it is a cone, its
   half-opening angle halfway between the farthest direction inside and the nearest one
-  outside (the boundary's best estimate on the lattice; ``pi`` when none is outside);
+  outside (the boundary's best estimate on the lattice), but for the cut that leaves none
+  outside: that is the sphere, kept for the voxels reached from every direction;
 * the cone of least SFE wins (exactly: SFE's numerator is an integer), then the narrowest
   (half-angles within :data:`ANGLE_TIE` tied), then the earliest candidate;
 * a voxel that reaches no direction has no cone (axis, angle and error NaN); one that reaches
@@ -67,7 +68,8 @@ class CapabilityCones:
         directions: (N, 3) unit directions, world frame (planar: ``(cos phi, sin phi, 0)``).
         reached: (V, N) bool: which directions each voxel reaches (any roll).
         axis: (V, 3) unit cone axis, world frame; NaN where no or every direction is reached.
-        angle: (V,) half-opening angle [rad], in (0, pi]; NaN where none is reached.
+        angle: (V,) half-opening angle [rad], in (0, pi), ``pi`` exactly where every
+            direction is reached (the sphere), NaN where none is.
         error: (V,) shape fit error SFE = (r + v) / R [-]; NaN where none is reached.
     """
 
@@ -189,6 +191,7 @@ def fit_cones(directions: np.ndarray, reached: np.ndarray) -> tuple:
     order = np.argsort(theta, axis=1, kind="stable")
     lat_sorted = np.take_along_axis(theta, order, axis=1)
     lat_alpha, lat_ok = _cut_angles(lat_sorted)
+    lat_ok[:, -1] = False  # the cut that takes in every direction: the sphere, for full rows
     batch = max(1, _BATCH_ENTRIES // ((N + 2) * N))
     for a in range(0, len(todo), batch):
         v = todo[a : a + batch]
@@ -205,6 +208,7 @@ def fit_cones(directions: np.ndarray, reached: np.ndarray) -> tuple:
             i_v, a_v, ok_v = _sorted_cuts(U, m, axes_v)
             inside.append(i_v[:, None])
             alpha.append(a_v[:, None])
+            ok_v[:, -1] = False
             ok.append((ok_v & valid[:, None])[:, None])
         inside.append(m[:, order])  # (B, N, N)
         alpha.append(np.broadcast_to(lat_alpha, (len(v), N, N)))
@@ -216,8 +220,6 @@ def fit_cones(directions: np.ndarray, reached: np.ndarray) -> tuple:
         axis[v] = cand[rows, c]
         angle[v] = alpha[rows, c, i]
         error[v] = num / count[v]
-    full = angle >= math.pi  # a cone that has to hold every direction: the sphere, any axis
-    axis[full] = np.nan
     return axis, angle, error
 
 

@@ -82,6 +82,20 @@ def test_one_direction_none_and_all():
     assert np.isnan(axis[2]).all() and angle[2] == math.pi and err[2] == 0.0
 
 
+def test_every_direction_but_one_is_a_cone_pointing_away_from_it():
+    """The sphere is kept for voxels reached from everywhere: one missing direction gives the
+    cone that leaves out just that one, about its opposite."""
+    n = 400
+    U = fibonacci_directions(n)
+    reached = np.ones(n, dtype=bool)
+    reached[123] = False
+    axis, angle, err = fit_cones(U, reached[None])
+    assert angle[0] < math.pi and err[0] == 0.0
+    assert _angle(axis[0], -U[123]) <= _spacing(n)
+    inside = np.arccos(np.clip(U @ axis[0], -1, 1)) <= angle[0]
+    assert np.array_equal(inside, reached)
+
+
 def test_the_fit_error_counts_what_the_cone_gets_wrong():
     """A cap with one direction well inside it missing and the direction opposite the cap
     reached: the best cone is the cap, wrong twice (the far direction outside it, r = 1, the
@@ -262,3 +276,16 @@ def test_cli_reach_prints_the_cones(tmp_path, capsys):
     mean = s["capability_cone_angle_mean_deg"]
     assert f"{part.sum()} cones, mean half-angle {mean:.1f} deg" in row
     assert f"; {s['capability_voxels_all_directions']} voxels reached from every direction" in row
+
+
+def test_a_map_written_before_the_cones_gets_them_fitted_on_reading(ur5_map, tmp_path):
+    m = ur5_map
+    write_reach(m, tmp_path / "map")
+    npz = tmp_path / "map" / "reach.npz"
+    with np.load(npz) as z:
+        old = {k: z[k] for k in z.files if not k.startswith("cone_")}
+    np.savez_compressed(npz, **old)
+    back = read_reach(tmp_path / "map").capability_cones()
+    want = fit_cones(m.capability_cones().directions, m.capability_cones().reached)
+    for a, b in zip((back.axis, back.angle, back.error), want):
+        assert np.array_equal(a, b, equal_nan=True)
