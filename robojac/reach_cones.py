@@ -123,11 +123,11 @@ def _enclosing_axis(U: np.ndarray, m: np.ndarray, start: np.ndarray) -> np.ndarr
         U: (N, 3) unit directions; ``m`` (B, N) bool, each row with a reached direction;
         start: (B, 3) starting centres.
     """
-    c = start.astype(np.float64)
-    Uf = U.astype(np.float64)
+    c = np.array(start, dtype=float)
     for t in range(1, ENCLOSING_STEPS + 1):
-        far = np.argmin(np.where(m, c @ Uf.T, np.inf), axis=1)  # least cos: the farthest
-        c += (Uf[far] - c) / (t + 1)
+        # |u - c|^2 = 1 + |c|^2 - 2 u.c: the farthest reached direction has the least u.c
+        far = np.argmin(np.where(m, c @ U.T, np.inf), axis=1)
+        c += (U[far] - c) / (t + 1)
     norm = np.linalg.norm(c, axis=1, keepdims=True)
     return c / np.where(norm > 0, norm, 1.0)
 

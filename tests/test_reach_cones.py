@@ -183,7 +183,10 @@ def test_reach_h5_holds_reuleaux_capability_dataset(ur5_map, tmp_path):
     h5ToVectorCap: group "/Capability", dataset "capability_dataset", (S, 10) native double,
     float attribute "Resolution" on the dataset; map_creator/src/create_capability_map.cpp and
     load_capability_map.cpp: columns identifier (1 cone, 2 sphere), ri, angleSFE, position
-    x, y, z, orientation x, y, z, w)."""
+    x, y, z, orientation x, y, z, w). Read at hdf5_dataset.cpp 8598a6d, create_capability_map.cpp
+    b360595, load_capability_map.cpp 541a283; sphere_discretization.cpp 348043b's
+    createConeCloud opens the cone along -x of the quaternion, make_sphere_poses puts each
+    pose's x axis towards the sphere's centre: x is the approach direction)."""
     m = ur5_map
     write_reach(m, tmp_path / "map")
     cones = m.capability_cones()
