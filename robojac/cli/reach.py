@@ -135,7 +135,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Rank base placements on the floor (x, y, yaw) by how many of the task's "
         "poses the map says are reachable from there (then by manipulability), solve the IK "
         "of the task poses from the best candidates, and print the ranking and the confirmed "
-        "best placement; writes a plot of the candidates (default DIR/place.png).",
+        "best placement; writes a plot of the candidates (default DIR/place.png). A planar map "
+        "refuses task poses off its plane (height above --floor, or tilt) by index.",
     )
     add_robot_args(p, frame=False)
     p.add_argument("--reach", required=True, metavar="DIR", help="a map written by robojac reach")
