@@ -23,9 +23,11 @@ motion) and the lost directions are the type II ones.
 
 from __future__ import annotations
 
+import math
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -38,7 +40,13 @@ from robojac.loops import (
 )
 from robojac.model import Robot
 
-__all__ = ["ClosedIKResult", "closed_singularity", "inverse_jacobian", "solve_closed_ik"]
+__all__ = [
+    "CLOSED_IK_METHODS",
+    "ClosedIKResult",
+    "closed_singularity",
+    "inverse_jacobian",
+    "solve_closed_ik",
+]
 
 
 def _column_svd(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -208,6 +216,16 @@ def inverse_jacobian(
 # --------------------------------------------------------------------------------------------
 # Inverse kinematics of a parallel robot
 
+CLOSED_IK_METHODS = ("lm", "dls", "newton")
+"""The methods of :func:`solve_closed_ik`, as :func:`robojac.solve_ik`'s."""
+
+_ITERATIONS_PER_START = 200  # lm/dls: default budget per start allowed, and each start's cap
+_NEWTON_ITERATIONS = 100  # newton: default budget (one start), as robojac.solve_ik's newton
+_RESTART_DRAWS = 20  # a random restart that cannot be assembled is drawn again, this many times
+_DLS_HALVINGS = 8  # dls: a step that cannot be assembled is halved, at most this many times
+_SINGULAR_COND = 1e12  # newton: cond(J) above this is singular (robojac.solve_ik's rule)
+_NU0 = 2.0  # lm: the first rejection's damping factor (robojac.ik.damped's _LAM_UP)
+
 
 @dataclass(frozen=True)
 class ClosedIKResult:
@@ -217,14 +235,21 @@ class ClosedIKResult:
         robot: robot name.
         frame: the solved frame.
         axes: the task axes (``x y z rx ry rz`` subset).
+        method: ``"lm"``, ``"dls"`` or ``"newton"``.
         success: the re-assembled mechanism (the actuators alone, loops closed again from the
-            solution) puts the frame within both tolerances of the target, and the actuators
-            are within their limits.
-        status: ``"converged"``, ``"max_iterations"``, ``"stalled"`` (the error stopped falling:
-            out of reach or at a singularity) or ``"outside_limits"``.
+            solution) puts the frame within both tolerances of the target, and every joint is
+            within its limits.
+        status: ``"converged"`` (``success``); ``"outside_limits"`` (the target is reached
+            with a joint outside its limits); ``"check_failed"`` (the solver reached ``tol``
+            but the check refused the answer: ``tol`` looser than the tolerances); else why the
+            best start ended: ``"stalled"`` (lm, dls: the error stopped falling: out of reach,
+            or a singularity or a limit in the way), ``"max_iterations"``, ``"max_time"``,
+            ``"singular"`` (newton: J singular), ``"assembly_failed"`` (newton: the step left
+            the actuator positions at which the loops close).
         q: (n_a,) actuated joint positions [rad or m], ``loops.actuated`` order.
         joints: ``{joint name: position}`` of every tree joint (accepted back by ``--q``).
-        iterations: damped least-squares steps taken.
+        iterations: steps taken over all starts.
+        restarts: restarts used (random actuator positions, assembled from the first start).
         position_error: |p - p_target| [m] over the task's linear axes (None if none).
         orientation_error: angle of R R_target^T [rad] if a rotational axis is in the task.
         within_limits: every joint within its limits.
@@ -235,29 +260,36 @@ class ClosedIKResult:
     robot: str
     frame: str
     axes: tuple[str, ...]
+    method: str
     success: bool
     status: str
     q: np.ndarray
     joints: dict[str, float]
     iterations: int
+    restarts: int
     position_error: float | None
     orientation_error: float | None
     within_limits: bool
     inverse_jacobian: np.ndarray
 
     def to_dict(self) -> dict:
+        """What ``robojac ik --json`` prints for a closed chain: the keys of the open-chain
+        ``IKResult.to_dict`` (but ``trace`` and ``solutions``, which a closed chain does not
+        produce), then ``robot``, ``joints`` and ``inverse_jacobian``."""
         return {
-            "robot": self.robot,
-            "frame": self.frame,
-            "axes": list(self.axes),
             "success": self.success,
             "status": self.status,
             "q": self.q.tolist(),
-            "joints": dict(self.joints),
             "iterations": self.iterations,
+            "restarts": self.restarts,
             "position_error": self.position_error,
             "orientation_error": self.orientation_error,
             "within_limits": self.within_limits,
+            "method": self.method,
+            "frame": self.frame,
+            "axes": list(self.axes),
+            "robot": self.robot,
+            "joints": dict(self.joints),
             "inverse_jacobian": self.inverse_jacobian.tolist(),
         }
 
@@ -274,25 +306,361 @@ def _task_error(T, target, rows: list[int]) -> tuple[np.ndarray, np.ndarray]:
     return err[rows], D[rows]
 
 
+@dataclass(frozen=True)
+class _ClosedTask:
+    """One closed-chain IK problem: the robot, the frame, the target and the task rows."""
+
+    robot: Robot
+    frame: str
+    goal: Any  # pin.SE3
+    rows: list[int]
+
+    @property
+    def lower(self) -> np.ndarray:
+        """(n_a,) the actuators' lower limits [rad or m]."""
+        return self.robot.lower[self.robot.loops.actuated_index]
+
+    @property
+    def upper(self) -> np.ndarray:
+        """(n_a,) the actuators' upper limits [rad or m]."""
+        return self.robot.upper[self.robot.loops.actuated_index]
+
+    def error(self, config: ClosedConfiguration) -> tuple[np.ndarray, np.ndarray]:
+        """-> (task error (m,) [m, rad], (m, 6) its rate per local-world-aligned twist)."""
+        T = self.robot.transform_frame_to_world(config.joints, self.frame)
+        return _task_error(T, self.goal, self.rows)
+
+    def jacobian(self, config: ClosedConfiguration, D: np.ndarray) -> np.ndarray:
+        """(m, n_a) the task error's rate per actuator rate on the constraint manifold."""
+        from robojac.jacobian import tree_jacobian
+
+        C = constraint_jacobian(self.robot, config.joints)
+        S = least_squares_rate_map(self.robot, C)  # (dof, n_a)
+        return D @ tree_jacobian(self.robot, config.joints, self.frame) @ S
+
+    def assemble(self, actuated: np.ndarray, start: ClosedConfiguration):
+        """The loops closed at ``actuated`` continuing from ``start``; None if they cannot
+        be."""
+        from robojac.loops import AssemblyError, assemble
+
+        try:
+            return assemble(self.robot, actuated, start=start.joints)
+        except AssemblyError:
+            return None
+
+
+class _Start(NamedTuple):
+    """The end of one start: its assembly, |task error| there, steps, why it ended
+    (``converged`` at ``tol``, ``stalled``, ``max_iterations``, ``max_time``, ``singular``,
+    ``assembly_failed``)."""
+
+    config: ClosedConfiguration
+    error: float
+    iterations: int
+    reason: str
+
+
+def _late(deadline: float | None) -> bool:
+    return deadline is not None and time.perf_counter() > deadline
+
+
+def _descend_damped(
+    task: _ClosedTask,
+    config: ClosedConfiguration,
+    *,
+    lm: bool,
+    tol: float,
+    budget: int,
+    deadline: float | None,
+    plateau: bool = True,
+) -> _Start:
+    """lm or dls from the assembly ``config``, with the damping rules of
+    :mod:`robojac.ik.damped` (lm: gain-ratio damping, a step is taken only when it lowers the
+    error; dls: damping ``|f|^2 + 1e-4 max diag(J J^T)``, every step taken, the best point kept).
+    Each step ``h = J^T (J J^T + damping I)^-1 f`` is taken in the actuators (clipped to their
+    limits) and the loops closed again from the last assembly; a step whose loops cannot be
+    closed is rejected (lm) or halved (dls). A start whose ``|f|^2`` does not halve in five
+    steps, unless it still heads for zero, has stalled (the same plateau rule);
+    ``plateau=False`` keeps going while lm's or dls's own rules let it (to polish a best effort
+    into its minimum)."""
+    from robojac.ik.damped import (
+        _HISTORY,
+        damping,
+        dls_progress,
+        heading_to_zero,
+        initial_damping,
+        lm_stalled,
+        lm_update,
+        on_plateau,
+    )
+
+    lo, hi = task.lower, task.upper
+    e, D = task.error(config)
+    E = float(e @ e)
+    J = task.jacobian(config, D)
+    lam, scale = initial_damping(float((J * J).sum(1).max()) if J.size else 0.0)
+    nu, slow, rejected, since_best = _NU0, 0, 0, 0
+    best, best_E = config, E
+    eye = np.eye(e.size)
+    history = [0.0] * _HISTORY  # |f|^2 after step j at j % _HISTORY, to notice a plateau
+    history[0] = E
+    tol2 = tol * tol
+    it, reason = 0, "max_iterations"
+    while it < budget:
+        if tol2 >= E:
+            reason = "converged"
+            break
+        if _late(deadline):
+            reason = "max_time"
+            break
+        it += 1
+        h = J.T @ np.linalg.solve(J @ J.T + damping(lm, lam, E, scale) * eye, e)  # (n_a,)
+        qa = np.clip(config.actuated - h, lo, hi)
+        trial = task.assemble(qa, config)
+        if not lm:
+            for _ in range(_DLS_HALVINGS):
+                if trial is not None:
+                    break
+                h = h / 2
+                qa = np.clip(config.actuated - h, lo, hi)
+                trial = task.assemble(qa, config)
+            if trial is None:
+                reason = "stalled"
+                break
+        if trial is None:  # lm: the step leaves the assemblies: a rejected step
+            lam, nu, slow, rejected, _ = lm_update(lam, nu, slow, rejected, E, math.inf, 0.0)
+        else:
+            e_t, D_t = task.error(trial)
+            E_t = float(e_t @ e_t)
+            accepted = True
+            if lm:
+                r = e + J @ (qa - config.actuated)  # the linear model's error after the step
+                predicted = E - float(r @ r)
+                lam, nu, slow, rejected, accepted = lm_update(
+                    lam, nu, slow, rejected, E, E_t, predicted
+                )
+            if accepted:
+                config, e, D, E = trial, e_t, D_t, E_t
+                J = task.jacobian(config, D)
+        history[it % _HISTORY] = E
+        if plateau and on_plateau(history, it, heading_to_zero(history, it)):
+            reason = "stalled"
+            break
+        if lm:
+            if lm_stalled(lam, scale, slow, rejected):
+                reason = "stalled"
+                break
+        else:
+            better, since_best, stalled = dls_progress(best_E, E, since_best)
+            if better:
+                best, best_E = config, E
+            if stalled:
+                reason = "stalled"
+                break
+    if not lm and best_E < E:
+        config, E = best, best_E
+    if reason != "converged" and tol2 >= E:
+        reason = "converged"
+    return _Start(config, math.sqrt(E), it, reason)
+
+
+def _descend_newton(
+    task: _ClosedTask,
+    config: ClosedConfiguration,
+    *,
+    tol: float,
+    budget: int,
+    deadline: float | None,
+) -> _Start:
+    """The chapter's Newton-Raphson in the actuators (a square task): ``J h = f`` by Gauss
+    elimination, ``theta_a <- theta_a - h`` (not clipped, as :func:`robojac.solve_ik`'s
+    newton), the loops closed again from the last assembly."""
+    it = 0
+    while True:
+        e, D = task.error(config)
+        error = float(np.linalg.norm(e))
+        if error <= tol:
+            return _Start(config, error, it, "converged")
+        if it >= budget:
+            return _Start(config, error, it, "max_iterations")
+        if _late(deadline):
+            return _Start(config, error, it, "max_time")
+        J = task.jacobian(config, D)
+        if np.linalg.cond(J) > _SINGULAR_COND:
+            return _Start(config, error, it, "singular")
+        h = np.linalg.solve(J, e)  # Gauss elimination, never J^-1
+        it += 1
+        trial = task.assemble(config.actuated - h, config)
+        if trial is None:
+            return _Start(config, error, it, "assembly_failed")
+        config = trial
+
+
+def _random_start(
+    task: _ClosedTask, rng: np.random.Generator, first: ClosedConfiguration
+) -> ClosedConfiguration | None:
+    """A restart: actuator positions drawn uniformly within their limits, assembled continuing
+    from the first start ``first`` (so on its branch); drawn again up to
+    :data:`_RESTART_DRAWS` times while the loops cannot be closed, then None."""
+    lo, hi = task.lower, task.upper
+    for _ in range(_RESTART_DRAWS):
+        config = task.assemble(lo + (hi - lo) * rng.random(lo.size), first)
+        if config is not None:
+            return config
+    return None
+
+
+def _tidy_angles(robot: Robot, config: ClosedConfiguration) -> ClosedConfiguration:
+    """The same assembly, tidier numbers (as :func:`robojac.solve_ik` tidies its answer):
+    continuous joints wrapped to [-pi, pi), revolute joints outside their limits shifted by a
+    multiple of 2 pi into them when one fits (continuation may carry a passive joint round
+    past pi). Turns of 2 pi change no pose, so the loops stay closed."""
+    q = config.joints.copy()
+    for joint in robot.joints:
+        i = joint.dof_index
+        if i is None or joint.type not in ("revolute", "continuous"):
+            continue
+        if joint.type == "continuous":
+            q[i] = (q[i] + math.pi) % (2 * math.pi) - math.pi
+            continue
+        lo, hi = float(robot.lower[i]), float(robot.upper[i])
+        if lo <= q[i] <= hi or not (math.isfinite(lo) and math.isfinite(hi)):
+            continue
+        shifted = q[i] + 2 * math.pi * math.ceil((lo - q[i]) / (2 * math.pi))
+        if shifted <= hi:
+            q[i] = shifted
+    if np.array_equal(q, config.joints):
+        return config
+    actuated = q[robot.loops.actuated_index].copy()
+    return ClosedConfiguration(actuated, q, config.residual, config.names)
+
+
+class _Verdict(NamedTuple):
+    """The independent check of an answer: the actuators alone assembled again, then the
+    forward kinematics."""
+
+    config: ClosedConfiguration
+    position_error: float | None  # [m]
+    orientation_error: float | None  # [rad]
+    reached: bool  # within both tolerances
+    within_limits: bool
+    error: float  # |task error| at the check's assembly [m, rad], to rank starts
+
+    @property
+    def success(self) -> bool:
+        return self.reached and self.within_limits
+
+
+def _verify(
+    task: _ClosedTask,
+    config: ClosedConfiguration,
+    position_tolerance: float,
+    orientation_tolerance: float,
+) -> _Verdict:
+    """Assemble ``config.actuated`` again (from ``config``) and measure the frame's errors."""
+    import pinocchio as pin
+
+    from robojac.loops import assemble
+
+    robot = task.robot
+    check = _tidy_angles(robot, assemble(robot, config.actuated, start=config.joints))
+    T = robot.transform_frame_to_world(check.joints, task.frame)
+    lin = [i for i in task.rows if i < 3]
+    ang = [i for i in task.rows if i >= 3]
+    goal = task.goal
+    pos = float(np.linalg.norm((T.translation - goal.translation)[lin])) if lin else None
+    rot = float(np.linalg.norm(pin.log3(T.rotation @ goal.rotation.T))) if ang else None
+    reached = (pos is None or pos <= position_tolerance) and (
+        rot is None or rot <= orientation_tolerance
+    )
+    within = bool(robot.within_limits(check.joints, tol=1e-12))
+    error = float(np.linalg.norm(_task_error(T, goal, task.rows)[0]))
+    return _Verdict(check, pos, rot, bool(reached), within, error)
+
+
+def _better(new: _Verdict, old: _Verdict | None) -> bool:
+    """``new`` beats ``old``: a success, then a reached target, then a smaller error (ties,
+    within :data:`robojac._ties.TIE_RTOL`, keep the earlier start)."""
+    from robojac._ties import TIE_RTOL
+
+    if old is None:
+        return True
+    rank_new, rank_old = (new.success, new.reached), (old.success, old.reached)
+    if rank_new != rank_old:
+        return rank_new > rank_old
+    return new.error < old.error * (1 - TIE_RTOL)
+
+
+def _closed_status(verdict: _Verdict, reason: str) -> str:
+    """The result's status from the check of the best start and why that start ended."""
+    if verdict.success:
+        return "converged"
+    if verdict.reached:
+        return "outside_limits"
+    return "check_failed" if reason == "converged" else reason
+
+
+def _check_closed_options(
+    method: str, restarts: int, max_iterations: int | None, max_time: float | None, tol: float
+) -> str:
+    """Validate the options of :func:`solve_closed_ik`; -> the method, lower case."""
+    from robojac.exceptions import InvalidArgument
+
+    name = str(method).lower()
+    if name not in CLOSED_IK_METHODS:
+        raise InvalidArgument(
+            f"unknown IK method {method!r}; use one of: {', '.join(CLOSED_IK_METHODS)}"
+        )
+    if isinstance(restarts, bool) or not isinstance(restarts, (int, np.integer)) or restarts < 0:
+        raise InvalidArgument(f"restarts must be an integer >= 0, got {restarts!r}")
+    if max_iterations is not None and max_iterations < 1:
+        raise InvalidArgument(f"max_iterations must be at least 1, got {max_iterations!r}")
+    if max_time is not None and not max_time > 0:
+        raise InvalidArgument(f"max_time must be positive [s], got {max_time!r}")
+    if not (tol > 0 and math.isfinite(tol)):
+        raise InvalidArgument(f"tol must be a positive number, got {tol!r}")
+    return name
+
+
+def _refuse_non_square_newton(robot: Robot, names: tuple[str, ...]) -> None:
+    from robojac.exceptions import InvalidArgument
+
+    n_a = len(robot.loops.actuated)
+    raise InvalidArgument(
+        f"method newton needs a square task, as many task axes as actuated joints: the closed "
+        f"chain {robot.name!r} has {n_a} ({', '.join(robot.loops.actuated)}) but the task has "
+        f"{len(names)} axes ({', '.join(names)}); choose {n_a} axes (--axes) or use method "
+        "'lm' or 'dls'"
+    )
+
+
 def solve_closed_ik(
     robot: Robot,
     target: Any,
     *,
     frame: str | None = None,
     axes: str | Sequence[str] | None = None,
+    method: str = "lm",
     q0: Any = None,
-    max_iterations: int = 200,
+    max_iterations: int | None = None,
+    max_time: float | None = None,
+    restarts: int = 50,
+    seed: int | None = 0,
     tol: float = 1e-12,
     position_tolerance: float = 1e-6,
     orientation_tolerance: float = 1e-6,
 ) -> ClosedIKResult:
     """Actuator positions that put ``frame`` at ``target``, the loops closed.
 
-    Damped least squares in the actuators' space: each step solves the closed-chain Jacobian's
-    task rows for the actuator change, and the loops are closed again from the previous
-    assembly (:func:`robojac.loops.assemble`), so every iterate is an assembly on the same
-    branch as ``q0``. The answer is checked by re-assembling the actuators alone and running
-    the forward kinematics.
+    The methods of :func:`robojac.solve_ik`, in the actuators' space: each step solves the
+    closed-chain Jacobian's task rows for the actuator change, and the loops are closed again
+    from the previous assembly (:func:`robojac.loops.assemble`), so every iterate is an
+    assembly on the same branch as ``q0``. lm and dls use :mod:`robojac.ik.damped`'s damping
+    rules; newton (square tasks) is the chapter's Newton-Raphson, one start. The answer of a
+    start is checked by re-assembling the actuators alone and running the forward kinematics;
+    while the check fails, lm and dls restart from random actuator positions within the limits
+    (seeded by ``seed``, assembled continuing from the first start), up to ``restarts`` times,
+    and the best start's answer is returned.
 
     Args:
         robot: a closed-chain robot.
@@ -301,22 +669,27 @@ def solve_closed_ik(
         axes: task axes, default all six for a pose, ``x y z`` for a position; for a planar
             mechanism and a target in its plane its planar task, as :func:`robojac.solve_ik`
             (:func:`robojac.planar.default_ik_axes`).
+        method: ``"lm"`` (default), ``"dls"`` or ``"newton"``.
         q0: start (anything :func:`robojac.loops.configuration` accepts; default the
             reference assembly).
-        max_iterations: step budget.
-        tol: stop when the task error's norm is below this.
+        max_iterations: step budget over all starts; default 200 per start allowed (lm, dls;
+            each start has at most 200), 100 for newton.
+        max_time: wall-clock budget of the solver [s] (None: none), checked every step.
+        restarts: lm, dls: restarts allowed while the check fails (newton: must be 0).
+        seed: seed of the random restarts (None: fresh entropy).
+        tol: a start stops when the task error's norm is below this [m, rad].
         position_tolerance, orientation_tolerance: success thresholds [m], [rad].
 
     Raises:
-        InvalidArgument: bad axes or target; AssemblyError: ``q0`` cannot be assembled.
+        InvalidArgument: bad axes, target, method or budgets; newton on a non-square task or
+            with restarts. AssemblyError: ``q0`` cannot be assembled.
     """
     import pinocchio as pin
 
     from robojac.exceptions import InvalidArgument
-    from robojac.jacobian import tree_jacobian
-    from robojac.loops import AssemblyError, assemble
     from robojac.singularity import AXES, task_rows
 
+    name = _check_closed_options(method, restarts, max_iterations, max_time, tol)
     loops = robot.loops
     if isinstance(target, pin.SE3):
         goal, default_axes = pin.SE3(target), None
@@ -334,79 +707,80 @@ def solve_closed_ik(
         axes = planar if planar is not None else default_axes
     rows, _ = task_rows("local_world_aligned", axes)
     names = tuple(AXES[i] for i in rows)
-    config = configuration(robot, q0 if q0 is not None else loops.reference[loops.actuated_index])
-    a_idx = loops.actuated_index
-    lo, hi = robot.lower[a_idx], robot.upper[a_idx]
-
-    def error(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return _task_error(robot.transform_frame_to_world(theta, frame_name), goal, rows)
-
-    e, D = error(config.joints)
-    norm = float(np.linalg.norm(e))
-    damping = 1e-6
-    slow = 0
-    status = "max_iterations"
-    iterations = 0
-    for iterations in range(1, max_iterations + 1):
-        if norm <= tol:
-            status = "converged"
-            iterations -= 1
-            break
-        C = constraint_jacobian(robot, config.joints)
-        S = least_squares_rate_map(robot, C)
-        J = D @ tree_jacobian(robot, config.joints, frame_name) @ S
-        accepted = False
-        for _ in range(12):
-            A = J.T @ J + damping * np.eye(a_idx.size)
-            step = -np.linalg.solve(A, J.T @ e)
-            qa = np.clip(config.actuated + step, lo, hi)
-            try:
-                trial = assemble(robot, qa, start=config.joints)
-            except AssemblyError:
-                damping *= 10
-                continue
-            e_t, D_t = error(trial.joints)
-            n_t = float(np.linalg.norm(e_t))
-            if n_t < norm:
-                slow = slow + 1 if norm - n_t <= 1e-9 * norm else 0
-                config, e, D, norm = trial, e_t, D_t, n_t
-                damping = max(damping / 10, 1e-12)
-                accepted = True
-                break
-            damping *= 10
-        if not accepted or slow >= 3:  # no descent, or three steps in a row that barely help
-            status = "stalled"
-            break
+    if name == "newton":
+        if len(rows) != len(loops.actuated):
+            _refuse_non_square_newton(robot, names)
+        if restarts:
+            raise InvalidArgument(
+                f"restarts={restarts}: method newton runs one start (the chapter's "
+                "Newton-Raphson from q0); use method 'lm' or 'dls' for restarts"
+            )
+    task = _ClosedTask(robot, frame_name, goal, rows)
+    first = configuration(robot, q0 if q0 is not None else loops.reference[loops.actuated_index])
+    if max_iterations is not None:
+        budget = int(max_iterations)
+    elif name == "newton":
+        budget = _NEWTON_ITERATIONS
     else:
-        if norm <= tol:
-            status = "converged"
-    # the independent check: the actuators alone, the loops closed again, forward kinematics
-    check = assemble(robot, config.actuated, start=config.joints)
-    T = robot.transform_frame_to_world(check.joints, frame_name)
-    lin = [i for i in rows if i < 3]
-    ang = [i for i in rows if i >= 3]
-    pos_err = float(np.linalg.norm((T.translation - goal.translation)[lin])) if lin else None
-    rot_err = float(np.linalg.norm(pin.log3(T.rotation @ goal.rotation.T))) if ang else None
-    within = robot.within_limits(check.joints, tol=1e-12)
-    ok = (pos_err is None or pos_err <= position_tolerance) and (
-        rot_err is None or rot_err <= orientation_tolerance
-    )
-    if ok and not within:
-        status = "outside_limits"
-    if ok and status != "outside_limits":
-        status = "converged"
-    K = inverse_jacobian(robot, check, frame_name, axes=names)
+        budget = _ITERATIONS_PER_START * (int(restarts) + 1)
+    deadline = None if max_time is None else time.perf_counter() + float(max_time)
+    rng = np.random.default_rng(seed)
+    start: ClosedConfiguration | None = first
+    best: tuple[_Verdict, str] | None = None
+    iterations = used = 0
+    while True:
+        if start is not None:
+            cap = min(_ITERATIONS_PER_START, budget - iterations)
+            if name == "newton":
+                att = _descend_newton(task, start, tol=tol, budget=cap, deadline=deadline)
+            else:
+                att = _descend_damped(
+                    task, start, lm=name == "lm", tol=tol, budget=cap, deadline=deadline
+                )
+            iterations += att.iterations
+            verdict = _verify(task, att.config, position_tolerance, orientation_tolerance)
+            if _better(verdict, best[0] if best else None):
+                best = (verdict, att.reason)
+            if verdict.success or att.reason == "max_time":
+                break
+            if att.reason == "converged" and not verdict.reached:
+                break  # |f| <= tol yet the check refuses: tol is looser than the tolerances
+        if used >= restarts or iterations >= budget:
+            break
+        used += 1
+        start = _random_start(task, rng, first)
+    verdict, reason = best  # type: ignore[misc]  # the first start always runs
+    if name != "newton" and reason == "stalled" and not verdict.reached and iterations < budget:
+        # every start stalled on a plateau: polish the best into its (non-zero) minimum
+        att = _descend_damped(
+            task,
+            verdict.config,
+            lm=name == "lm",
+            tol=tol,
+            budget=min(_ITERATIONS_PER_START, budget - iterations),
+            deadline=deadline,
+            plateau=False,
+        )
+        iterations += att.iterations
+        polished = _verify(task, att.config, position_tolerance, orientation_tolerance)
+        if not _better(verdict, polished):
+            # the starts stalled; the polish only refines the best effort (unless it converged)
+            verdict = polished
+            reason = att.reason if att.reason in ("converged", "max_time") else "stalled"
+    check = verdict.config
     return ClosedIKResult(
         robot=robot.name,
         frame=frame_name,
         axes=names,
-        success=bool(ok and within),
-        status=status,
+        method=name,
+        success=verdict.success,
+        status=_closed_status(verdict, reason),
         q=check.actuated.copy(),
         joints=check.by_name,
         iterations=iterations,
-        position_error=pos_err,
-        orientation_error=rot_err,
-        within_limits=bool(within),
-        inverse_jacobian=K,
+        restarts=used,
+        position_error=verdict.position_error,
+        orientation_error=verdict.orientation_error,
+        within_limits=verdict.within_limits,
+        inverse_jacobian=inverse_jacobian(robot, check, frame_name, axes=names),
     )

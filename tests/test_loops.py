@@ -603,13 +603,13 @@ def test_cli_ik_of_a_closed_chain_round_trips_through_q(capsys):
     # the full configuration is also a start
     assert main([*argv, "--q0", full]) == 0
     assert "rho1" in capsys.readouterr().out
-    assert main(["ik", "delta", "--position", "0.5,0,-0.4"]) == 1
+    assert main(["ik", "delta", "--position", "0.5,0,-0.4", "--restarts", "2"]) == 1
     assert "no solution found" in capsys.readouterr().err
     assert main(["ik", "delta", "--position", "0,0,-0.4", "--trace"]) == 1
     assert "--trace is not available" in capsys.readouterr().err
-    # a time budget the closed-chain solver cannot keep is refused, not ignored
-    assert main(["ik", "delta", "--position", "0,0,-0.4", "--max-time", "0.5"]) == 1
-    assert "--max-time is not available" in capsys.readouterr().err
+    # a time budget is kept: one already spent stops the solver before its first step
+    assert main(["ik", "delta", "--position", "0,0,-0.4", "--max-time", "1e-9"]) == 1
+    assert "no solution found (max_time)" in capsys.readouterr().err
 
 
 # --------------------------------------------------------------------------------------------

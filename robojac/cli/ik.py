@@ -16,6 +16,11 @@ from robojac.cli._common import (
     seed,
 )
 
+DEFAULT_SEED = 0
+DEFAULT_RESTARTS = 50
+DEFAULT_TOL = 1e-10
+DEFAULT_CLOSED_TOL = 1e-12  # robojac.parallel.solve_closed_ik's: each step re-closes the loops
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``ik`` to ``robojac``."""
@@ -51,21 +56,29 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--all-solutions", action="store_true", help="multi-start: list the distinct solutions"
     )
-    p.add_argument("--seed", type=seed, default=0, help="seed of the random restarts (0)")
+    # --seed, --restarts and --tol default to None so that a closed chain's newton can tell a
+    # given flag from the default (and refuse it) and a closed chain keeps its own tol
+    p.add_argument(
+        "--seed", type=seed, default=None, help=f"seed of the random restarts ({DEFAULT_SEED})"
+    )
     p.add_argument(
         "--restarts",
         type=int,
-        default=50,
-        help="restarts allowed (50): 3 from the seeds nearest the target, then random",
+        default=None,
+        help=f"restarts allowed ({DEFAULT_RESTARTS}): 3 from the seeds nearest the target, then "
+        "random (a closed chain: random actuator positions within the limits)",
     )
-    p.add_argument("--max-iterations", type=int, default=None, help="iteration budget")
+    p.add_argument(
+        "--max-iterations", type=int, default=None, help="iteration budget over all starts"
+    )
     p.add_argument("--max-time", type=number, default=None, metavar="S", help="time budget [s]")
     p.add_argument(
         "--tol",
         type=number,
-        default=1e-10,
+        default=None,
         help="the solver's convergence tolerance: it stops when the residual norm |f| <= TOL "
-        "(1e-10); success is judged by --position-tolerance and --orientation-tolerance",
+        f"({DEFAULT_TOL:g}; a closed chain {DEFAULT_CLOSED_TOL:g}); success is judged by "
+        "--position-tolerance and --orientation-tolerance",
     )
     p.add_argument(
         "--position-tolerance",
@@ -105,11 +118,11 @@ def cmd_ik(args: argparse.Namespace) -> int:
         method=args.method,
         q0=q0,
         axes=args.axes,
-        tol=args.tol,
+        tol=DEFAULT_TOL if args.tol is None else args.tol,
         max_iterations=args.max_iterations,
         max_time=args.max_time,
-        restarts=args.restarts,
-        seed=args.seed,
+        restarts=DEFAULT_RESTARTS if args.restarts is None else args.restarts,
+        seed=DEFAULT_SEED if args.seed is None else args.seed,
         trace=args.trace,
         all_solutions=args.all_solutions,
         position_tolerance=args.position_tolerance,

@@ -11,23 +11,35 @@ from robojac.cli.ik import _exit_code, _planar_note, _print_target
 from robojac.exceptions import InvalidArgument
 
 
-def cmd_closed_ik(args: argparse.Namespace, robot) -> int:
-    """Solve, print (table or ``--json``), exit 0 when solved and 1 when not."""
-    from robojac.ik import target_pose
-    from robojac.parallel import solve_closed_ik
-
+def _refuse_flags(args: argparse.Namespace, robot) -> None:
+    """The flags a closed chain's solver cannot honour: an error naming each, never ignored."""
     for flag, given in (
         ("--trace", args.trace),
         ("--all-solutions", args.all_solutions),
-        ("--method newton", args.method == "newton"),
-        ("--max-time", args.max_time is not None),  # its budget is --max-iterations
     ):
         if given:
             raise InvalidArgument(
                 f"{flag} is not available for the closed-chain robot {robot.name!r} (its "
-                "solver is damped least squares in the actuators, re-closing the loops "
-                "every step)"
+                "solver re-closes the loops every step; it keeps no trace and runs no "
+                "multi-start search for every posture)"
             )
+    if args.method == "newton":
+        for flag, value in (("--restarts", args.restarts), ("--seed", args.seed)):
+            if value is not None:
+                raise InvalidArgument(
+                    f"{flag} does not apply to --method newton on the closed-chain robot "
+                    f"{robot.name!r}: newton runs one start (the chapter's Newton-Raphson from "
+                    "--q0); use --method lm or dls for restarts"
+                )
+
+
+def cmd_closed_ik(args: argparse.Namespace, robot) -> int:
+    """Solve, print (table or ``--json``), exit 0 when solved and 1 when not."""
+    from robojac.cli.ik import DEFAULT_CLOSED_TOL, DEFAULT_RESTARTS, DEFAULT_SEED
+    from robojac.ik import target_pose
+    from robojac.parallel import solve_closed_ik
+
+    _refuse_flags(args, robot)
     position = parse_vector(args.position, length=3, what="--position")
     rpy = parse_vector(args.rpy, length=3, what="--rpy") if args.rpy else None
     quat = parse_vector(args.quat, length=4, what="--quat") if args.quat else None
@@ -40,9 +52,13 @@ def cmd_closed_ik(args: argparse.Namespace, robot) -> int:
         target,
         frame=args.frame,
         axes=args.axes,
+        method=args.method,
         q0=q0,
-        max_iterations=args.max_iterations or 200,
-        tol=min(args.tol, 1e-12) if args.tol else 1e-12,
+        max_iterations=args.max_iterations,
+        max_time=args.max_time,
+        restarts=0 if args.method == "newton" else _given(args.restarts, DEFAULT_RESTARTS),
+        seed=_given(args.seed, DEFAULT_SEED),
+        tol=_given(args.tol, DEFAULT_CLOSED_TOL),
         position_tolerance=args.position_tolerance,
         orientation_tolerance=args.orientation_tolerance,
     )
@@ -50,13 +66,17 @@ def cmd_closed_ik(args: argparse.Namespace, robot) -> int:
         print_json(result)
     else:
         print(
-            f"robot {robot.name} (closed chain), frame {result.frame}, axes {' '.join(result.axes)}"
+            f"robot {robot.name} (closed chain), frame {result.frame}, method {result.method}, "
+            f"axes {' '.join(result.axes)}"
         )
         _planar_note(robot, args, result, has_rotation=target is not position)
         _print_target(position, rpy, quat)  # as serial `robojac ik` prints it
         print()
         verdict = "solved" if result.success else "NOT solved"
-        print(f"{verdict}: status {result.status}, {result.iterations} iterations")
+        print(
+            f"{verdict}: status {result.status}, {result.iterations} iterations, "
+            f"{result.restarts} restarts"
+        )
         errors = []
         if result.position_error is not None:
             errors.append(f"position error {format_number(result.position_error)} m")
@@ -80,3 +100,8 @@ def cmd_closed_ik(args: argparse.Namespace, robot) -> int:
             )
         )
     return _exit_code(result)
+
+
+def _given(value, default):
+    """A flag's value, or its default when it was not given (argparse default None)."""
+    return default if value is None else value

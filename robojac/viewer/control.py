@@ -86,8 +86,9 @@ SOLVE_MAX_TIME = 2.0
 
 SOLVE_KINEMATICS = "pinocchio"
 """The page's IK solves run :func:`robojac.solve_ik`'s Pinocchio loop, not its compiled kernel:
-a first solve on a fresh install compiles the kernel for ~20 s, which a live page must not wait
-for (the loop solves a UR5 target in a fraction of a second; ``max_time`` bounds it)."""
+a first solve on a fresh install compiles the kernel for minutes (75-330 s measured on a loaded
+2-core machine), which a live page must not wait for (the loop solves a UR5 target in a
+fraction of a second; ``max_time`` bounds it)."""
 
 
 class InvalidMessage(InvalidArgument):
@@ -646,7 +647,7 @@ class ControlChannel:
 
         viewer = self.viewer
         if viewer.robot.loops is not None:
-            return self._solve_closed(target)
+            return self._solve_closed(target, mode)
         options: dict[str, Any] = {"max_time": SOLVE_MAX_TIME, "kinematics": SOLVE_KINEMATICS}
         if mode == "drag":
             options["restarts"] = DRAG_RESTARTS
@@ -666,16 +667,24 @@ class ControlChannel:
             self._ik_status = f"not solved ({why}): best effort shown, {_errors(result)}"
         return np.asarray(result.q, dtype=float)
 
-    def _solve_closed(self, target: np.ndarray) -> np.ndarray:
+    def _solve_closed(self, target: np.ndarray, mode: str) -> np.ndarray:
         """IK of a closed chain (:func:`robojac.parallel.solve_closed_ik`, from the pose
-        shown): the assembled solution, or the best effort (the status says which)."""
+        shown, with the open chain's time budget and drag restarts): the assembled solution,
+        or the best effort (the status says which)."""
         from robojac.loops import check_closed
         from robojac.parallel import solve_closed_ik
 
         viewer = self.viewer
         robot = viewer.robot
+        options: dict[str, Any] = {"max_time": SOLVE_MAX_TIME}
+        if mode == "drag":
+            options["restarts"] = DRAG_RESTARTS
         result = solve_closed_ik(
-            robot, target_se3(target), frame=viewer.frame, q0=check_closed(robot, viewer._q)
+            robot,
+            target_se3(target),
+            frame=viewer.frame,
+            q0=check_closed(robot, viewer._q),
+            **options,
         )
         self._target = np.array(target, dtype=float)
         if result.success:
