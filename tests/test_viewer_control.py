@@ -11,12 +11,15 @@ What is checked against something independent:
 * validation: unknown joints, followers, non-finite numbers and junk are refused with an error
   reply, out-of-limit positions clipped to the robot's limits, and the server keeps serving;
 * newest wins: a storm of poses ends at the last one, with fewer computed than received;
-* the token and Origin guards answer 403; 20 pages are served at once; pages that leave are
-  dropped without a line on stderr, and ``serve`` still stops within a second of SIGTERM.
+* the token, Host (DNS rebinding) and Origin guards answer 403 with a line naming the refused
+  header, to raw clients that set the headers themselves; 20 pages are served at once; pages
+  that leave are dropped without a line on stderr, and ``serve`` still stops within a second
+  of SIGTERM.
 """
 
 from __future__ import annotations
 
+import http.client
 import json
 import math
 import signal
@@ -44,7 +47,7 @@ from robojac.viewer.control import (
     q_text,
     slider_ranges,
 )
-from robojac.viewer.server import needs_token
+from robojac.viewer.server import allowed_host, allowed_origin, needs_token
 
 ROOT = Path(__file__).resolve().parent.parent
 UR5_Q = [0.4, -1.2, 1.3, -0.6, 1.2, 0.0]
@@ -463,6 +466,95 @@ def test_the_control_channel_checks_the_origin(served):
         Page(served.url, origin=f"http://127.0.0.1:{port + 1}")
     ok = Page(served.url, origin=f"http://127.0.0.1:{port}")
     ok.close()
+
+
+def raw_get(port: int, host: str, path: str = "/static/") -> tuple[int, str]:
+    """GET ``path`` from 127.0.0.1:port with the ``Host`` header ``host`` (as a browser sends it
+    for the name in its address bar) -> (status, body)."""
+    connection = http.client.HTTPConnection("127.0.0.1", port, timeout=10)
+    try:
+        connection.putrequest("GET", path, skip_host=True)
+        connection.putheader("Host", host)
+        connection.endheaders()
+        response = connection.getresponse()
+        return response.status, response.read().decode()
+    finally:
+        connection.close()
+
+
+def raw_websocket(port: int, path: str, *, host: str | None = None, origin: str | None = None):
+    """Open the websocket ``path`` at 127.0.0.1:port with the given ``Host`` / ``Origin``
+    headers (None: the address's own Host, no Origin) -> the connection, its first message
+    read; or the refusal ``(status, body)``."""
+    options: dict = {"timeout": 10}
+    if host is not None:
+        options["host"] = host
+    if origin is None:
+        options["suppress_origin"] = True
+    else:
+        options["origin"] = origin
+    try:
+        ws = websocket.create_connection(f"ws://127.0.0.1:{port}{path}", **options)
+    except websocket.WebSocketBadStatusException as exc:
+        return exc.status_code, (exc.resp_body or b"").decode()
+    assert ws.recv()
+    ws.close()
+    return 101, ""
+
+
+def test_a_foreign_host_is_refused_on_the_loopback(served):
+    """DNS rebinding: a page of evil.example whose name resolves to 127.0.0.1 talks to the
+    server as evil.example; the page, its files and both websockets refuse that Host."""
+    port = served.port
+    for good in (f"127.0.0.1:{port}", f"localhost:{port}", f"[::1]:{port}", "localhost:8000"):
+        assert raw_get(port, good)[0] == 200, good  # 8000: an ssh -L forwarded port
+    for bad in (f"evil.example:{port}", "evil.example", f"127.0.0.1.evil.example:{port}", "a:b"):
+        for path in ("/static/", "/static/main.min.js", "/robojac/control.js"):
+            status, body = raw_get(port, bad, path)
+            assert status == 403, (bad, path)
+            assert f"Host {bad!r} refused" in body and "DNS rebinding" in body
+        for path in ("/", "/control"):
+            status, body = raw_websocket(port, path, host=bad, origin=f"http://{bad}")
+            assert status == 403 and f"Host {bad!r} refused" in body, (bad, path)
+
+
+def test_the_scene_and_the_control_channel_check_the_origin(served):
+    port = served.port
+    for path in ("/", "/control"):
+        for origin in (f"http://127.0.0.1:{port}", f"http://localhost:{port}", None):
+            assert raw_websocket(port, path, origin=origin)[0] == 101, (path, origin)
+        # a page served through a forwarded port: its Origin is the Host it sends
+        forwarded = raw_websocket(port, path, host="localhost:8000", origin="http://localhost:8000")
+        assert forwarded[0] == 101
+        for origin in (
+            "http://evil.example",
+            f"http://evil.example:{port}",
+            f"http://127.0.0.1:{port + 1}",
+            f"http://localhost:{port + 1}",
+            "null",
+            f"file://127.0.0.1:{port}",
+        ):
+            status, body = raw_websocket(port, path, origin=origin)
+            assert status == 403, (path, origin)
+            assert f"Origin {origin!r} refused" in body
+
+
+def test_the_host_and_origin_rules_off_the_loopback():
+    """Bound to every interface (the token guards it), any Host is answered and a websocket's
+    Origin must be the page's own address as its Host gives it; on the loopback, names."""
+    for bound in ("0.0.0.0", "192.168.1.20", ""):
+        assert allowed_host("robot-pc.lan:7000", bound) and allowed_host("10.0.0.5:7000", bound)
+        assert allowed_origin("http://robot-pc.lan:7000", "robot-pc.lan:7000", bound, 7000)
+        assert not allowed_origin("http://evil.example:7000", "robot-pc.lan:7000", bound, 7000)
+        assert not allowed_origin("http://robot-pc.lan:7001", "robot-pc.lan:7000", bound, 7000)
+    assert allowed_origin("http://192.168.1.20:7000", "192.168.1.20:7000", "192.168.1.20", 7000)
+    for bound in ("127.0.0.1", "localhost", "::1"):
+        assert allowed_host("LOCALHOST:7000", bound) and allowed_host("127.0.0.1", bound)
+        assert not allowed_host("evil.example:7000", bound) and not allowed_host(None, bound)
+        assert allowed_origin("http://localhost:7000", "127.0.0.1:7000", bound, 7000)
+        assert allowed_origin("http://[::1]:7000", "127.0.0.1:7000", bound, 7000)
+        assert not allowed_origin("http://evil.example:7000", "evil.example:7000", bound, 7000)
+        assert not allowed_origin("http://localhost:7000/page", "localhost:7000", bound, 7000)
 
 
 # --------------------------------------------------------------------------------------------

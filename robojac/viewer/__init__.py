@@ -29,7 +29,8 @@ The package, one concept a module:
 * :mod:`~robojac.viewer.reachmap` — a reachability map's voxels coloured by D
   (:meth:`Viewer.show_reach`, ``serve --reach DIR``);
 * :mod:`~robojac.viewer.server` — the web server and its routes (the page, the scene's
-  websocket, the control channel), the access token and the Origin check;
+  websocket, the control channel), the guards (the Host on the loopback, the access token, the
+  websockets' Origin);
 * :mod:`~robojac.viewer.control` — the control channel: browsers' messages validated, the
   newest pose computed, the state (pose, readouts, IK status) sent to every page;
 * :mod:`~robojac.viewer.page` — the control page (``static/control.js``, ``control.css``);

@@ -16,11 +16,24 @@ Routes of the web server (one tornado application, on the server thread):
 * ``/control`` — the control channel's websocket (browser <-> Python, JSON text messages,
   handled by a ``control`` object, :class:`robojac.viewer.control.ControlChannel`).
 
-With a ``token``, every route refuses a request without it (HTTP 403): the token is taken from
-the ``token`` query argument or from the cookie the page sets. The control channel also refuses
-a browser whose ``Origin`` is not the page's own (a page of another site cannot drive the
-robot). A browser that leaves is dropped quietly: writes to a closed websocket are skipped, and
-a write that fails as the connection closes is not left as an unretrieved task exception.
+The guards, before any handler (HTTP 403 with a line saying why):
+
+* bound to the loopback, a request whose ``Host`` header is not a loopback name (``localhost``,
+  a loopback address such as ``127.0.0.1`` or ``[::1]``, or the bound host) is refused: a page
+  of another site that resolves its own name to 127.0.0.1 (DNS rebinding) sends its own name
+  there (:func:`allowed_host`);
+* with a ``token``, every route refuses a request without it: the token is taken from the
+  ``token`` query argument or from the cookie the page sets;
+* both websockets (the scene's and the control channel) refuse a browser whose ``Origin`` is
+  not this server's own: ``http://127.0.0.1:PORT``, ``http://localhost:PORT`` (or another
+  loopback name), the bound host at PORT, or the page's own address as the ``Host`` header
+  gives it when that header passes the first guard (``ssh -L 8000:127.0.0.1:7000`` serves the
+  page as ``localhost:8000``) (:func:`allowed_origin`). A page of another site cannot watch
+  the scene or drive the robot; clients that send no ``Origin`` (not browsers) are let through,
+  as tornado does.
+
+A browser that leaves is dropped quietly: writes to a closed websocket are skipped, and a write
+that fails as the connection closes is not left as an unretrieved task exception.
 """
 
 from __future__ import annotations
@@ -69,6 +82,68 @@ def needs_token(host: str) -> bool:
         return not ipaddress.ip_address(host).is_loopback
     except ValueError:  # a host name, or "" (every interface)
         return True
+
+
+def _split_host(value: str) -> tuple[str, int | None] | None:
+    """``"name:port"``, ``"[::1]:port"`` or ``"name"`` (a ``Host`` header, an Origin's netloc)
+    -> (lower-case name without brackets, port or None); None when it does not parse."""
+    from urllib.parse import urlsplit
+
+    if not value or any(c in value for c in "/?#@ \t"):
+        return None
+    try:
+        parts = urlsplit("//" + value)
+        return (parts.hostname or "", parts.port) if parts.hostname else None
+    except ValueError:  # a port that is not a number, an unclosed bracket
+        return None
+
+
+def _loopback_name(name: str, bound: str) -> bool:
+    """``name`` (lower case) is ``localhost``, a loopback address, or the bound host."""
+    if name in ("localhost", bound.lower().strip("[]")):
+        return True
+    try:
+        return ipaddress.ip_address(name).is_loopback
+    except ValueError:
+        return False
+
+
+def allowed_host(host_header: str | None, bound: str) -> bool:
+    """Whether a request's ``Host`` header may be answered by a server bound to ``bound``.
+
+    Off the loopback every name is (the token guards the server). On the loopback only a
+    loopback name (``localhost``, a loopback address, the bound host), any port (a forwarded
+    port keeps the name): a page of another site whose name resolves to 127.0.0.1 (DNS
+    rebinding) sends that name, and is refused."""
+    if needs_token(bound):
+        return True
+    split = _split_host(host_header or "")
+    return split is not None and _loopback_name(split[0], bound)
+
+
+def allowed_origin(origin: str, host_header: str | None, bound: str, port: int) -> bool:
+    """Whether a websocket whose ``Origin`` is ``origin`` may connect to the server bound to
+    ``bound`` on ``port``: a page this server served. That is ``http(s)://NAME:port`` with NAME a
+    loopback name or the bound host, or the page's own address as the request's ``Host`` gives
+    it (a forwarded port) when :func:`allowed_host` accepts that header; ``null`` and pages of
+    other sites are refused."""
+    from urllib.parse import urlsplit
+
+    try:
+        parts = urlsplit(origin or "")
+    except ValueError:
+        return False
+    if parts.scheme not in ("http", "https") or parts.path not in ("", "/"):
+        return False
+    split = _split_host(parts.netloc)
+    if split is None:
+        return False
+    name, origin_port = split
+    origin_port = origin_port or (443 if parts.scheme == "https" else 80)
+    if origin_port == port and _loopback_name(name, bound):
+        return True
+    same_page = parts.netloc.lower() == (host_header or "").lower()
+    return same_page and allowed_host(host_header, bound)
 
 
 def new_token() -> str:
@@ -178,21 +253,57 @@ def _bridge_class() -> type:
         walk,
     )
 
-    class _TokenCheck:
-        # with a token (the application's ``robojac_token`` setting) a request must carry it,
-        # as the ``token`` query argument or the page's cookie: else 403, before any handler
-        # (and before a websocket upgrade)
-        def prepare(self) -> None:
-            expected = self.settings.get("robojac_token")
-            if expected is None:
-                return
-            given = self.get_query_argument("token", None) or self.get_cookie(TOKEN_COOKIE)
-            if not given or not hmac.compare_digest(given.encode(), expected.encode()):
-                raise tornado.web.HTTPError(403)
+    class _Guard:
+        # before any handler (and before a websocket upgrade): the Host on the loopback, the
+        # token (the application's ``robojac_token`` setting: the ``token`` query argument or
+        # the page's cookie), and a websocket's Origin; a refusal is a 403 saying why
+        websocket = False
 
-    class _QuietWebSocketHandler(_TokenCheck, WebSocketHandler):
+        def prepare(self) -> None:
+            settings = self.settings
+            bound = settings["robojac_host"]
+            host = self.request.headers.get("Host")
+            if not allowed_host(host, bound):
+                return self._refuse(
+                    f"Host {host!r} refused: this server listens on the loopback ({bound}) "
+                    f"and answers http://127.0.0.1:{settings['robojac_port']}/ or "
+                    f"http://localhost:{settings['robojac_port']}/ only (a page of another "
+                    "site reaching it under its own name, as by DNS rebinding, is refused)"
+                )
+            expected = settings.get("robojac_token")
+            if expected is not None:
+                given = self.get_query_argument("token", None) or self.get_cookie(TOKEN_COOKIE)
+                if not given or not hmac.compare_digest(given.encode(), expected.encode()):
+                    return self._refuse("a valid access token is required (?token=...)")
+            origin = self.request.headers.get("Origin")
+            if self.websocket and origin is not None and not self.check_origin(origin):
+                port = settings["robojac_port"]
+                return self._refuse(
+                    f"Origin {origin!r} refused: only pages this server served "
+                    f"(http://127.0.0.1:{port}, http://localhost:{port}) may open its websockets"
+                )
+            return None
+
+        def check_origin(self, origin: str) -> bool:
+            settings = self.settings
+            return allowed_origin(
+                origin,
+                self.request.headers.get("Host"),
+                settings["robojac_host"],
+                settings["robojac_port"],
+            )
+
+        def _refuse(self, why: str) -> None:
+            self.set_status(403)
+            self.set_header("Content-Type", "text/plain; charset=utf-8")
+            self.set_header("Cache-Control", "no-store")
+            self.finish(f"robojac viewer: {why}\n")
+
+    class _QuietWebSocketHandler(_Guard, WebSocketHandler):
         # meshcat's handler prints "opened: <WebSocketHandler ...>" and "closed: ..." to
         # stderr for every browser tab: the same bookkeeping, without the prints
+        websocket = True
+
         def open(self) -> None:
             self.bridge.websocket_pool.add(self)
             self.bridge.send_scene(self)
@@ -206,10 +317,10 @@ def _bridge_class() -> type:
         def on_close(self) -> None:
             self.bridge.websocket_pool.discard(self)
 
-    class _StaticFiles(_TokenCheck, StaticFileHandlerNoCache):
+    class _StaticFiles(_Guard, StaticFileHandlerNoCache):
         pass
 
-    class _Page(_TokenCheck, tornado.web.RequestHandler):
+    class _Page(_Guard, tornado.web.RequestHandler):
         def initialize(self, page: Callable[[], str]) -> None:
             self.page = page
 
@@ -221,16 +332,11 @@ def _bridge_class() -> type:
             self.set_header("Cache-Control", "no-store")
             self.write(self.page())
 
-    class _Control(_TokenCheck, tornado.websocket.WebSocketHandler):
+    class _Control(_Guard, tornado.websocket.WebSocketHandler):
+        websocket = True
+
         def initialize(self, control: Any) -> None:
             self.control = control
-
-        def check_origin(self, origin: str) -> bool:
-            # only the page this server served: the Origin's host:port is the request's Host
-            from urllib.parse import urlparse
-
-            host = self.request.headers.get("Host", "")
-            return bool(host) and urlparse(origin).netloc.lower() == host.lower()
 
         def open(self) -> None:
             self.control.opened(self)
@@ -267,6 +373,7 @@ def _bridge_class() -> type:
             except BaseException:
                 self.zmq_stream.close()
                 raise
+            self.app.settings["robojac_port"] = self.fileserver_port  # for the guards
             self.http_server = tornado.httpserver.HTTPServer(self.app)
             self.http_server.add_sockets(self.sockets)
             self.web_url = f"http://{_url_host(host)}:{self.fileserver_port}/static/"
@@ -292,6 +399,8 @@ def _bridge_class() -> type:
                 routes,
                 log_function=lambda handler: None,
                 robojac_token=self.token,
+                robojac_host=self.host,
+                robojac_port=None,  # set once bound
                 websocket_max_message_size=MAX_MESSAGE_BYTES,
             )
 
