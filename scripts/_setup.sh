@@ -23,8 +23,9 @@ if [ ! -f "$stamp" ] || [ "$ROOT/pyproject.toml" -nt "$stamp" ]; then
   "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check -e "$spec" >&2
   touch "$stamp"
 fi
-# numba compiles robojac's IK kernel once per machine (~40 s) and caches it on disk: do it now,
-# once after installing and again when the kernel's source changed, rather than in a first solve
+# numba compiles robojac's IK kernel once per machine (minutes: 75-330 s measured on 2 busy
+# cores) and caches it on disk: do it now, once after installing and again when the kernel's
+# source changed, rather than in a first solve
 warm="$VENV/.robojac-ik-compiled"
 kernel="$ROOT/robojac/ik/_numba.py"
 rules="$ROOT/robojac/ik/damped.py"

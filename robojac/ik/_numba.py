@@ -1037,7 +1037,7 @@ def load() -> float:
 def _say_slow() -> None:
     print(
         "robojac: loading the compiled IK solver (numba; on a machine's first use, or after an "
-        "upgrade, it compiles first: ~40 s, once) ...",
+        "upgrade, it compiles first: minutes, 75-330 s seen on 2 busy cores, once) ...",
         file=sys.stderr,
         flush=True,
     )
