@@ -224,7 +224,6 @@ _NEWTON_ITERATIONS = 100  # newton: default budget (one start), as robojac.solve
 _RESTART_DRAWS = 20  # a random restart that cannot be assembled is drawn again, this many times
 _DLS_HALVINGS = 8  # dls: a step that cannot be assembled is halved, at most this many times
 _SINGULAR_COND = 1e12  # newton: cond(J) above this is singular (robojac.solve_ik's rule)
-_NU0 = 2.0  # lm: the first rejection's damping factor (robojac.ik.damped's _LAM_UP)
 
 
 @dataclass(frozen=True)
@@ -383,8 +382,9 @@ def _descend_damped(
     steps, unless it still heads for zero, has stalled (the same plateau rule);
     ``plateau=False`` keeps going while lm's or dls's own rules let it (to polish a best effort
     into its minimum)."""
-    from robojac.ik.damped import (
+    from robojac.ik.damped import (  # the open chain's rules and constants, not copies
         _HISTORY,
+        _LAM_UP,
         damping,
         dls_progress,
         heading_to_zero,
@@ -394,12 +394,11 @@ def _descend_damped(
         on_plateau,
     )
 
-    lo, hi = task.lower, task.upper
     e, D = task.error(config)
     E = float(e @ e)
     J = task.jacobian(config, D)
     lam, scale = initial_damping(float((J * J).sum(1).max()) if J.size else 0.0)
-    nu, slow, rejected, since_best = _NU0, 0, 0, 0
+    nu, slow, rejected, since_best = _LAM_UP, 0, 0, 0
     best, best_E = config, E
     eye = np.eye(e.size)
     history = [0.0] * _HISTORY  # |f|^2 after step j at j % _HISTORY, to notice a plateau
@@ -415,18 +414,10 @@ def _descend_damped(
             break
         it += 1
         h = J.T @ np.linalg.solve(J @ J.T + damping(lm, lam, E, scale) * eye, e)  # (n_a,)
-        qa = np.clip(config.actuated - h, lo, hi)
-        trial = task.assemble(qa, config)
-        if not lm:
-            for _ in range(_DLS_HALVINGS):
-                if trial is not None:
-                    break
-                h = h / 2
-                qa = np.clip(config.actuated - h, lo, hi)
-                trial = task.assemble(qa, config)
-            if trial is None:
-                reason = "stalled"
-                break
+        qa, trial = _step(task, config, h, 0 if lm else _DLS_HALVINGS)
+        if trial is None and not lm:
+            reason = "stalled"
+            break
         if trial is None:  # lm: the step leaves the assemblies: a rejected step
             lam, nu, slow, rejected, _ = lm_update(lam, nu, slow, rejected, E, math.inf, 0.0)
         else:
@@ -462,6 +453,21 @@ def _descend_damped(
     if reason != "converged" and tol2 >= E:
         reason = "converged"
     return _Start(config, math.sqrt(E), it, reason)
+
+
+def _step(
+    task: _ClosedTask, config: ClosedConfiguration, h: np.ndarray, halvings: int
+) -> tuple[np.ndarray, ClosedConfiguration | None]:
+    """The actuators moved by ``-h`` (clipped to their limits) and the loops closed there from
+    ``config``; while they cannot be, ``h`` halved, at most ``halvings`` times. -> (the
+    actuator positions tried last (n_a,), their assembly or None)."""
+    for _ in range(halvings + 1):
+        qa = np.clip(config.actuated - h, task.lower, task.upper)
+        trial = task.assemble(qa, config)
+        if trial is not None:
+            break
+        h = h / 2
+    return qa, trial
 
 
 def _descend_newton(

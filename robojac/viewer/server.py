@@ -297,7 +297,7 @@ def _bridge_class() -> type:
             self.set_status(403)
             self.set_header("Content-Type", "text/plain; charset=utf-8")
             self.set_header("Cache-Control", "no-store")
-            self.finish(f"robojac viewer: {why}\n")
+            self.finish(f"403 Forbidden: robojac viewer: {why}\n")
 
     class _QuietWebSocketHandler(_Guard, WebSocketHandler):
         # meshcat's handler prints "opened: <WebSocketHandler ...>" and "closed: ..." to
