@@ -97,6 +97,24 @@ def test_newton_gives_the_3rpr_closed_form_leg_lengths(rpr):
     assert np.allclose(result.q, lengths, atol=1e-9)
 
 
+@pytest.mark.parametrize("method", ["dls", "newton"])
+def test_the_delta_satisfies_its_leg_equations_with_each_method(method):
+    """|Rz(-gamma_i) p + (r, 0, 0) - E_i(t_i)| = l_b (robots/README.md: hips at radius 0.2 m,
+    upper arms 0.2 m, forearms 0.45 m, platform radius 0.05 m) for the returned hips."""
+    delta = robojac.load("delta")
+    p = np.array([-0.06, 0.04, -0.33])
+    result = solve_closed_ik(delta, p, method=method, restarts=0)
+    assert result.success and result.method == method, result.status
+    for i, t in enumerate(result.q):
+        g = 2 * math.pi * i / 3
+        c, sn = math.cos(g), math.sin(g)
+        W = np.array([c * p[0] + sn * p[1] + 0.05, -sn * p[0] + c * p[1], p[2]])
+        E = np.array([0.2 + 0.2 * math.cos(t), 0, -0.2 * math.sin(t)])
+        assert abs(np.linalg.norm(W - E) - 0.45) < 1e-9
+    joints = np.array([result.joints[n] for n in delta.dof_names])
+    assert np.max(np.abs(closure_residual(delta, joints))) < 1e-10
+
+
 @pytest.mark.parametrize("method", ["lm", "dls"])
 def test_the_first_step_is_the_methods_damped_step(five, method):
     """One step from the reference: qa - J^T (J J^T + lambda I)^-1 f with lm's or dls's
