@@ -1062,9 +1062,9 @@ def _exercise() -> None:
 
 def load() -> float:
     """Load the kernel's machine code into this process (numba's cache on disk; on a machine's
-    first use, or after this file changed, numba compiles it first, ~40 s, and caches it).
-    Prints one line on stderr when it takes longer than a second. Returns the time it took [s]
-    (0 when already loaded)."""
+    first use, or after this file changed, numba compiles it first, 1 to 5 minutes on 2 cores,
+    and caches it). Prints one line on stderr when it takes longer than a second. Returns the
+    time it took [s] (0 when already loaded)."""
     global _LOADED
     if _LOADED:
         return 0.0

@@ -20,7 +20,7 @@ if TYPE_CHECKING:
 _NUMBA: Any = None  # robojac.ik._numba once imported (numba is a dependency; imported late)
 # kinematics="auto" loads the kernel once the process has asked for this many targets: loading
 # numba and the cached machine code takes ~0.75 s (numba's import ~0.4 s, its registries ~0.3 s;
-# a first compilation on a machine ~40 s, paid once: see _numba.load), the price of ~2000
+# a first compilation on a machine 1 to 5 minutes, paid once: see _numba.load), the price of ~2000
 # solves in the Pinocchio loop, too much for one `robojac ik` command. Both loops run the same
 # method (the same iterates, tested), so the switch changes the time only.
 _AUTO_AFTER = 100
