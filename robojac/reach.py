@@ -598,11 +598,23 @@ def solve_chunk(spec: dict, params: dict, task: tuple[int, int, np.ndarray]) -> 
         rows = [_ROWS[a] for a in axes]
         m[hit] = _yoshikawa(robot, robot.frame_id(frame), rows, r.q[hit])
         manip[vox] = m.reshape(len(vox), K)
-    return {"lo": lo, "hi": hi, "reachable": ok, "q": q, "manipulability": manip}
+    out = {"lo": lo, "hi": hi, "reachable": ok, "q": q, "manipulability": manip}
+    if "orientations" in params:  # the capability cones of these voxels, fitted here
+        cones = capability_cones(kind, rotations, ok, params["orientations"], params["rolls"])
+        out |= {"cone_axis": cones.axis, "cone_angle": cones.angle, "cone_error": cones.error}
+    return out
 
 
 # --------------------------------------------------------------------------------------------
 # reachability_map
+
+
+def _take_cones(cones: dict, fitted: np.ndarray, a: int, b: int, res: dict) -> None:
+    """Copy a chunk's capability cones (voxels a:b) into the map's, when it has them."""
+    if all(k in res for k in cones):
+        for k, arr in cones.items():
+            arr[a:b] = res[k]
+        fitted[a:b] = True
 
 
 def reachability_map(
@@ -684,6 +696,8 @@ def reachability_map(
         "axes": list(plan.axes),
         "kind": plan.kind,
         "rotations": plan.rotations,
+        "orientations": int(orientations),
+        "rolls": int(rolls),
         **budget,
     }
     per = group * max(1, int(chunk_poses) // (group * K))  # whole blocks per chunk
@@ -692,6 +706,10 @@ def reachability_map(
     reach = np.zeros((V, K), dtype=bool)
     q = np.full((V, K, robot.dof), np.nan)
     manip = np.full((V, K), np.nan)
+    # the cones the workers fitted (a chunk resumed from an older checkpoint may lack them)
+    cones = {"cone_axis": np.full((V, 3), np.nan), "cone_angle": np.full(V, np.nan)}
+    cones["cone_error"] = np.full(V, np.nan)
+    fitted = np.zeros(V, dtype=bool)
     store = None
     todo = list(range(M))
     if checkpoint is not None:
@@ -715,6 +733,7 @@ def reachability_map(
                 todo.append(i)
             else:
                 reach[a:b], q[a:b], manip[a:b] = got["reachable"], got["q"], got["manipulability"]
+                _take_cones(cones, fitted, a, b, got)
         if notify is not None and len(todo) < M:
             notify(f"resumed: {M - len(todo)} of {M} chunks already done")
     bar = progress_bar(progress, V * K, f"reach {robot.name}", unit="pose")
@@ -725,6 +744,7 @@ def reachability_map(
     def on_result(i: int, res: dict) -> None:
         a, b = bounds[i]
         reach[a:b], q[a:b], manip[a:b] = res["reachable"], res["q"], res["manipulability"]
+        _take_cones(cones, fitted, a, b, res)
         if store is not None:
             store.save(i, res)
         if bar is not None:
@@ -751,7 +771,7 @@ def reachability_map(
         )
     for arr in (reach, q, manip, index, mmax, mmean):
         arr.flags.writeable = False
-    return ReachabilityMap(
+    m = ReachabilityMap(
         robot=robot.name,
         frame=plan.frame,
         axes=plan.axes,
@@ -776,3 +796,6 @@ def reachability_map(
         chunks_resumed=M - len(todo),
         pose_manipulability=manip,
     )
+    if fitted.all():  # else capability_cones fits them all on first use
+        m.__dict__["_cones_fitted"] = (cones["cone_axis"], cones["cone_angle"], cones["cone_error"])
+    return m

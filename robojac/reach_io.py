@@ -308,6 +308,7 @@ class Checkpoint:
         try:
             with np.load(p) as z:
                 out = {k: z[k] for k in ("reachable", "q", "manipulability")}
+                out |= {k: z[k] for k in ("cone_axis", "cone_angle", "cone_error") if k in z}
                 if int(z["lo"]) != lo or int(z["hi"]) != hi:
                     return None
         except (OSError, ValueError, KeyError, EOFError):

@@ -292,3 +292,20 @@ def test_a_map_written_before_the_cones_gets_them_fitted_on_reading(ur5_map, tmp
     want = fit_cones(m.capability_cones().directions, m.capability_cones().reached)
     for a, b in zip((back.axis, back.angle, back.error), want):
         assert np.array_equal(a, b, equal_nan=True)
+
+
+def test_cones_fitted_by_the_workers_equal_a_fit_of_the_whole_map():
+    """reachability_map fits each chunk's cones where the chunk is solved; assembled, they are
+    the fit of the whole map's reachable rows (chunks of 40 voxels: several per map)."""
+    robot = robojac.load("ur5")
+    m = reachability_map(robot, resolution=0.25, orientations=20, frame="tool0", chunk_poses=800)
+    assert m.chunks > 1 and "_cones_fitted" in m.__dict__
+    got = m.capability_cones()
+    whole = capability_cones(m.kind, m.rotations, m.reachable, m.orientations, m.rolls)
+    # the same cuts and fit errors; angles and axes to the last bits (numpy's vectorised sums
+    # round differently over 40 voxels than over the whole map: 4e-16 seen)
+    np.testing.assert_array_equal(got.error, whole.error)
+    np.testing.assert_allclose(got.angle, whole.angle, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(got.axis, whole.axis, rtol=1e-12, atol=1e-14)
+    assert np.array_equal(np.isnan(got.angle), np.isnan(whole.angle))
+    assert np.isfinite(got.angle).any()
