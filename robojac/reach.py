@@ -51,10 +51,14 @@ from robojac.exceptions import InvalidArgument, RobojacError
 from robojac.model import Robot
 from robojac.reach_cones import CapabilityCones, capability_cones
 
-# a map's IK restarts per pose (1 + restarts starts). On 1500 UR5 poses a map marked unreachable
-# in voxels that reach some pose (0.1 m, 20 orientations), 200 restarts reach 18; 8 restarts
-# (another seed) found 11 of them, 16, 32 and 64 all 18 (315, 557, 735, 1471 us a pose).
-DEFAULT_RESTARTS = 16
+# a map's IK restarts per pose (1 + restarts starts). The poses a map asks in full are those of
+# voxels whose centre the position pre-pass reaches; on 26,300 of them (UR5 tool0, 526 random
+# voxels of the 0.05 m map, 50 orientations) the poses marked unreachable that 100 restarts
+# (another seed) reach, against the time of the whole sample (one thread, a shared machine):
+# restarts 4: 6.25 %, 0.70 s; 6: 2.82 %, 0.74 s; 8: 1.02 %, 0.86 s; 10: 0.47 %, 0.99 s;
+# 12: 0.29 %, 1.06 s; 16: 0.12 %, 1.34 s. 12 keeps the false negatives well under the 1 % a
+# map may miss and costs 21 % less than 16.
+DEFAULT_RESTARTS = 12
 _SEEDED = 3  # solve_ik_batch's own seeded restarts (its table of nearest configurations)
 BLOCK = 256  # poses per solve_ik_batch call (the unit of seeding): ~0.4 ms a call is noise
 CHUNK_POSES = 2048  # poses per task: Dask's ~1 ms per task disappears behind ~20 ms of IK
