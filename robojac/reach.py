@@ -562,7 +562,9 @@ _ROWS = {"x": 0, "y": 1, "z": 2, "rx": 3, "ry": 4, "rz": 5}
 def solve_chunk(spec: dict, params: dict, task: tuple[int, int, np.ndarray]) -> dict:
     """Solve voxels ``lo:hi`` of a map (every orientation); run by a worker.
 
-    -> ``{"lo", "hi", "reachable" (n, K), "q" (n, K, dof), "manipulability" (n, K)}``.
+    -> ``{"lo", "hi", "reachable" (n, K), "q_hit" (h, dof), "manip_hit" (h,)}``: the ``q`` and
+    the manipulability of the h reachable poses, in the row-major order of ``reachable``; with
+    the cones' ``cone_axis``, ``cone_angle``, ``cone_error`` (n, ...) of a pose or planar map.
     """
     from robojac.engine import worker_robot
 
@@ -602,7 +604,8 @@ def solve_chunk(spec: dict, params: dict, task: tuple[int, int, np.ndarray]) -> 
         rows = [_ROWS[a] for a in axes]
         m[hit] = _yoshikawa(robot, robot.frame_id(frame), rows, r.q[hit])
         manip[vox] = m.reshape(len(vox), K)
-    out = {"lo": lo, "hi": hi, "reachable": ok, "q": q, "manipulability": manip}
+    # what is reached only: most poses of a map are not, and the client receives every chunk
+    out = {"lo": lo, "hi": hi, "reachable": ok, "q_hit": q[ok], "manip_hit": manip[ok]}
     if "orientations" in params:  # the capability cones of these voxels, fitted here
         cones = capability_cones(kind, rotations, ok, params["orientations"], params["rolls"])
         out |= {"cone_axis": cones.axis, "cone_angle": cones.angle, "cone_error": cones.error}
@@ -611,6 +614,20 @@ def solve_chunk(spec: dict, params: dict, task: tuple[int, int, np.ndarray]) -> 
 
 # --------------------------------------------------------------------------------------------
 # reachability_map
+
+
+def _take_chunk(
+    reach: np.ndarray, q: np.ndarray, manip: np.ndarray, a: int, b: int, res: dict
+) -> None:
+    """Copy a chunk's answer (voxels a:b) into the map's arrays: :func:`solve_chunk`'s reached
+    poses only, or (a checkpoint written before) whole ``q`` and ``manipulability``."""
+    ok = res["reachable"]
+    reach[a:b] = ok
+    if "q_hit" in res:
+        q[a:b][ok] = res["q_hit"]
+        manip[a:b][ok] = res["manip_hit"]
+    else:
+        q[a:b], manip[a:b] = res["q"], res["manipulability"]
 
 
 def _take_cones(cones: dict, fitted: np.ndarray, a: int, b: int, res: dict) -> None:
@@ -736,7 +753,7 @@ def reachability_map(
             if got is None:
                 todo.append(i)
             else:
-                reach[a:b], q[a:b], manip[a:b] = got["reachable"], got["q"], got["manipulability"]
+                _take_chunk(reach, q, manip, a, b, got)
                 _take_cones(cones, fitted, a, b, got)
         if notify is not None and len(todo) < M:
             notify(f"resumed: {M - len(todo)} of {M} chunks already done")
@@ -747,7 +764,7 @@ def reachability_map(
 
     def on_result(i: int, res: dict) -> None:
         a, b = bounds[i]
-        reach[a:b], q[a:b], manip[a:b] = res["reachable"], res["q"], res["manipulability"]
+        _take_chunk(reach, q, manip, a, b, res)
         _take_cones(cones, fitted, a, b, res)
         if store is not None:
             store.save(i, res)

@@ -307,8 +307,12 @@ class Checkpoint:
             return None
         try:
             with np.load(p) as z:
-                out = {k: z[k] for k in ("reachable", "q", "manipulability")}
-                out |= {k: z[k] for k in ("cone_axis", "cone_angle", "cone_error") if k in z}
+                out = {"reachable": z["reachable"]}
+                known = ("q_hit", "manip_hit", "q", "manipulability")
+                known += ("cone_axis", "cone_angle", "cone_error")
+                out |= {k: z[k] for k in known if k in z}
+                if not (("q_hit" in out and "manip_hit" in out) or "q" in out):
+                    return None  # not a chunk robojac wrote: solve it again
                 if int(z["lo"]) != lo or int(z["hi"]) != hi:
                     return None
         except (OSError, ValueError, KeyError, EOFError):
