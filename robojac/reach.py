@@ -61,7 +61,10 @@ from robojac.reach_cones import CapabilityCones, capability_cones
 DEFAULT_RESTARTS = 12
 _SEEDED = 3  # solve_ik_batch's own seeded restarts (its table of nearest configurations)
 BLOCK = 256  # poses per solve_ik_batch call (the unit of seeding): ~0.4 ms a call is noise
-CHUNK_POSES = 2048  # poses per task: Dask's ~1 ms per task disappears behind ~20 ms of IK
+# poses per task. The client's share of a map grows with the tasks, not the poses: a UR5 map at
+# 0.08 m (778,750 poses, 2 local workers) cost the client 4.9 CPU-s in 390 tasks of 2048 poses,
+# 1.9-2.3 s in 98 of 8192 (~8 ms of scheduling and transfer a task, next to ~0.3 s of IK)
+CHUNK_POSES = 8192
 _SUPPORTED = ("RX", "RY", "RZ", "RevoluteUnaligned", "RUBX", "RUBY", "RUBZ")
 _SUPPORTED += ("RevoluteUnboundedUnaligned", "PX", "PY", "PZ", "PrismaticUnaligned")
 _TASKS = {
