@@ -137,6 +137,22 @@ def test_reachable_fk_poses_and_far_poses():
     assert not r2.reachable.any() and np.all(np.isnan(r2.q))
 
 
+def test_reachable_starts_from_the_q0_given():
+    """From q0 = the joints the targets came from, every pose is reached by its first start;
+    a q0 of the wrong shape is refused by name."""
+    robot = robojac.load("ur5")
+    Q = robot.random_configurations(50, np.random.default_rng(8))
+    T = np.array([robot.transform_frame_to_world(q, "tool0").homogeneous for q in Q])
+    r = reachable(robot, T, "tool0", q0=Q, restarts=0)
+    assert r.reachable.all() and (r.starts == 1).all()
+    for k in range(len(Q)):  # the first start converges where it began: on Q[k]'s pose
+        np.testing.assert_allclose(
+            robot.transform_frame_to_world(r.q[k], "tool0").homogeneous, T[k], atol=1e-9
+        )
+    with pytest.raises(robojac.RobojacError, match="q0"):
+        reachable(robot, T, "tool0", q0=Q[:3])
+
+
 def test_reachable_answers_depend_on_the_block_only():
     robot = robojac.load("ur5")
     rng = np.random.default_rng(9)
