@@ -278,8 +278,25 @@ _POSE_TO_VECTOR = np.array([12, 13, 14, 0, 1, 2, 4, 5, 6, 8, 9, 10])
 _STATIC_CACHE: dict[tuple[int, int], tuple[weakref.ref, _Static]] = {}
 
 
+_BY_ARGUMENT: dict[tuple[int, str | None], tuple[weakref.ref, _Static]] = {}
+
+
 def _static(robot: Robot, frame: str | None) -> _Static:
-    fid = robot.frame_id(frame)
+    """The IK cache entry of (robot, frame), made on first use (then found by the frame
+    argument as given, without resolving the name again)."""
+    try:
+        hit = _BY_ARGUMENT.get((id(robot), frame))
+    except TypeError:  # an unhashable frame: robot.frame_id refuses it
+        hit = None
+    if hit is not None and hit[0]() is robot:
+        return hit[1]
+    st = _static_of_id(robot, robot.frame_id(frame))
+    _BY_ARGUMENT[(id(robot), frame)] = (weakref.ref(robot), st)
+    weakref.finalize(robot, _BY_ARGUMENT.pop, (id(robot), frame), None).atexit = False
+    return st
+
+
+def _static_of_id(robot: Robot, fid: int) -> _Static:
     key = (id(robot), fid)
     hit = _STATIC_CACHE.get(key)
     if hit is not None and hit[0]() is robot:

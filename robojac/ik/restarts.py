@@ -90,6 +90,7 @@ def _with_restarts(
     """
     if prob.kernel is not None and trace is None and deadline is None:
         return _kernel_restarts(prob, theta, opts, rng, iterations, n_restarts)
+
     budget = opts.budget
     best: _Attempt | None = None
     pending: np.ndarray | None = None
@@ -152,18 +153,20 @@ def _kernel_restarts(
     theta: np.ndarray,
     opts: IKOptions,
     rng: _LazyRng,
-    iterations: int,
-    n_restarts: int,
+    iterations: int = 0,
+    n_restarts: int = 0,
+    *,
+    own: bool = False,
 ) -> tuple[np.ndarray, int, int, str]:
     """:func:`_with_restarts` with the compiled kernel and no clock: the starts (seeded, then
     random ones drawn 8 at a time from ``rng`` as the Python loop draws them) run in one call
     of ``_numba.solve_one`` (its ``_restart_loop`` is the batches' too) until it needs more
-    random starts; then the polish."""
+    random starts; then the polish. ``own``: ``theta`` is the caller's to overwrite."""
     k, st = prob.kernel, prob.st
     budget = opts.budget
     cfg = k.cfg(prob.task_info, opts.lm, opts.tol, opts.accept)
     seeds, poses_T, w, support, K = k.seeding(st, prob.task_info)
-    th = np.array(theta, dtype=float)  # clipped into the limits by solve_one
+    th = theta if own else np.array(theta, dtype=float)  # clipped into the limits by solve_one
     pool = k.no_pool
     while True:
         status, iterations, n_restarts, code, err = k.mod.solve_one(
@@ -177,7 +180,7 @@ def _kernel_restarts(
         n_restarts += 1
     reason = _BATCH_REASONS[status]
     theta_best = k.best_theta.copy()
-    if needs_polish(reason, _KERNEL_REASONS[code], iterations, budget):
+    if status == 1 and needs_polish(reason, _KERNEL_REASONS[code], iterations, budget):
         att = _descend(
             prob, theta_best, opts, budget=min(_ATTEMPT_CAP, budget - iterations),
             deadline=None, plateau=False,

@@ -102,10 +102,9 @@ def solve_ik(
         orientation_tolerance=orientation_tolerance,
     )
     H, has_rotation = _as_target_matrix(target)
-    position, rotation = H[:3, 3], H[:3, :3]
     st = _static(robot, frame)
     if axes is None and st.planar():  # a target in the mechanism's plane: the planar task
-        axes = default_ik_axes(robot, frame, position, rotation, has_rotation)
+        axes = default_ik_axes(robot, frame, H[:3, 3], H[:3, :3], has_rotation)
     axes = parse_axes(axes, has_rotation=has_rotation)
     prob = _Problem.for_pose(st, axes, H)
     if opts.method == "newton" and prob.m != prob.dof:
@@ -121,7 +120,7 @@ def solve_ik(
         att = _newton(prob, start, tol=tol, budget=opts.budget, deadline=deadline, trace=rows)
         theta, iterations, reason, n_restarts = att.theta, att.iterations, att.reason, 0
     elif prob.kernel is not None and rows is None and deadline is None:  # one kernel call
-        theta, iterations, n_restarts, reason = _kernel_restarts(prob, start, opts, rng, 0, 0)
+        theta, iterations, n_restarts, reason = _kernel_restarts(prob, start, opts, rng, own=True)
     else:
         theta, iterations, n_restarts, reason = _with_restarts(
             prob, prob.clip(start), opts, deadline, rng, rows
