@@ -1544,3 +1544,35 @@ def test_slow_kernel_loading_says_so_on_stderr(monkeypatch, capsys):
     monkeypatch.setattr(_numba, "_SLOW", 5.0)
     _numba.load()
     assert capsys.readouterr().err == ""
+
+
+@pytest.mark.parametrize("name, axes", [("ur5", None), ("panda", None), ("ur5", "x,y,z,rz")])
+def test_a_solve_with_remembered_setup_equals_one_without(name, axes):
+    """solve_ik remembers the set-up of its compiled path per arguments (solve._PLANS): the
+    second and later solves with the same arguments skip it. Each such answer is the one a
+    solve without a remembered set-up gives (the same q, iterations, restarts, status)."""
+    from robojac.ik import solve as solve_mod
+
+    robot = cached_robot(name)
+    rng = np.random.default_rng(17)
+    targets = [robot.transform_frame_to_world(q) for q in robot.random_configurations(12, rng)]
+    targets.append(target_pose([3.0, 0.0, 0.5], rpy=[0.1, 0.2, 0.3]))  # out of reach: restarts
+    starts = robot.random_configurations(len(targets), rng)
+    solve_ik(robot, targets[0], q0=starts[0], axes=axes, kinematics=NUMBA)  # loads the kernel
+    planned = [
+        solve_ik(robot, t, q0=s, axes=axes, kinematics=NUMBA) for t, s in zip(targets, starts)
+    ]
+    assert any(k[0] == id(robot) for k in solve_mod._PLANS)
+    fresh = []
+    for t, s in zip(targets, starts):
+        solve_mod._PLANS.clear()
+        fresh.append(solve_ik(robot, t, q0=s, axes=axes, kinematics=NUMBA))
+    for a, b in zip(planned, fresh):
+        np.testing.assert_array_equal(a.q, b.q)
+        assert (a.iterations, a.restarts, a.status, a.success) == (
+            b.iterations,
+            b.restarts,
+            b.status,
+            b.success,
+        )
+    assert planned[-1].restarts > 0 and sum(r.success for r in planned) >= len(targets) - 1

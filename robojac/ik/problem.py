@@ -341,7 +341,12 @@ class _Problem:
     @classmethod
     def for_pose(cls, st: _Static, axes: tuple[str, ...], H: np.ndarray) -> _Problem:
         """The problem of one target given as its (4, 4) homogeneous matrix H."""
-        prob = object.__new__(st.problem_class(axes))
+        return cls.for_pose_of(st.problem_class(axes), H)
+
+    @staticmethod
+    def for_pose_of(problem_class: type[_Problem], H: np.ndarray) -> _Problem:
+        """:meth:`for_pose` with the class of :meth:`_Static.problem_class` already found."""
+        prob = object.__new__(problem_class)
         prob._set_vector(H.T.take(_POSE_TO_VECTOR))
         return prob
 

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import math
 import time
+import weakref
 from collections.abc import Sequence
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -91,6 +92,18 @@ def solve_ik(
             unsupported joint types, bad budgets.
         InvalidConfiguration: a ``q0`` of the wrong size or with unknown joint names.
     """
+    key = None
+    if not (trace or all_solutions or max_time is not None):
+        key = (id(robot), frame, method, axes, tol, max_iterations, restarts, seed)
+        key += (position_tolerance, orientation_tolerance, kinematics)
+        try:
+            plan = _PLANS.get(key)
+        except TypeError:  # an unhashable argument (axes as a list): no plan
+            plan, key = None, None
+        if plan is not None and plan.robot() is robot:
+            H, has_rotation = _as_target_matrix(target)
+            if has_rotation == plan.has_rotation:
+                return _planned(plan, robot, H, q0, seed)
     opts = options(
         method=method,
         tol=tol,
@@ -103,6 +116,7 @@ def solve_ik(
     )
     H, has_rotation = _as_target_matrix(target)
     st = _static(robot, frame)
+    planned = key is not None and not (axes is None and st.planar())
     if axes is None and st.planar():  # a target in the mechanism's plane: the planar task
         axes = default_ik_axes(robot, frame, H[:3, 3], H[:3, :3], has_rotation)
     axes = parse_axes(axes, has_rotation=has_rotation)
@@ -120,12 +134,51 @@ def solve_ik(
         att = _newton(prob, start, tol=tol, budget=opts.budget, deadline=deadline, trace=rows)
         theta, iterations, reason, n_restarts = att.theta, att.iterations, att.reason, 0
     elif prob.kernel is not None and rows is None and deadline is None:  # one kernel call
+        if planned:  # the next solve with these arguments skips the set-up
+            _remember(key, robot, prob, opts, has_rotation)
         theta, iterations, n_restarts, reason = _kernel_restarts(prob, start, opts, rng, own=True)
     else:
         theta, iterations, n_restarts, reason = _with_restarts(
             prob, prob.clip(start), opts, deadline, rng, rows
         )
     return _finish(prob, opts, theta, iterations, n_restarts, reason, rows)
+
+
+class _Plan(NamedTuple):
+    """What a single solve sets up from its arguments (all but the target and ``q0``), kept for
+    the next solve with the same ones: the compiled path's validated options, problem class and
+    kernel (``robot`` a weak reference)."""
+
+    robot: weakref.ref
+    problem: type[_Problem]
+    opts: IKOptions
+    kernel: _Kernel
+    has_rotation: bool
+
+
+# solve_ik's plans by their arguments (id(robot), frame, method, axes, tol, ...): a loop of
+# solves with the same arguments spends ~4 us less a solve on checks and look-ups made once
+_PLANS: dict[tuple, _Plan] = {}
+_MAX_PLANS = 256
+
+
+def _remember(
+    key: tuple, robot: Robot, prob: _Problem, opts: IKOptions, has_rotation: bool
+) -> None:
+    if len(_PLANS) >= _MAX_PLANS:
+        _PLANS.clear()
+    _PLANS[key] = _Plan(weakref.ref(robot), type(prob), opts, prob.kernel, has_rotation)
+
+
+def _planned(
+    plan: _Plan, robot: Robot, H: np.ndarray, q0: JointPositions | None, seed: int | None
+) -> IKResult:
+    """:func:`solve_ik` on the compiled path with its set-up from ``plan``: the same steps."""
+    prob = _Problem.for_pose_of(plan.problem, H)
+    prob.kernel = plan.kernel
+    start = _start(robot, prob, q0)
+    out = _kernel_restarts(prob, start, plan.opts, _LazyRng(seed), own=True)
+    return _finish(prob, plan.opts, *out, None)
 
 
 def _refuse_non_square(robot: Robot, prob: _Problem, frame: str | None, has_rotation: bool) -> None:
