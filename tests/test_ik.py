@@ -1515,6 +1515,7 @@ def test_kernel_load_covers_every_signature_solves_use():
 
     _numba.load()
     entry = [_numba.descend, _numba.nearest_seeds, _numba._descend_many, _numba._solve_many]
+    entry += [_numba.solve_one, _numba.workspace_shape]
     before = {f: set(f.signatures) for f in entry}
     robot = cached_robot("panda")
     far = target_pose([1.5, 0.0, 0.5])
@@ -1528,19 +1529,72 @@ def test_kernel_load_covers_every_signature_solves_use():
 
 def test_slow_kernel_loading_says_so_on_stderr(monkeypatch, capsys):
     """Loading (or compiling) the kernel never happens silently: past _SLOW seconds one line
-    on stderr says what is going on; a fast load prints nothing."""
+    on stderr says what is going on, and an entry point that slow (a compilation) has the
+    others compiled with it; a fast load prints nothing and loads what was asked only."""
     import time as _time
 
     from robojac.ik import _numba
 
-    monkeypatch.setattr(_numba, "_LOADED", False)
+    slow = {"a": lambda: _time.sleep(0.4), "b": lambda: None}  # a: as a compile would
+    monkeypatch.setattr(_numba, "_EXERCISES", slow)
+    monkeypatch.setattr(_numba, "_loaded", set())
     monkeypatch.setattr(_numba, "_SLOW", 0.05)
-    monkeypatch.setattr(_numba, "_exercise", lambda: _time.sleep(0.4))  # as a compile would
-    assert _numba.load() >= 0.4
+    assert _numba.load(("a",)) >= 0.4
     lines = capsys.readouterr().err.splitlines()
     assert len(lines) == 1 and lines[0].startswith("robojac: loading the compiled IK solver")
-    monkeypatch.setattr(_numba, "_LOADED", False)
-    monkeypatch.setattr(_numba, "_exercise", lambda: None)
+    assert _numba._loaded == {"a", "b"}
+    assert _numba.load(("a",)) == 0.0  # loaded already: nothing to do
+    monkeypatch.setattr(_numba, "_EXERCISES", {"a": lambda: None, "b": lambda: None})
+    monkeypatch.setattr(_numba, "_loaded", set())
     monkeypatch.setattr(_numba, "_SLOW", 5.0)
-    _numba.load()
+    _numba.load(("a",))
     assert capsys.readouterr().err == ""
+    assert _numba._loaded == {"a"}
+
+
+_FRESH_BATCH = """if True:
+    import json
+    import sys
+
+    import numba
+    import numpy as np
+
+    import robojac
+    from robojac.ik import _numba
+
+    robot = robojac.load("ur5")
+    Q = robot.random_configurations(20, np.random.default_rng(3))
+    res = robojac.solve_ik_batch(robot, [robot.transform_frame_to_world(q) for q in Q],
+                                 kinematics="numba")
+    out = {"ok": bool(res.success.all()), "loaded": sorted(_numba._loaded),
+           "scipy_linalg": "scipy.linalg" in sys.modules}
+
+    @numba.njit
+    def dot(a, b):
+        return np.dot(a, b)
+
+    a, v = np.arange(6.0).reshape(2, 3), np.array([0.5, -1.0, 2.0])
+    out["matrix_error"] = float(np.abs(dot(a, a.T) - a @ a.T).max())
+    out["vv"] = float(dot(v, v))
+    print(json.dumps(out))
+"""
+
+
+def test_fresh_process_batch_loads_its_entry_point_and_numba_keeps_blas():
+    """In a fresh process a batch loads the machine code it calls, not every entry point, and
+    numba's registries come without importing scipy.linalg; numba code of the same process
+    that needs BLAS (np.dot of matrices, of vectors) still compiles and agrees with numpy."""
+    import importlib.util
+    import json
+    import subprocess
+
+    run = subprocess.run([sys.executable, "-c", _FRESH_BATCH], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    out = json.loads(run.stdout.splitlines()[-1])
+    assert out["ok"]
+    assert "solve_many" in out["loaded"]
+    assert set(out["loaded"]) <= {"workspace_shape", "solve_many", "descend_many"}
+    if importlib.util.find_spec("scipy") is not None:
+        assert not out["scipy_linalg"]
+    assert out["matrix_error"] <= 1e-12
+    assert out["vv"] == pytest.approx(0.25 + 1.0 + 4.0, abs=1e-12)

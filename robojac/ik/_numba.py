@@ -1,9 +1,9 @@
 """The compiled kernel of :mod:`robojac.ik`: lm / dls for serial chains, in numba.
 
 Imported by ``robojac.ik`` on first use of the compiled path (numba is a dependency; its import
-and machine code cost ~0.75 s a process, see :func:`load`). Every function works in user joint
-positions theta (dof,) and reproduces, operation for operation (products and sums may fuse into
-multiply-adds), ``robojac.ik.damped._descend`` with the residual and Jacobian of
+and the machine code of a batch cost ~0.45 s a process, see :func:`load`). Every function works
+in user joint positions theta (dof,) and reproduces, operation for operation (products and sums
+may fuse into multiply-adds), ``robojac.ik.damped._descend`` with the residual and Jacobian of
 ``robojac.ik.problem._Problem.evaluate``, and with the same rules: those of
 :mod:`robojac.ik.damped`, compiled from there (:data:`RULES_SHA256`):
 
@@ -19,15 +19,19 @@ multiply-adds), ``robojac.ik.damped._descend`` with the residual and Jacobian of
 
 Functions are compiled with ``cache=True`` (numba writes the machine code next to this file in
 ``__pycache__``, or where ``NUMBA_CACHE_DIR`` says), so a machine pays the compilation once;
-:func:`load` loads all of it at once (``python -m robojac.ik._numba``: what ``scripts/run`` and
-``scripts/test`` run once after installing), saying so on stderr when that takes over a second.
+:func:`load` loads (or compiles) the entry points, all of them (``python -m robojac.ik._numba``:
+what ``scripts/run`` and ``scripts/test`` run once after installing) or, as the solvers ask,
+each on its first use, saying so on stderr when that takes over a second.
 
 Reason codes returned: 0 converged, 1 stalled, 2 iteration budget spent.
 """
 
 from __future__ import annotations
 
+import glob
+import importlib.util
 import math
+import os
 import sys
 import threading
 import time
@@ -1030,54 +1034,131 @@ def solve_many(
 # Loading: once per process, compiled once per machine
 
 
-_LOADED = False
 _SLOW = 1.0  # [s] loading that takes longer says so on stderr, in one line
+_loaded: set[str] = set()  # the entry points loaded into this process
+_lock = threading.Lock()
 
 
-def _exercise() -> None:
-    """Call every entry point ``robojac.ik`` uses, once, on a one-joint chain, with the argument
-    types of its real calls (``tests/test_ik.py`` checks that solves add no other signature):
-    numba loads each function's cached machine code on its first call, or compiles it."""
+def _probe_chain() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(packed model, cfg, workspace, target) of a one-joint chain, for :data:`_EXERCISES`."""
     steps = [("R", np.array([0.0, 0.0, 1.0]), "Z", None, None, np.eye(3), np.zeros(3), 0, 1.0, 0.0)]
     limits = np.array([[-1.0], [1.0], [-1.0], [1.0]])
     mf = pack_model(steps, np.eye(3), np.array([1.0, 0.0, 0.0]), limits, True)
     cfg = np.array([1e-10, 1e-8, 1.0, 0.0, 1.0, 0.0])  # lm, x only
     ws = np.empty(workspace_shape(1, 1, 6, _WINDOW))
-    target = np.zeros(12)
-    kvec = np.concatenate([target, cfg])
-    descend(np.zeros(1), kvec, mf, ws, 3, 3, True)
-    nearest_seeds(np.zeros((12, 4)), np.ones(12), target, 3)
+    return mf, cfg, ws, np.zeros(12)
+
+
+def _exercise_workspace_shape() -> None:
+    workspace_shape(1, 1, 6, _WINDOW)
+
+
+def _exercise_descend() -> None:
+    mf, cfg, ws, target = _probe_chain()
+    descend(np.zeros(1), np.concatenate([target, cfg]), mf, ws, 3, 3, True)
+
+
+def _exercise_nearest_seeds() -> None:
+    nearest_seeds(np.zeros((12, 4)), np.ones(12), np.zeros(12), 3)
+
+
+def _exercise_descend_many() -> None:
+    mf, cfg, _ws, _target = _probe_chain()
     descend_many(np.zeros((2, 1)), np.zeros((2, 12)), np.full(2, 3, dtype=np.int64), cfg, mf, False)
+
+
+def _exercise_solve_many() -> None:
+    mf, cfg, _ws, _target = _probe_chain()
     i64 = np.zeros(2, dtype=np.int64)
     solve_many(
         np.zeros((2, 1)), np.zeros((2, 1, 1)), np.zeros((2, 12)), i64.copy(), i64.copy(),
         np.zeros((2, 1)), np.full(2, np.inf), i64.copy(), i64.copy(), 3, 3, 1, cfg, mf,
         np.zeros((4, 1)), np.zeros((12, 4)), np.ones(12), 3, np.ones(1),
     )  # fmt: skip
+
+
+def _exercise_solve_one() -> None:
+    mf, cfg, ws, target = _probe_chain()
     solve_one(
         np.zeros(1), np.zeros((1, 1)), target, cfg, 0, 0, 3, 3, 1, mf, ws, np.zeros((4, 1)),
         np.zeros((12, 4)), np.ones(12), np.ones(1), 3, np.zeros(1),
     )  # fmt: skip
 
 
-def load() -> float:
-    """Load the kernel's machine code into this process (numba's cache on disk; on a machine's
-    first use, or after this file changed, numba compiles it first, 1 to 5 minutes on 2 cores,
-    and caches it). Prints one line on stderr when it takes longer than a second. Returns the
-    time it took [s] (0 when already loaded)."""
-    global _LOADED
-    if _LOADED:
+# every entry point ``robojac.ik`` calls, and a call of it on a one-joint chain with the argument
+# types of its real calls (``tests/test_ik.py`` checks that solves add no other signature): numba
+# loads a function's cached machine code on its first call, or compiles it
+_EXERCISES = {
+    "workspace_shape": _exercise_workspace_shape,
+    "descend": _exercise_descend,
+    "nearest_seeds": _exercise_nearest_seeds,
+    "descend_many": _exercise_descend_many,
+    "solve_many": _exercise_solve_many,
+    "solve_one": _exercise_solve_one,
+}
+ENTRY_POINTS = frozenset(_EXERCISES)
+
+
+def load(names: tuple[str, ...] | None = None) -> float:
+    """Load entry points' machine code into this process (numba's cache on disk), all of them
+    (the default) or ``names`` (of :data:`ENTRY_POINTS`): ``robojac.ik.kernel`` loads each on
+    its first use, so a batch loads ``solve_many``'s alone (~0.1 s less than all six). On a
+    machine's first use, or after this file changed, numba compiles first (1 to 5 minutes on 2
+    cores) and caches: an entry point that takes longer than a second to load is taken for a
+    compilation and the others are compiled with it, so that a machine compiles once. Prints
+    one line on stderr when a call takes longer than a second. Returns the time it took [s] (0
+    when everything asked for was loaded already)."""
+    todo = [n for n in (_EXERCISES if names is None else names) if n not in _loaded]
+    if not todo:
         return 0.0
-    t0 = time.perf_counter()
-    timer = threading.Timer(_SLOW, _say_slow)
-    timer.daemon = True
-    timer.start()
+    with _lock:
+        t0 = time.perf_counter()
+        timer = threading.Timer(_SLOW, _say_slow)
+        timer.daemon = True
+        timer.start()
+        try:
+            _registries_without_scipy()
+            while todo:
+                name = todo.pop(0)
+                if name in _loaded:
+                    continue
+                t = time.perf_counter()
+                _EXERCISES[name]()
+                _loaded.add(name)
+                if time.perf_counter() - t > _SLOW:  # compiled: compile the others now too
+                    todo += [n for n in _EXERCISES if n not in _loaded and n not in todo]
+        finally:
+            timer.cancel()
+        return time.perf_counter() - t0
+
+
+def _registries_without_scipy() -> None:
+    """Import numba's ``numba.np.arraymath`` (one of the registries numba imports on a
+    process's first compile or cache load) without its BLAS probe importing scipy.linalg.
+
+    The probe, ``import scipy.linalg.cython_blas``, imports scipy.linalg and its array-API layer:
+    ~0.2 s of the ~0.7 s of a process's first batch (measured), for a kernel that calls no BLAS.
+    Its only product, ``arraymath._HAVE_BLAS`` (read when numba types ``np.dot`` of vectors:
+    BLAS or a loop), is set to what the probe finds where scipy is installed, so other numba code
+    in the process compiles as it would have; numba's linear algebra still imports scipy and
+    checks its LAPACK when it compiles such code (tested). Does nothing once numba's registries
+    or scipy.linalg are imported."""
+    if "numba.np.arraymath" in sys.modules or "scipy.linalg" in sys.modules:
+        return
+    probe = "scipy.linalg.cython_blas"
+    sys.modules[probe] = None  # type: ignore[assignment]  # the probe's import fails at once
     try:
-        _exercise()
+        from numba.np import arraymath
     finally:
-        timer.cancel()
-    _LOADED = True
-    return time.perf_counter() - t0
+        del sys.modules[probe]
+    arraymath._HAVE_BLAS = _has_cython_blas()
+
+
+def _has_cython_blas() -> bool:
+    """Whether scipy's ``linalg/cython_blas`` extension is installed (found, not imported)."""
+    spec = importlib.util.find_spec("scipy")
+    dirs = [] if spec is None else spec.submodule_search_locations or []
+    return any(glob.glob(os.path.join(d, "linalg", "cython_blas*")) for d in dirs)
 
 
 def _say_slow() -> None:

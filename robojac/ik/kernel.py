@@ -17,12 +17,13 @@ if TYPE_CHECKING:
     from robojac.ik.problem import _Problem, _Static
 
 
-_NUMBA: Any = None  # robojac.ik._numba once imported (numba is a dependency; imported late)
+_NUMBA: Any = None  # _Entries of robojac.ik._numba once imported (numba is a dependency)
 # kinematics="auto" loads the kernel once the process has asked for this many targets: loading
-# numba and the cached machine code takes ~0.75 s (numba's import ~0.4 s, its registries ~0.3 s;
-# a first compilation on a machine 1 to 5 minutes, paid once: see _numba.load), the price of ~2000
-# solves in the Pinocchio loop, too much for one `robojac ik` command. Both loops run the same
-# method (the same iterates, tested), so the switch changes the time only.
+# numba and the cached machine code a batch needs takes ~0.45 s (numba's import ~0.2 s, its
+# registries ~0.2 s, solve_many's machine code ~0.04 s; a first compilation on a machine 1 to 5
+# minutes, paid once: see _numba.load), the price of ~1000 solves in the Pinocchio loop, too much
+# for one `robojac ik` command. Both loops run the same method (the same iterates, tested), so the
+# switch changes the time only.
 _AUTO_AFTER = 100
 
 
@@ -40,14 +41,30 @@ def _auto_kernel(st: _Static, targets: int) -> _Kernel | None:
 
 
 def _numba_module() -> Any:
-    """robojac.ik._numba (imported, and its machine code loaded, on first use)."""
+    """robojac.ik._numba as :class:`_Entries` (imported on first use)."""
     global _NUMBA
     if _NUMBA is None:
         from robojac.ik import _numba
 
-        _numba.load()
-        _NUMBA = _numba
+        _NUMBA = _Entries(_numba)
     return _NUMBA
+
+
+class _Entries:
+    """The attributes of robojac.ik._numba, each entry point's machine code loaded (or compiled)
+    on its first look-up (``_numba.load``), so that a process loads only what it calls: a batch
+    ``solve_many``'s (and ``descend_many``'s when it polishes), a single solve ``solve_one``'s.
+    A looked-up attribute is kept on this object: later look-ups cost what a module's do."""
+
+    def __init__(self, mod: Any):
+        self._mod = mod
+
+    def __getattr__(self, name: str) -> Any:
+        value = getattr(self._mod, name)
+        if name in self._mod.ENTRY_POINTS:
+            self._mod.load((name,))
+        setattr(self, name, value)
+        return value
 
 
 class _Kernel:
