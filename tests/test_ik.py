@@ -1576,14 +1576,19 @@ _FRESH_BATCH = """if True:
     a, v = np.arange(6.0).reshape(2, 3), np.array([0.5, -1.0, 2.0])
     out["matrix_error"] = float(np.abs(dot(a, a.T) - a @ a.T).max())
     out["vv"] = float(dot(v, v))
+    # an entry point loaded after numba's registries (the compilation of dot) were refreshed
+    out["single"] = bool(robojac.solve_ik(robot, robot.transform_frame_to_world(Q[0]),
+                                          kinematics="numba").success)
+    out["loaded_after"] = sorted(_numba._loaded)
     print(json.dumps(out))
 """
 
 
 def test_fresh_process_batch_loads_its_entry_point_and_numba_keeps_blas():
     """In a fresh process a batch loads the machine code it calls, not every entry point, and
-    numba's registries come without importing scipy.linalg; numba code of the same process
-    that needs BLAS (np.dot of matrices, of vectors) still compiles and agrees with numpy."""
+    without numba's registries (they import scipy.linalg); numba code of the same process that
+    needs them, and BLAS (np.dot of matrices, of vectors), still compiles and agrees with numpy,
+    and an entry point loaded after that still solves."""
     import importlib.util
     import json
     import subprocess
@@ -1598,3 +1603,4 @@ def test_fresh_process_batch_loads_its_entry_point_and_numba_keeps_blas():
         assert not out["scipy_linalg"]
     assert out["matrix_error"] <= 1e-12
     assert out["vv"] == pytest.approx(0.25 + 1.0 + 4.0, abs=1e-12)
+    assert out["single"] and "solve_one" in out["loaded_after"]

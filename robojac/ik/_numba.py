@@ -28,17 +28,16 @@ Reason codes returned: 0 converged, 1 stalled, 2 iteration budget spent.
 
 from __future__ import annotations
 
-import glob
-import importlib.util
 import math
-import os
 import sys
 import threading
 import time
+from typing import Any
 
 import numba
 import numpy as np
 from numba import njit, prange
+from numba.core.runtime import rtsys
 
 from robojac.ik import damped as _rules
 
@@ -1099,6 +1098,37 @@ _EXERCISES = {
 ENTRY_POINTS = frozenset(_EXERCISES)
 
 
+def _load_without_refresh(dispatcher: Any) -> None:
+    """Have numba load an entry point's cached machine code without first refreshing its
+    target context, the typing and lowering registries of all of numba (importing ~40 modules,
+    scipy.linalg among them, ~0.2 s of a process's first batch of ~0.35 s, measured), which
+    only a compilation needs: rebuilding cached code takes the code generator and numba's
+    runtime (initialised here as numba's refresh would). On a cache miss numba compiles as it
+    always does (its compiler refreshes the registries first); should the shorter load fail
+    in any way, numba's own load runs instead. Other numba code of the process is untouched:
+    its first compilation refreshes the registries. Nothing is changed when this numba's cache
+    lacks the methods used here."""
+    cache = getattr(dispatcher, "_cache", None)
+    full = getattr(cache, "load_overload", None)
+    needs = ("_load_overload", "_guard_against_spurious_io_errors")
+    if full is None or not all(hasattr(cache, name) for name in needs):
+        return
+
+    def load_overload(sig: Any, target_context: Any) -> Any:
+        try:
+            rtsys.initialize(target_context)
+            with cache._guard_against_spurious_io_errors():
+                return cache._load_overload(sig, target_context)
+        except Exception:
+            return full(sig, target_context)
+
+    cache.load_overload = load_overload
+
+
+for _entry in (workspace_shape, descend, nearest_seeds, _descend_many, _solve_many, solve_one):
+    _load_without_refresh(_entry)
+
+
 def load(names: tuple[str, ...] | None = None) -> float:
     """Load entry points' machine code into this process (numba's cache on disk), all of them
     (the default) or ``names`` (of :data:`ENTRY_POINTS`): ``robojac.ik.kernel`` loads each on
@@ -1117,7 +1147,6 @@ def load(names: tuple[str, ...] | None = None) -> float:
         timer.daemon = True
         timer.start()
         try:
-            _registries_without_scipy()
             while todo:
                 name = todo.pop(0)
                 if name in _loaded:
@@ -1130,35 +1159,6 @@ def load(names: tuple[str, ...] | None = None) -> float:
         finally:
             timer.cancel()
         return time.perf_counter() - t0
-
-
-def _registries_without_scipy() -> None:
-    """Import numba's ``numba.np.arraymath`` (one of the registries numba imports on a
-    process's first compile or cache load) without its BLAS probe importing scipy.linalg.
-
-    The probe, ``import scipy.linalg.cython_blas``, imports scipy.linalg and its array-API layer:
-    ~0.2 s of the ~0.7 s of a process's first batch (measured), for a kernel that calls no BLAS.
-    Its only product, ``arraymath._HAVE_BLAS`` (read when numba types ``np.dot`` of vectors:
-    BLAS or a loop), is set to what the probe finds where scipy is installed, so other numba code
-    in the process compiles as it would have; numba's linear algebra still imports scipy and
-    checks its LAPACK when it compiles such code (tested). Does nothing once numba's registries
-    or scipy.linalg are imported."""
-    if "numba.np.arraymath" in sys.modules or "scipy.linalg" in sys.modules:
-        return
-    probe = "scipy.linalg.cython_blas"
-    sys.modules[probe] = None  # type: ignore[assignment]  # the probe's import fails at once
-    try:
-        from numba.np import arraymath
-    finally:
-        del sys.modules[probe]
-    arraymath._HAVE_BLAS = _has_cython_blas()
-
-
-def _has_cython_blas() -> bool:
-    """Whether scipy's ``linalg/cython_blas`` extension is installed (found, not imported)."""
-    spec = importlib.util.find_spec("scipy")
-    dirs = [] if spec is None else spec.submodule_search_locations or []
-    return any(glob.glob(os.path.join(d, "linalg", "cython_blas*")) for d in dirs)
 
 
 def _say_slow() -> None:
