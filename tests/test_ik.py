@@ -1604,3 +1604,30 @@ def test_fresh_process_batch_loads_its_entry_point_and_numba_keeps_blas():
     assert out["matrix_error"] <= 1e-12
     assert out["vv"] == pytest.approx(0.25 + 1.0 + 4.0, abs=1e-12)
     assert out["single"] and "solve_one" in out["loaded_after"]
+
+
+def test_batch_check_tidies_full_turn_joints_as_single_solves_do():
+    """The batch's independent check brings angles of full-turn joints (the UR5's, +-2 pi) that
+    a solver left outside their range back by whole turns, as ``_Problem.tidy`` (single solves,
+    joint by joint) does, and judges the tidied q: the same pose, so every answer succeeds."""
+    from robojac.ik.check import _batch_finish
+    from robojac.ik.options import options
+    from robojac.ik.problem import _Problem, _static
+
+    robot = cached_robot("ur5")
+    st = _static(robot, None)
+    assert st.has_wraps
+    rng = np.random.default_rng(5)
+    Q = robot.random_configurations(40, rng)
+    poses = np.array([robot.transform_frame_to_world(q).homogeneous for q in Q])
+    turns = rng.integers(-2, 3, size=Q.shape)
+    turns[::2] = 0  # half of the answers inside already
+    theta = Q + 2 * math.pi * turns
+    P, Rt = poses[:, :3, 3], poses[:, :3, :3]
+    it = np.zeros(len(Q), dtype=np.int64)
+    res = _batch_finish(st, AXES6, options(), "numba", P, Rt, theta, it, it, it)
+    assert res.success.all() and res.within_limits.all()
+    for k in range(len(Q)):
+        prob = _Problem.for_target(st, AXES6, P[k], Rt[k])
+        np.testing.assert_allclose(res.q[k], prob.tidy(theta[k]), atol=1e-12)
+    assert (np.abs(res.q - theta) > 1.0).any()  # not vacuous: some angles were moved

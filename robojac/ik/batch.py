@@ -224,12 +224,18 @@ def _kernel_batch(
         active = active[~done]
         n_restarts[active] += 1  # the pool ran out: one more start, drawn afresh
         starts = _random_starts(st, rng, len(active), base[active])
-    # every start stalled: polish the best one into its (non-zero) minimum (needs_polish)
-    polish = [
-        r >= 0 and c >= 0 and needs_polish(_BATCH_REASONS[r], _KERNEL_REASONS[c], i, budget)
-        for r, c, i in zip(reason.tolist(), best_code.tolist(), its.tolist())
-    ]
-    k = np.flatnonzero(polish)
+    # every start stalled: polish the best one into its (non-zero) minimum (needs_polish), asked
+    # of the targets whose every start stalled only (the rest never need it; a call per target
+    # cost ~0.3 us of ~12 us a UR5 target)
+    stalled = np.flatnonzero(reason == _BATCH_REASONS.index("unreachable"))
+    k = np.array(
+        [
+            j
+            for j, c, i in zip(stalled.tolist(), best_code[stalled].tolist(), its[stalled].tolist())
+            if c >= 0 and needs_polish("unreachable", _KERNEL_REASONS[c], i, budget)
+        ],
+        dtype=np.int64,
+    )
     if len(k) and not (deadline is not None and time.perf_counter() > deadline):
         out, err, it, code = kernel.descend_many(
             task, best_theta[k], targets[k], np.minimum(_ATTEMPT_CAP, budget - its[k]),

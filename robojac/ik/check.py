@@ -93,8 +93,10 @@ def _batch_finish(
     if st.has_wraps:
         w = st.wraps
         lo, hi = st.lower[w], st.upper[w]
-        inside = (Q[:, w] >= lo) & (Q[:, w] <= hi)
-        Q[:, w] = np.where(inside, Q[:, w], np.clip(lo + np.mod(Q[:, w] - lo, 2 * math.pi), lo, hi))
+        Qw = Q[:, w]
+        outside = (Qw < lo) | (Qw > hi)  # rare: the rest of the work only when some are
+        if outside.any():
+            Q[:, w] = np.where(outside, np.clip(lo + np.mod(Qw - lo, 2 * math.pi), lo, hi), Qw)
     task = st.task(axes)
     has_pos, has_rot = task["has_pos"], task["has_rot"]
     pe = np.full(N, np.nan)
