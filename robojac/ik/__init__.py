@@ -55,7 +55,7 @@ Where to compute (``kinematics=``): lm and dls run either as a Python loop over 
 forward kinematics of the frame's chain built from Pinocchio's joint placements and axes (tested
 against Pinocchio to 1e-12). ``"auto"`` picks the compiled loop once a process has asked for
 100 targets, or has it loaded already, so a single ``robojac ik`` command does not pay the
-~0.75 s of loading numba and the machine code; the first compilation on a machine takes 1 to 5
+~0.3 s of loading numba and the machine code; the first compilation on a machine takes 1 to 5
 minutes on 2 cores, is cached on disk (``cache=True``) and says so on stderr (``scripts/run``
 and ``scripts/test`` pay it after installing). A trace always comes from the Python loop.
 

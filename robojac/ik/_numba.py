@@ -1,7 +1,7 @@
 """The compiled kernel of :mod:`robojac.ik`: lm / dls for serial chains, in numba.
 
 Imported by ``robojac.ik`` on first use of the compiled path (numba is a dependency; its import
-and the machine code of a batch cost ~0.45 s a process, see :func:`load`). Every function works
+and the machine code of a batch cost ~0.3 s a process, see :func:`load`). Every function works
 in user joint positions theta (dof,) and reproduces, operation for operation (products and sums
 may fuse into multiply-adds), ``robojac.ik.damped._descend`` with the residual and Jacobian of
 ``robojac.ik.problem._Problem.evaluate``, and with the same rules: those of
@@ -1101,7 +1101,7 @@ ENTRY_POINTS = frozenset(_EXERCISES)
 def _load_without_refresh(dispatcher: Any) -> None:
     """Have numba load an entry point's cached machine code without first refreshing its
     target context, the typing and lowering registries of all of numba (importing ~40 modules,
-    scipy.linalg among them, ~0.2 s of a process's first batch of ~0.35 s, measured), which
+    scipy.linalg among them: ~0.25 s of the ~0.6 s a process's first batch took), which
     only a compilation needs: rebuilding cached code takes the code generator and numba's
     runtime (initialised here as numba's refresh would). On a cache miss numba compiles as it
     always does (its compiler refreshes the registries first); should the shorter load fail

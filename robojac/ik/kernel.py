@@ -19,11 +19,11 @@ if TYPE_CHECKING:
 
 _NUMBA: Any = None  # _Entries of robojac.ik._numba once imported (numba is a dependency)
 # kinematics="auto" loads the kernel once the process has asked for this many targets: loading
-# numba and the cached machine code a batch needs takes ~0.45 s (numba's import ~0.2 s, its
-# registries ~0.2 s, solve_many's machine code ~0.04 s; a first compilation on a machine 1 to 5
-# minutes, paid once: see _numba.load), the price of ~1000 solves in the Pinocchio loop, too much
-# for one `robojac ik` command. Both loops run the same method (the same iterates, tested), so the
-# switch changes the time only.
+# numba and the cached machine code a batch needs takes ~0.3 s (numba's import ~0.2 s, its code
+# generator and runtime ~0.04 s, solve_many's machine code ~0.07 s; a first compilation on a
+# machine 1 to 5 minutes, paid once: see _numba.load), the price of ~600 solves in the Pinocchio
+# loop, too much for one `robojac ik` command. Both loops run the same method (the same iterates,
+# tested), so the switch changes the time only.
 _AUTO_AFTER = 100
 
 

@@ -79,7 +79,7 @@ def solve_ik(
             ``"pinocchio"``: a Python loop over Pinocchio's ``computeFrameJacobian``; ``"auto"``
             (default): numba when the chain is modelled, no ``trace`` is asked for and the
             process has asked for 100 targets or loaded the kernel already (loading it costs
-            ~0.75 s, which a single solve should not pay), else Pinocchio. newton always runs the
+            ~0.3 s, which a single solve should not pay), else Pinocchio. newton always runs the
             Python loop. Either way the answer is checked by Pinocchio.
 
     Returns:
