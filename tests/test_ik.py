@@ -1515,6 +1515,7 @@ def test_kernel_load_covers_every_signature_solves_use():
 
     _numba.load()
     entry = [_numba.descend, _numba.nearest_seeds, _numba._descend_many, _numba._solve_many]
+    entry += [_numba.solve_one, _numba.workspace_shape]
     before = {f: set(f.signatures) for f in entry}
     robot = cached_robot("panda")
     far = target_pose([1.5, 0.0, 0.5])
@@ -1528,22 +1529,108 @@ def test_kernel_load_covers_every_signature_solves_use():
 
 def test_slow_kernel_loading_says_so_on_stderr(monkeypatch, capsys):
     """Loading (or compiling) the kernel never happens silently: past _SLOW seconds one line
-    on stderr says what is going on; a fast load prints nothing."""
+    on stderr says what is going on, and an entry point that slow (a compilation) has the
+    others compiled with it; a fast load prints nothing and loads what was asked only."""
     import time as _time
 
     from robojac.ik import _numba
 
-    monkeypatch.setattr(_numba, "_LOADED", False)
+    slow = {"a": lambda: _time.sleep(0.4), "b": lambda: None}  # a: as a compile would
+    monkeypatch.setattr(_numba, "_EXERCISES", slow)
+    monkeypatch.setattr(_numba, "_loaded", set())
     monkeypatch.setattr(_numba, "_SLOW", 0.05)
-    monkeypatch.setattr(_numba, "_exercise", lambda: _time.sleep(0.4))  # as a compile would
-    assert _numba.load() >= 0.4
+    assert _numba.load(("a",)) >= 0.4
     lines = capsys.readouterr().err.splitlines()
     assert len(lines) == 1 and lines[0].startswith("robojac: loading the compiled IK solver")
-    monkeypatch.setattr(_numba, "_LOADED", False)
-    monkeypatch.setattr(_numba, "_exercise", lambda: None)
+    assert _numba._loaded == {"a", "b"}
+    assert _numba.load(("a",)) == 0.0  # loaded already: nothing to do
+    monkeypatch.setattr(_numba, "_EXERCISES", {"a": lambda: None, "b": lambda: None})
+    monkeypatch.setattr(_numba, "_loaded", set())
     monkeypatch.setattr(_numba, "_SLOW", 5.0)
-    _numba.load()
+    _numba.load(("a",))
     assert capsys.readouterr().err == ""
+    assert _numba._loaded == {"a"}
+
+
+_FRESH_BATCH = """if True:
+    import json
+    import sys
+
+    import numba
+    import numpy as np
+
+    import robojac
+    from robojac.ik import _numba
+
+    robot = robojac.load("ur5")
+    Q = robot.random_configurations(20, np.random.default_rng(3))
+    res = robojac.solve_ik_batch(robot, [robot.transform_frame_to_world(q) for q in Q],
+                                 kinematics="numba")
+    out = {"ok": bool(res.success.all()), "loaded": sorted(_numba._loaded),
+           "scipy_linalg": "scipy.linalg" in sys.modules}
+
+    @numba.njit
+    def dot(a, b):
+        return np.dot(a, b)
+
+    a, v = np.arange(6.0).reshape(2, 3), np.array([0.5, -1.0, 2.0])
+    out["matrix_error"] = float(np.abs(dot(a, a.T) - a @ a.T).max())
+    out["vv"] = float(dot(v, v))
+    # an entry point loaded after numba's registries (the compilation of dot) were refreshed
+    out["single"] = bool(robojac.solve_ik(robot, robot.transform_frame_to_world(Q[0]),
+                                          kinematics="numba").success)
+    out["loaded_after"] = sorted(_numba._loaded)
+    print(json.dumps(out))
+"""
+
+
+def test_fresh_process_batch_loads_its_entry_point_and_numba_keeps_blas():
+    """In a fresh process a batch loads the machine code it calls, not every entry point, and
+    without numba's registries (they import scipy.linalg); numba code of the same process that
+    needs them, and BLAS (np.dot of matrices, of vectors), still compiles and agrees with numpy,
+    and an entry point loaded after that still solves."""
+    import importlib.util
+    import json
+    import subprocess
+
+    run = subprocess.run([sys.executable, "-c", _FRESH_BATCH], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    out = json.loads(run.stdout.splitlines()[-1])
+    assert out["ok"]
+    assert "solve_many" in out["loaded"]
+    assert set(out["loaded"]) <= {"workspace_shape", "solve_many", "descend_many"}
+    if importlib.util.find_spec("scipy") is not None:
+        assert not out["scipy_linalg"]
+    assert out["matrix_error"] <= 1e-12
+    assert out["vv"] == pytest.approx(0.25 + 1.0 + 4.0, abs=1e-12)
+    assert out["single"] and "solve_one" in out["loaded_after"]
+
+
+def test_batch_check_tidies_full_turn_joints_as_single_solves_do():
+    """The batch's independent check brings angles of full-turn joints (the UR5's, +-2 pi) that
+    a solver left outside their range back by whole turns, as ``_Problem.tidy`` (single solves,
+    joint by joint) does, and judges the tidied q: the same pose, so every answer succeeds."""
+    from robojac.ik.check import _batch_finish
+    from robojac.ik.options import options
+    from robojac.ik.problem import _Problem, _static
+
+    robot = cached_robot("ur5")
+    st = _static(robot, None)
+    assert st.has_wraps
+    rng = np.random.default_rng(5)
+    Q = robot.random_configurations(40, rng)
+    poses = np.array([robot.transform_frame_to_world(q).homogeneous for q in Q])
+    turns = rng.integers(-2, 3, size=Q.shape)
+    turns[::2] = 0  # half of the answers inside already
+    theta = Q + 2 * math.pi * turns
+    P, Rt = poses[:, :3, 3], poses[:, :3, :3]
+    it = np.zeros(len(Q), dtype=np.int64)
+    res = _batch_finish(st, AXES6, options(), "numba", P, Rt, theta, it, it, it)
+    assert res.success.all() and res.within_limits.all()
+    for k in range(len(Q)):
+        prob = _Problem.for_target(st, AXES6, P[k], Rt[k])
+        np.testing.assert_allclose(res.q[k], prob.tidy(theta[k]), atol=1e-12)
+    assert (np.abs(res.q - theta) > 1.0).any()  # not vacuous: some angles were moved
 
 
 @pytest.mark.parametrize("name, axes", [("ur5", None), ("panda", None), ("ur5", "x,y,z,rz")])
