@@ -15,17 +15,18 @@ centre. A planar robot (every revolute axis along the world z, every prismatic o
 gets a 2-D grid in its plane (at the height of its frame) and ``K = orientations`` angles
 ``phi_k = 2 pi k / K`` about z, task ``x, y, rz``; ``axes="x,y,z"`` maps positions only (K = 1).
 
-Solving. :func:`reachable` runs :func:`robojac.solve_ik_batch` (the compiled lm with numba) on
-blocks of poses, each block with its own random stream derived from ``(seed, block id)``. A
-map's blocks are fixed groups of whole voxels (about :data:`BLOCK` poses), numbered along the
-voxels, and its chunks (the tasks) are runs of whole blocks: a pose's answer depends on its
-block and the budget only, never on the chunk size or on which worker ran it. A map first
-asks each voxel for its position alone (``x, y, z`` or ``x, y``, same budget): a voxel whose
-centre no start reaches has every pose marked unreachable without solving them (it can only
-cost false negatives, which ``scripts/bench_reach.py`` measures by re-solving a sample with a
-high budget). Success is never the solver's word: ``solve_ik_batch`` checks every ``q`` by a
-separate Pinocchio forward kinematics (position and orientation within the tolerances on the
-task axes, ``q`` within the limits).
+Solving. :func:`reachable` runs :func:`robojac.solve_ik_batch` (the compiled lm with numba,
+without the final polish of a target whose every start stalled: on 9,900 UR5 poses it reached
+none and cost 7 % of the time) on blocks of poses, each block with its own random stream derived
+from ``(seed, block id)``. A map's blocks are fixed groups of whole voxels (about :data:`BLOCK`
+poses), numbered along the voxels, and its chunks (the tasks) are runs of whole blocks: a pose's
+answer depends on its block and the budget only, never on the chunk size or on which worker ran
+it. A map first asks each voxel for its position alone (``x, y, z`` or ``x, y``, same budget): a
+voxel whose centre no start reaches has every pose marked unreachable without solving them (it
+can only cost false negatives, which ``scripts/bench_reach.py`` measures by re-solving a sample
+with a high budget). Success is never the solver's word: ``solve_ik_batch`` checks every ``q``
+by a separate Pinocchio forward kinematics (position and orientation within the tolerances on
+the task axes, ``q`` within the limits).
 
 Per voxel: the reachability index ``D = 100 * reachable / K`` (Zacharias et al., as Reuleaux),
 the capability (its row of ``reachable``: which orientations, and the cone that sums it up:
@@ -328,7 +329,7 @@ def reachable(
             q0=None if q0 is None else q0[rows],
             max_iterations=max_iterations, seed=block_seed(seed, int(b)),
             position_tolerance=position_tolerance, orientation_tolerance=orientation_tolerance,
-            kinematics=kin, classify=False,
+            kinematics=kin, classify=False, polish=False,
         )  # fmt: skip
         ok[rows] = res.success
         q[rows[res.success]] = res.q[res.success]

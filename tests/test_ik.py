@@ -1069,6 +1069,30 @@ def test_batch_flags_the_unreachable_targets_only(kinematics):
     assert np.all(result.q >= robot.lower) and np.all(result.q <= robot.upper)
 
 
+def test_batch_without_polish_skips_it_alike_on_both_back_ends():
+    """polish=False, on the compiled and on the Python loop: the targets every start of which
+    stalled end at their best start's end point (fewer iterations than with the polish, which
+    runs that start on); the other targets get the same answers. (The two loops draw their
+    random restarts in another order, so they are compared each with itself.)"""
+    robot = cached_robot("ur5")
+    rng = np.random.default_rng(3)
+    goals = [robot.transform_frame_to_world(q) for q in robot.random_configurations(10, 4)]
+    goals += [target_pose(rng.uniform(-1.5, 1.5, 3), rpy=rng.uniform(-3, 3, 3)) for _ in range(20)]
+    kw = dict(restarts=4, seed=7, classify=False)
+    runs = {
+        (kin, polish): solve_ik_batch(robot, goals, kinematics=kin, polish=polish, **kw)
+        for kin in ("pinocchio", NUMBA)
+        for polish in (True, False)
+    }
+    for kin in ("pinocchio", NUMBA):
+        on, off = runs[kin, True], runs[kin, False]
+        stalled = ~off.success
+        assert stalled.sum() >= 5
+        assert (off.iterations[stalled] < on.iterations[stalled]).all()  # no polish
+        np.testing.assert_array_equal(on.q[~stalled], off.q[~stalled])
+        np.testing.assert_array_equal(on.iterations[~stalled], off.iterations[~stalled])
+
+
 @pytest.mark.parametrize("kinematics", ["pinocchio", NUMBA])
 def test_batch_without_classification_gives_the_same_answers(kinematics):
     """classify=False: the same success, q, errors, iterations and restarts; a refused answer

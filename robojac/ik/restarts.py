@@ -78,6 +78,8 @@ def _with_restarts(
     trace: list[TraceStep] | None = None,
     iterations: int = 0,
     n_restarts: int = 0,
+    *,
+    polish: bool = True,
 ) -> tuple[np.ndarray, int, int, str]:
     """lm / dls from ``theta``, restarting while a start stalls: from the seeds nearest the
     target (:meth:`_Static.nearest_seeds`), then from random configurations.
@@ -89,7 +91,7 @@ def _with_restarts(
         (best theta, iterations, restarts, reason: converged | time | budget | unreachable).
     """
     if prob.kernel is not None and trace is None and deadline is None:
-        return _kernel_restarts(prob, theta, opts, rng, iterations, n_restarts)
+        return _kernel_restarts(prob, theta, opts, rng, iterations, n_restarts, polish=polish)
 
     budget = opts.budget
     best: _Attempt | None = None
@@ -128,7 +130,7 @@ def _with_restarts(
                 pending = _random_starts(prob.st, rng, 8, theta)
             theta, pending = pending[0], pending[1:]
         n_restarts += 1
-    if needs_polish(reason, best.reason, iterations, budget):
+    if polish and needs_polish(reason, best.reason, iterations, budget):
         att = _descend(
             prob,
             best.theta,
@@ -157,11 +159,13 @@ def _kernel_restarts(
     n_restarts: int = 0,
     *,
     own: bool = False,
+    polish: bool = True,
 ) -> tuple[np.ndarray, int, int, str]:
     """:func:`_with_restarts` with the compiled kernel and no clock: the starts (seeded, then
     random ones drawn 8 at a time from ``rng`` as the Python loop draws them) run in one call
     of ``_numba.solve_one`` (its ``_restart_loop`` is the batches' too) until it needs more
-    random starts; then the polish. ``own``: ``theta`` is the caller's to overwrite."""
+    random starts; then the polish (unless ``polish`` is False). ``own``: ``theta`` is the
+    caller's to overwrite."""
     k, st = prob.kernel, prob.st
     budget = opts.budget
     cfg = k.cfg(prob.task_info, opts.lm, opts.tol, opts.accept)
@@ -180,7 +184,7 @@ def _kernel_restarts(
         n_restarts += 1
     reason = _BATCH_REASONS[status]
     theta_best = k.best_theta.copy()
-    if status == 1 and needs_polish(reason, _KERNEL_REASONS[code], iterations, budget):
+    if polish and status == 1 and needs_polish(reason, _KERNEL_REASONS[code], iterations, budget):
         att = _descend(
             prob, theta_best, opts, budget=min(_ATTEMPT_CAP, budget - iterations),
             deadline=None, plateau=False,
