@@ -144,6 +144,20 @@ def test_usage_errors_exit_1_with_one_line(capsys):
     assert code == 1 and "3 degrees of freedom" in err
 
 
+def test_newton_refuses_restarts_and_seed_it_would_ignore(capsys):
+    """newton runs one start: --restarts and --seed are refused by name (exit 1) instead of
+    being ignored, except with --all-solutions, whose random starts they set."""
+    for flag, value in (("--restarts", "5"), ("--seed", "3")):
+        code, out, err = run(capsys, *BOOK, flag, value)
+        assert code == 1 and out == "" and flag in err and "lm or dls" in err
+    assert run(capsys, *BOOK)[0] == 0
+    extra = ["--all-solutions", "--restarts", "5", "--seed", "3", "--json"]
+    first, second = (run(capsys, *BOOK, *extra) for _ in range(2))
+    assert first[0] == second[0] == 0
+    solutions = json.loads(first[1])["solutions"]
+    assert len(solutions) >= 1 and solutions == json.loads(second[1])["solutions"]
+
+
 def test_module_entry_point_exit_code():
     proc = subprocess.run(
         [sys.executable, "-m", "robojac", *BOOK],

@@ -15,6 +15,7 @@ from robojac.cli._common import (
     print_json,
     seed,
 )
+from robojac.exceptions import InvalidArgument
 
 DEFAULT_SEED = 0
 DEFAULT_RESTARTS = 50
@@ -106,6 +107,14 @@ def cmd_ik(args: argparse.Namespace) -> int:
         from robojac.cli.parallel import cmd_closed_ik
 
         return cmd_closed_ik(args, robot)
+    if args.method == "newton" and not args.all_solutions:  # one start: nothing to restart
+        for flag, value in (("--restarts", args.restarts), ("--seed", args.seed)):
+            if value is not None:
+                raise InvalidArgument(
+                    f"{flag} does not apply to --method newton: newton runs one start (the "
+                    "chapter's Newton-Raphson from --q0); use --method lm or dls for restarts, "
+                    "or --all-solutions for newton from random starts"
+                )
     position = parse_vector(args.position, length=3, what="--position")
     rpy = parse_vector(args.rpy, length=3, what="--rpy") if args.rpy else None
     quat = parse_vector(args.quat, length=4, what="--quat") if args.quat else None
