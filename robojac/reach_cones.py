@@ -126,7 +126,10 @@ def _enclosing_axis(U: np.ndarray, m: np.ndarray, start: np.ndarray) -> np.ndarr
     c = np.array(start, dtype=float)
     for t in range(1, ENCLOSING_STEPS + 1):
         # |u - c|^2 = 1 + |c|^2 - 2 u.c: the farthest reached direction has the least u.c
-        far = np.argmin(np.where(m, c @ U.T, np.inf), axis=1)
+        # (the first within ANGLE_TIE of it: symmetric direction sets tie in exact arithmetic,
+        # and the last bits must not pick another one on another machine)
+        uc = np.where(m, c @ U.T, np.inf)
+        far = np.argmax(uc <= uc.min(axis=1, keepdims=True) + ANGLE_TIE, axis=1)
         c += (U[far] - c) / (t + 1)
     norm = np.linalg.norm(c, axis=1, keepdims=True)
     return c / np.where(norm > 0, norm, 1.0)
