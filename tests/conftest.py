@@ -87,3 +87,34 @@ def serving(*argv: str) -> Iterator[tuple[subprocess.Popen, dict[str, Any]]]:
             proc.wait()
         proc.stdout.close()
         proc.stderr.close()
+
+
+@pytest.fixture(scope="module")
+def five():
+    """The bundled five-bar (robots/five_bar.urdf + five_bar.loops.yaml)."""
+    return robojac.load("five_bar")
+
+
+@pytest.fixture(scope="module")
+def rpr():
+    """The bundled planar 3-RPR (robots/planar_3rpr.urdf + planar_3rpr.loops.yaml)."""
+    return robojac.load("planar_3rpr")
+
+
+def delta_leg_gaps(p, hips) -> list[float]:
+    """Per leg of the bundled delta, |W_i - E_i| - l_b [m] at platform position p (3,) and hip
+    angles ``hips`` (3,) [rad]: zero when the leg's closed-form equation
+    |Rz(-gamma_i) p + (r, 0, 0) - E_i(t_i)| = l_b holds (robots/README.md: hips at radius 0.2 m,
+    upper arms 0.2 m, forearms l_b = 0.45 m, platform radius r = 0.05 m)."""
+    import math
+
+    import numpy as np
+
+    gaps = []
+    for i, t in enumerate(hips):
+        g = 2 * math.pi * i / 3
+        c, sn = math.cos(g), math.sin(g)
+        W = np.array([c * p[0] + sn * p[1] + 0.05, -sn * p[0] + c * p[1], p[2]])
+        E = np.array([0.2 + 0.2 * math.cos(t), 0, -0.2 * math.sin(t)])
+        gaps.append(float(np.linalg.norm(W - E) - 0.45))
+    return gaps

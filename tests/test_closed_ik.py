@@ -23,6 +23,7 @@ import re
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import delta_leg_gaps
 
 import robojac
 from robojac.cli import main
@@ -35,16 +36,6 @@ PROXIMAL, DISTAL = 0.3, 0.35  # link lengths [m]
 FAR = [2.0, 2.0, 0.0]  # beyond the five-bar's reach (0.4 + 0.3 + 0.35 from either base)
 # reached by the five-bar (q1, q2 ~ (-1.07, 1.81)), but lm from the reference assembly stalls
 HARD = [0.0532, 0.0749, 0.0]
-
-
-@pytest.fixture(scope="module")
-def five():
-    return robojac.load("five_bar")
-
-
-@pytest.fixture(scope="module")
-def rpr():
-    return robojac.load("planar_3rpr")
 
 
 def elbows(q) -> list[np.ndarray]:
@@ -105,12 +96,7 @@ def test_the_delta_satisfies_its_leg_equations_with_each_method(method):
     p = np.array([-0.06, 0.04, -0.33])
     result = solve_closed_ik(delta, p, method=method, restarts=0)
     assert result.success and result.method == method, result.status
-    for i, t in enumerate(result.q):
-        g = 2 * math.pi * i / 3
-        c, sn = math.cos(g), math.sin(g)
-        W = np.array([c * p[0] + sn * p[1] + 0.05, -sn * p[0] + c * p[1], p[2]])
-        E = np.array([0.2 + 0.2 * math.cos(t), 0, -0.2 * math.sin(t)])
-        assert abs(np.linalg.norm(W - E) - 0.45) < 1e-9
+    assert max(abs(g) for g in delta_leg_gaps(p, result.q)) < 1e-9
     joints = np.array([result.joints[n] for n in delta.dof_names])
     assert np.max(np.abs(closure_residual(delta, joints))) < 1e-10
 

@@ -29,16 +29,6 @@ B = np.array([[-0.3, -0.2], [0.3, -0.2], [0.0, 0.3]])
 
 
 @pytest.fixture(scope="module")
-def five():
-    return robojac.load("five_bar")
-
-
-@pytest.fixture(scope="module")
-def rpr():
-    return robojac.load("planar_3rpr")
-
-
-@pytest.fixture(scope="module")
 def five_sweep(five):
     return sweep(five, samples=1500, seed=3, keep_jacobians=True)
 

@@ -10,7 +10,7 @@ import shutil
 
 import numpy as np
 import pytest
-from conftest import ROBOTS
+from conftest import ROBOTS, delta_leg_gaps
 
 import robojac
 from robojac.cli import main
@@ -48,11 +48,6 @@ def rpr_inverse_jacobian(p: np.ndarray, phi: float) -> np.ndarray:
     legs = p + RB - A
     n = legs / np.linalg.norm(legs, axis=1, keepdims=True)
     return np.column_stack([n, RB[:, 0] * n[:, 1] - RB[:, 1] * n[:, 0]])
-
-
-@pytest.fixture(scope="module")
-def rpr():
-    return robojac.load("planar_3rpr")
 
 
 def platform_pose(robot, theta) -> tuple[np.ndarray, float]:
@@ -582,12 +577,7 @@ def test_delta_ik_satisfies_the_closed_form_leg_equations():
     for p in ([0.05, -0.03, -0.4], [-0.06, 0.04, -0.33], [0.0, 0.08, -0.45]):
         result = solve_closed_ik(delta, p)
         assert result.success, result.status
-        for i, t in enumerate(result.q):
-            g = 2 * math.pi * i / 3
-            c, sn = math.cos(g), math.sin(g)
-            W = np.array([c * p[0] + sn * p[1] + 0.05, -sn * p[0] + c * p[1], p[2]])
-            E = np.array([0.2 + 0.2 * math.cos(t), 0, -0.2 * math.sin(t)])
-            assert abs(np.linalg.norm(W - E) - 0.45) < 1e-9
+        assert max(abs(g) for g in delta_leg_gaps(p, result.q)) < 1e-9
 
 
 def test_cli_ik_of_a_closed_chain_round_trips_through_q(capsys):

@@ -25,16 +25,6 @@ A = np.array([[0.0, 0.0], [2.0, 0.0], [1.0, 1.5]])  # planar_3rpr's base anchors
 B = np.array([[-0.3, -0.2], [0.3, -0.2], [0.0, 0.3]])  # its platform points
 
 
-@pytest.fixture(scope="module")
-def rpr():
-    return robojac.load("planar_3rpr")
-
-
-@pytest.fixture(scope="module")
-def five():
-    return robojac.load("five_bar")
-
-
 def loops_closed(robot, q: np.ndarray) -> float:
     """The largest gap [m or rad] between the two frames of each loop at tree pose ``q``: their
     origins (3d) or their whole placements (6d), from Pinocchio's forward kinematics."""
