@@ -37,7 +37,10 @@ from typing import Any
 import numba
 import numpy as np
 from numba import njit, prange
+from numba.core import types
+from numba.core.errors import TypingError
 from numba.core.runtime import rtsys
+from numba.extending import intrinsic, overload
 
 from robojac.ik import damped as _rules
 
@@ -47,6 +50,48 @@ CONVERGED, STALLED, BUDGET = 0, 1, 2
 # fastmath "contract" only: a * b + c may become one fused multiply-add (one rounding instead of
 # two: ~7 % faster, as accurate or more); no reassociation, NaN and inf keep their meaning.
 _JIT = {"cache": True, "error_model": "numpy", "fastmath": {"contract"}}
+
+
+# --------------------------------------------------------------------------------------------
+# Borrowed views: arrays without a reference count
+#
+# numba counts references on every array it passes, views included: each view of the workspace
+# handed to an inlined step costs an atomic increment and decrement, and those were ~45 % of a
+# UR5 iteration (perf: 870 -> 460 ns an iteration without them, the same iterates). The kernel
+# works on views of its arguments that carry no reference count (``numba.carray`` of the data
+# pointer, as for foreign memory). Rule: a function borrows only its own arguments, in a compiled
+# function that is called, not inlined (``_descend``, the entry points; ``_unpack`` and ``_carve``
+# are inlined into those): the caller holds the arguments for the whole call, so the views never
+# outlive their memory. Never borrow an array the same function allocates (numba frees it after
+# its last named use).
+
+
+@intrinsic
+def _as_pointer(typingctx, address):
+    """The float64 pointer at an integer address (an array's ``ctypes.data``)."""
+    sig = types.CPointer(types.float64)(address)
+
+    def codegen(context, builder, signature, args):
+        return builder.inttoptr(args[0], context.get_value_type(sig.return_type))
+
+    return sig, codegen
+
+
+def _borrowed(a):
+    """A view of the C-contiguous float64 array ``a`` (of the caller's, alive while the view is
+    used) that numba does not reference-count; compiled code only."""
+    raise NotImplementedError("robojac.ik._numba._borrowed runs in compiled code only")
+
+
+@overload(_borrowed, inline="always", jit_options=_JIT)
+def _borrowed_impl(a):
+    if not (isinstance(a, types.Array) and a.layout == "C" and a.dtype == types.float64):
+        raise TypingError(f"_borrowed takes a C-contiguous float64 array, not {a}")
+
+    def impl(a):
+        return numba.carray(_as_pointer(a.ctypes.data), a.shape)
+
+    return impl
 
 
 # --------------------------------------------------------------------------------------------
@@ -97,7 +142,9 @@ def pack_model(
 
 @njit(inline="always", **_JIT)
 def _unpack(mf):
-    """-> (n, dof, chain (n, 20), frame_f (12,), limits (4, dof)) views into a packed model."""
+    """-> (n, dof, chain (n, 20), frame_f (12,), limits (4, dof)) views into a packed model
+    (borrowed: the caller keeps mf alive)."""
+    mf = _borrowed(mf)
     n = int(mf[0])
     dof = int(mf[1])
     o = _HEAD
@@ -356,7 +403,7 @@ def _jlinv_rows(phi, J6, th, sin, cos):
 def _task(theta, target, rows, has_rot, chain_f, frame_f, f, J, s, full=False):
     """f (m,) and df/dtheta J (m, dof) at theta; returns |f|^2. ``target`` (12,): position (3),
     transposed rotation (9, row-major); ``rows`` (m,): task rows (as floats) of
-    ``(x y z rx ry rz)``; ``s``: the scratch tuple of :func:`_scratch`. ``full``: the rows are
+    ``(x y z rx ry rz)``; ``s``: the scratch tuple of :func:`_carve`. ``full``: the rows are
     all six in order, so the kinematics write straight into f and J (no copy)."""
     p_f, R_f, J6, pj, wj, sc, e6, Re, phi = s
     if full:
@@ -410,7 +457,9 @@ def workspace_shape(n, dof, m, window):
 @njit(inline="always", **_JIT)
 def _carve(ws, n, dof, m, window):
     """Views into the 2-D workspace ws, by slicing only (a reshape costs a call per array):
-    the scratch of :func:`_task`, then the arrays of :func:`_descend`."""
+    the scratch of :func:`_task`, then the arrays of :func:`_descend` (borrowed: the caller
+    keeps ws alive)."""
+    ws = _borrowed(ws)
     p_f = ws[0, :3]
     R_f = ws[1:4, :3]
     J6 = ws[4:10, :dof]
@@ -441,20 +490,23 @@ def _carve(ws, n, dof, m, window):
 
 
 @njit(**_JIT)
-def _scratch(n, dof):
-    return _carve(np.empty(workspace_shape(n, dof, 0, 0)), n, dof, 0, 0)[0]
-
-
-@njit(**_JIT)
 def task(theta, target, rows, has_rot, mf):
     """-> (f (m,), J (m, dof)) at theta for a target (12,) and task rows (m,) (for tests)."""
-    n, dof, chain_f, frame_f, _limits = _unpack(mf)
+    n, dof = int(mf[0]), int(mf[1])
     m = rows.shape[0]
     f = np.empty(m)
     J = np.empty((m, dof))
-    s = _scratch(n, dof)
-    _task(theta, target, rows, has_rot, chain_f, frame_f, f, J, s, _is_full(rows, has_rot))
+    _task_into(theta, target, rows, has_rot, mf, np.empty(workspace_shape(n, dof, 0, 0)), f, J)
     return f, J
+
+
+@njit(**_JIT)
+def _task_into(theta, target, rows, has_rot, mf, ws, f, J):
+    """:func:`_task` into f, J with the scratch in ws (a call, not inlined: the caller's ws
+    outlives the borrowed views of it)."""
+    n, dof, chain_f, frame_f, _limits = _unpack(mf)
+    s = _carve(ws, n, dof, 0, 0)[0]
+    _task(theta, target, rows, has_rot, chain_f, frame_f, f, J, s, _is_full(rows, has_rot))
 
 
 # --------------------------------------------------------------------------------------------
@@ -740,6 +792,8 @@ def _descend(theta_io, target, cfg, mf, ws, budget, cap, plateau):
     n, dof, chain_f, frame_f, limits = _unpack(mf)
     if mf[2] == 0.0:  # no clipped joint: the limit step only solves
         limits = limits[:0]
+    cfg = _borrowed(cfg)
+    target = _borrowed(target)
     tol, accept, lm, has_rot = cfg[0], cfg[1], cfg[2] != 0.0, cfg[3] != 0.0
     m = int(cfg[4])
     six = m == 6
