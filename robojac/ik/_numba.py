@@ -67,29 +67,36 @@ _JIT = {"cache": True, "error_model": "numpy", "fastmath": {"contract"}}
 
 
 @intrinsic
-def _as_pointer(typingctx, address):
-    """The float64 pointer at an integer address (an array's ``ctypes.data``)."""
-    sig = types.CPointer(types.float64)(address)
+def _data_pointer(typingctx, a):
+    """The pointer to an array's first element."""
+    sig = types.CPointer(a.dtype)(a)
 
     def codegen(context, builder, signature, args):
-        return builder.inttoptr(args[0], context.get_value_type(sig.return_type))
+        return context.make_array(signature.args[0])(context, builder, args[0]).data
 
     return sig, codegen
 
 
 def _borrowed(a):
-    """A view of the C-contiguous float64 array ``a`` (of the caller's, alive while the view is
-    used) that numba does not reference-count; compiled code only."""
+    """A view of the C-contiguous array ``a`` (of the caller's, alive while the view is used)
+    that numba does not reference-count (``a`` itself when it is not C-contiguous); compiled
+    code only."""
     raise NotImplementedError("robojac.ik._numba._borrowed runs in compiled code only")
 
 
 @overload(_borrowed, inline="always", jit_options=_JIT)
 def _borrowed_impl(a):
-    if not (isinstance(a, types.Array) and a.layout == "C" and a.dtype == types.float64):
-        raise TypingError(f"_borrowed takes a C-contiguous float64 array, not {a}")
+    if not isinstance(a, types.Array):
+        raise TypingError(f"_borrowed takes an array, not {a}")
+    if a.layout != "C":
+
+        def same(a):
+            return a
+
+        return same
 
     def impl(a):
-        return numba.carray(_as_pointer(a.ctypes.data), a.shape)
+        return numba.carray(_data_pointer(a), a.shape)
 
     return impl
 
@@ -916,6 +923,9 @@ def _descend_many(thetas, targets, budgets, cfg, mf, plateau):
     its = np.empty(N, dtype=np.int64)
     reasons = np.empty(N, dtype=np.int64)
     shape = workspace_shape(int(mf[0]), dof, int(cfg[4]), _WINDOW)
+    # borrowed, as in _solve_many (the outputs, allocated here, are not)
+    thetas, targets, budgets = _borrowed(thetas), _borrowed(targets), _borrowed(budgets)
+    cfg, mf = _borrowed(cfg), _borrowed(mf)
     chunk = 16  # targets per workspace
     for c in prange((N + chunk - 1) // chunk):
         ws = np.empty(shape)
@@ -1030,6 +1040,13 @@ def _solve_many(
     its random restarts from ``pool[k]``; ``status`` (N,) out: the loop's return value."""
     N, dof = starts.shape
     shape = workspace_shape(int(mf[0]), dof, int(cfg[4]), _WINDOW)
+    # borrowed: each view of a shared argument (a target, the model) would otherwise count
+    # references on one cache line from every thread
+    starts, pool, targets = _borrowed(starts), _borrowed(pool), _borrowed(targets)
+    its, n_restarts, best_theta = _borrowed(its), _borrowed(n_restarts), _borrowed(best_theta)
+    best_err, best_code, status = _borrowed(best_err), _borrowed(best_code), _borrowed(status)
+    cfg, mf, seeds, poses_T = _borrowed(cfg), _borrowed(mf), _borrowed(seeds), _borrowed(poses_T)
+    w, support = _borrowed(w), _borrowed(support)
     chunk = 8  # targets per workspace
     for c in prange((N + chunk - 1) // chunk):
         ws = np.empty(shape)
