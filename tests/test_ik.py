@@ -13,6 +13,7 @@ import itertools
 import math
 import sys
 from pathlib import Path
+from unittest import mock
 
 import numpy as np
 import pinocchio as pin
@@ -971,10 +972,12 @@ def test_batched_log3_equals_pinocchio():
     "axes", [AXES6, ("x", "y", "z"), ("x", "rz"), ("rx", "ry"), ("y", "rx", "ry", "rz"), ("ry",)]
 )
 def test_single_check_errors_equal_pinocchio_log3(axes):
-    """verify's errors (Python floats, see check._pose_errors) against numpy + pin.log3 of
-    R R*^T on the task's rows: random poses, tiny angles, and angles near a half turn, where
-    the vector part of R R*^T no longer fixes the axis."""
-    from robojac.ik.check import _pose_errors
+    """verify's errors, both ways check.pose_errors runs (Python floats, and compiled in
+    _numba.pose_check with the limits test), against numpy + pin.log3 of R R*^T on the task's
+    rows: random poses, tiny angles, and angles near a half turn, where the vector part of
+    R R*^T no longer fixes the axis."""
+    from robojac.ik.check import verify
+    from robojac.ik.kernel import _numba_module
     from robojac.ik.problem import _Problem, _static
 
     robot = cached_robot("ur5")
@@ -986,18 +989,26 @@ def test_single_check_errors_equal_pinocchio_log3(axes):
     for k, rel in enumerate(rels):
         target = pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(size=3))
         T = pin.SE3(pin.exp3(rel) @ target.rotation, target.translation + rng.normal(size=3))
-        prob = _Problem.for_pose(st, axes, target.homogeneous)
-        pe, oe = _pose_errors(prob, T.homogeneous)
         e = np.concatenate(
             [T.translation - target.translation, pin.log3(T.rotation @ target.rotation.T)]
         )
         pos = [i for i in rows if i < 3]
         rot = [i for i in rows if i >= 3]
-        assert (pe is None) == (not pos) and (oe is None) == (not rot)
-        if pos:
-            assert pe == pytest.approx(np.linalg.norm(e[pos]), rel=1e-12, abs=1e-15), k
-        if rot:
-            assert oe == pytest.approx(np.linalg.norm(e[rot]), rel=1e-9, abs=1e-12), k
+        q = robot.random_configuration(k)  # verify's FK pose is T: the placement is patched
+        if k % 2:
+            q[k % robot.dof] = robot.upper[k % robot.dof] + 0.1  # outside a limit
+        for kernel in (None, st.kernel()):
+            prob = _Problem.for_pose(st, axes, target.homogeneous)
+            prob.kernel = kernel
+            with mock.patch.object(pin, "updateFramePlacement", return_value=T):
+                ok, pe, oe, inside = verify(prob, q, 1e-6, 1e-6)
+            assert inside == robot.within_limits(q)
+            assert (pe is None) == (not pos) and (oe is None) == (not rot)
+            if pos:
+                assert pe == pytest.approx(np.linalg.norm(e[pos]), rel=1e-12, abs=1e-15), k
+            if rot:
+                assert oe == pytest.approx(np.linalg.norm(e[rot]), rel=1e-9, abs=1e-12), k
+    assert "pose_check" in dir(_numba_module())  # the compiled twin ran
 
 
 @pytest.mark.parametrize("kinematics", ["pinocchio", NUMBA])
@@ -1539,7 +1550,7 @@ def test_kernel_load_covers_every_signature_solves_use():
 
     _numba.load()
     entry = [_numba.descend, _numba.nearest_seeds, _numba._descend_many, _numba._solve_many]
-    entry += [_numba.solve_one, _numba.workspace_shape]
+    entry += [_numba.solve_one, _numba.workspace_shape, _numba.pose_check]
     before = {f: set(f.signatures) for f in entry}
     robot = cached_robot("panda")
     far = target_pose([1.5, 0.0, 0.5])

@@ -42,6 +42,7 @@ from numba.core.errors import TypingError
 from numba.core.runtime import rtsys
 from numba.extending import intrinsic, overload
 
+from robojac.ik import check as _check
 from robojac.ik import damped as _rules
 
 CONVERGED, STALLED, BUDGET = 0, 1, 2
@@ -733,10 +734,32 @@ _final_reason = _rule(_rules.final_reason)
 # file names their source and damped's constants (:func:`robojac.ik.damped.rules_digest`;
 # tests/test_ik.py fails until it is updated after an edit of a rule, and the edit here makes
 # numba compile afresh)
-RULES_SHA256 = "8bb378eb19b8838fa2fde493d92278586da4a4f25cd8d08346e967a32cbad9dc"
+RULES_SHA256 = "7522d569feb6856033a58a6cbc50ee4b04020144f028c404bb5831b0d48786ca"
 _LAM_UP = _rules._LAM_UP
 _HISTORY = _rules._HISTORY
 _WINDOW = _rules._PLATEAU_WINDOW
+_pose_errors = _rule(_check.pose_errors)  # the independent check's arithmetic, also in the digest
+
+
+@njit(**_JIT)
+def pose_check(H, target, rows, q, mf):
+    """The arithmetic of a single solve's independent check, on Pinocchio's frame pose H (4, 4)
+    at joint positions q (dof,), against target (12,), on the task rows ``rows`` (int, x y z rx
+    ry rz order): ``robojac.ik.check.pose_errors`` compiled (~0.5 us a call against ~4 us in
+    Python floats, most of a solve's check) and the joint limits. -> (position error, orientation
+    error (NaN for a task without such rows), take the orientation error from pin.log3, within
+    the limits)."""
+    limits = _unpack(mf)[4]
+    H = _borrowed(H)
+    target = _borrowed(target)
+    npos = 0
+    for i in range(rows.shape[0]):
+        npos += rows[i] < 3
+    pe, oe, near_pi = _pose_errors(H, target, rows[:npos], rows[npos:])
+    inside = True
+    for j in range(q.shape[0]):
+        inside = inside and limits[0, j] <= q[j] <= limits[1, j]
+    return pe, oe, near_pi, inside
 
 
 @njit(inline="always", **_JIT)
@@ -1061,18 +1084,54 @@ def _solve_many(
             )  # fmt: skip
 
 
+def pack_single(
+    cfg: np.ndarray, mf: np.ndarray, seeds: np.ndarray, poses_T: np.ndarray, w: np.ndarray,
+    support: np.ndarray, K: int, budget: int, cap: int, restarts: int,
+) -> np.ndarray:  # fmt: skip
+    """The arguments of a single solve that stay the same from target to target, packed into
+    one float64 array for :func:`solve_one` (numba unboxes each argument of every call: 17
+    arguments cost ~1.2 us a call, 8 ~0.6 us). Layout: budget, cap, restarts, K, len(cfg), S
+    seeds, dof, len(mf); cfg, w (12), support (dof), mf, seeds (S, dof), poses_T (12, S)."""
+    S, dof = seeds.shape
+    head = [budget, cap, restarts, K, len(cfg), S, dof, len(mf)]
+    parts = [
+        np.array(head, dtype=float),
+        cfg,
+        w,
+        support,
+        mf,
+        seeds.reshape(-1),
+        poses_T.reshape(-1),
+    ]
+    return np.concatenate([np.asarray(a, dtype=float).reshape(-1) for a in parts])
+
+
 @njit(**_JIT)
-def solve_one(th, pool, target, cfg, its, n_restarts, budget, cap, restarts, mf, ws, seeds,
-              poses_T, w, support, K, best_theta):  # fmt: skip
+def solve_one(th, pool, target, single, ws, best_theta, its, n_restarts):
     """:func:`_restart_loop` for one target (12,) in this thread: a single solve's starts in one
-    call. ``th`` is first clipped into the limits; ``its``, ``n_restarts``: spent so far;
-    ``best_theta`` (dof,) out: the best end point; K: the seeded restarts (0: none).
+    call, with the settings, model and seeds of ``single`` (:func:`pack_single`). ``th`` is first
+    clipped into the limits; ``its``, ``n_restarts``: spent so far; ``best_theta`` (dof,) out:
+    the best end point.
 
     Returns:
         (the loop's status, iterations, restarts, the best start's reason code, its |f|).
     """
+    single = _borrowed(single)
+    budget, cap, restarts, K = int(single[0]), int(single[1]), int(single[2]), int(single[3])
+    n_cfg, S, dof, n_mf = int(single[4]), int(single[5]), int(single[6]), int(single[7])
+    o = 8
+    cfg = single[o : o + n_cfg]
+    o += n_cfg
+    w = single[o : o + 12]
+    o += 12
+    support = single[o : o + dof]
+    o += dof
+    mf = single[o : o + n_mf]
+    o += n_mf
+    seeds = single[o : o + S * dof].reshape((S, dof))
+    o += S * dof
+    poses_T = single[o : o + 12 * S].reshape((12, S))
     limits = _unpack(mf)[4]
-    dof = th.shape[0]
     for j in range(dof):
         th[j] = min(max(th[j], limits[0, j]), limits[1, j])
     it = np.full(1, its)
@@ -1083,7 +1142,7 @@ def solve_one(th, pool, target, cfg, its, n_restarts, budget, cap, restarts, mf,
     best[0, :] = th
     status = _restart_loop(
         0, th, pool, target, it, nr, best, err, code, budget, cap, restarts, cfg, mf, ws,
-        seeds, poses_T, w, support, np.empty(K, dtype=np.int64), np.empty(poses_T.shape[1]),
+        seeds, poses_T, w, support, np.empty(K, dtype=np.int64), np.empty(S),
     )  # fmt: skip
     return status, it[0], nr[0], code[0], err[0]
 
@@ -1149,10 +1208,15 @@ def _exercise_solve_many() -> None:
 
 def _exercise_solve_one() -> None:
     mf, cfg, ws, target = _probe_chain()
-    solve_one(
-        np.zeros(1), np.zeros((1, 1)), target, cfg, 0, 0, 3, 3, 1, mf, ws, np.zeros((4, 1)),
-        np.zeros((12, 4)), np.ones(12), np.ones(1), 3, np.zeros(1),
-    )  # fmt: skip
+    single = pack_single(
+        cfg, mf, np.zeros((4, 1)), np.zeros((12, 4)), np.ones(12), np.ones(1), 3, 3, 3, 1
+    )
+    solve_one(np.zeros(1), np.zeros((1, 1)), target, single, ws, np.zeros(1), 0, 0)
+
+
+def _exercise_pose_check() -> None:
+    mf, _cfg, _ws, target = _probe_chain()
+    pose_check(np.eye(4), target, np.arange(6, dtype=np.int64), np.zeros(1), mf)
 
 
 # every entry point ``robojac.ik`` calls, and a call of it on a one-joint chain with the argument
@@ -1165,6 +1229,7 @@ _EXERCISES = {
     "descend_many": _exercise_descend_many,
     "solve_many": _exercise_solve_many,
     "solve_one": _exercise_solve_one,
+    "pose_check": _exercise_pose_check,
 }
 ENTRY_POINTS = frozenset(_EXERCISES)
 
@@ -1196,7 +1261,15 @@ def _load_without_refresh(dispatcher: Any) -> None:
     cache.load_overload = load_overload
 
 
-for _entry in (workspace_shape, descend, nearest_seeds, _descend_many, _solve_many, solve_one):
+for _entry in (
+    workspace_shape,
+    descend,
+    nearest_seeds,
+    _descend_many,
+    _solve_many,
+    solve_one,
+    pose_check,
+):
     _load_without_refresh(_entry)
 
 

@@ -5,6 +5,7 @@ of an answer it refuses.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -144,7 +145,9 @@ def verify(
 ) -> tuple[bool, float | None, float | None, bool]:
     """The independent check: a fresh Pinocchio forward kinematics of ``q``
     (``forwardKinematics`` and ``updateFramePlacement`` in a ``pin.Data`` that no solver
-    uses; ``q`` mapped as :meth:`Robot.to_pinocchio` maps it, tested equal).
+    uses; ``q`` mapped as :meth:`Robot.to_pinocchio` maps it, tested equal), then the errors of
+    that pose (:func:`pose_errors`; compiled when the problem runs on the compiled kernel, whose
+    code is loaded already, else in Python floats) and the joint limits.
 
     Returns:
         (success, position error [m] or None, orientation error [rad] or None, within
@@ -152,34 +155,71 @@ def verify(
     """
     pin.forwardKinematics(prob.model, prob.check_data, prob.st.q_pin(q))
     H = pin.updateFramePlacement(prob.model, prob.check_data, prob.fid).homogeneous
-    pe, oe = _pose_errors(prob, H)
-    inside = prob.inside(q)
+    k = prob.kernel
+    if k is not None:
+        pe, oe, near_pi, inside = k.mod.pose_check(H, prob.target_vec, prob.rows, q, k.mf)
+        if near_pi:  # the rare case pose_errors leaves to pin.log3
+            oe = _log3_error(prob, H)
+        pe = pe if prob.has_pos else None
+        oe = oe if prob.has_rot else None
+    else:
+        pe, oe = _pose_errors(prob, H)
+        inside = prob.inside(q)
     ok = (
         inside
         and (pe is None or pe <= position_tolerance)
         and (oe is None or oe <= orientation_tolerance)
     )
-    return bool(ok), pe, oe, inside
+    return bool(ok), pe, oe, bool(inside)
 
 
 def _pose_errors(prob: _Problem, H: np.ndarray) -> tuple[float | None, float | None]:
     """(position error [m], orientation error [rad]) on the task's axes of the frame pose H
-    (4, 4) against the problem's target, None for a task without such axes. In Python floats
-    (numpy spends microseconds on each 3-vector): the rotation vector of R R*^T as
-    :func:`_log3_batch` computes it (tested against ``pin.log3``); ``pin.log3`` itself near a
-    half turn, where the vector part of R R*^T no longer fixes the axis."""
-    (r00, r01, r02, x), (r10, r11, r12, y), (r20, r21, r22, z), _ = H.tolist()
-    t = prob.target_vec.tolist()  # position, then R*^T row-major
-    pe = oe = None
-    if prob.has_pos:
+    (4, 4) against the problem's target (:func:`pose_errors` in Python floats: numpy spends
+    microseconds on each 3-vector), None for a task without such axes."""
+    pe, oe, near_pi = pose_errors(
+        H.tolist(), prob.target_vec.tolist(), prob.pos_rows, prob.rot_rows
+    )
+    if near_pi:
+        oe = _log3_error(prob, H)
+    return (pe if prob.has_pos else None), (oe if prob.has_rot else None)
+
+
+def _log3_error(prob: _Problem, H: np.ndarray) -> float:
+    """The orientation error on the task's rotation rows by ``pin.log3`` of R R*^T."""
+    dr = pin.log3(H[:3, :3].dot(prob.R_target_T))[prob.rot_index]
+    return math.sqrt(dr.dot(dr))
+
+
+def pose_errors(H: Any, t: Any, pos_rows: Any, rot_rows: Any) -> tuple[float, float, bool]:
+    """The errors of the frame pose H against the target vector t on the task rows: -> (position
+    error [m] on ``pos_rows`` (of 0 1 2), orientation error [rad] on ``rot_rows`` (of 3 4 5),
+    whether to take the latter from ``pin.log3`` instead); NaN for a task without such rows.
+
+    One definition, run two ways: here in Python floats (H a (4, 4) nested list, t a list: the
+    position, then R*^T row-major) and compiled into the kernel (``robojac.ik._numba.pose_check``,
+    H and t arrays; ``robojac.ik.damped.rules_digest`` names this source). The rotation vector
+    of M = R R*^T as :func:`_log3_batch` computes it (tested against ``pin.log3``), its angle
+    alone for all three rotation rows; near a half turn, where the vector part of M no longer
+    fixes the axis, a task with fewer rotation rows asks for ``pin.log3``."""
+    r00, r01, r02, x = H[0][0], H[0][1], H[0][2], H[0][3]
+    r10, r11, r12, y = H[1][0], H[1][1], H[1][2], H[1][3]
+    r20, r21, r22, z = H[2][0], H[2][1], H[2][2], H[2][3]
+    pe = oe = math.nan
+    near_pi = False
+    if len(pos_rows):
         dx, dy, dz = x - t[0], y - t[1], z - t[2]
-        if len(prob.pos_rows) == 3:
+        if len(pos_rows) == 3:
             pe = math.sqrt(dx * dx + dy * dy + dz * dz)
         else:
-            d = (dx, dy, dz)
-            pe = math.sqrt(sum(d[i] * d[i] for i in prob.pos_rows))
-    if prob.has_rot:
-        a0, a1, a2, b0, b1, b2, c0, c1, c2 = t[3:]  # M = R R*^T, M_ij = sum_k R_ik R*^T_kj
+            acc = 0.0
+            for i in pos_rows:
+                d = dx if i == 0 else (dy if i == 1 else dz)
+                acc += d * d
+            pe = math.sqrt(acc)
+    if len(rot_rows):
+        a0, a1, a2, b0, b1, b2 = t[3], t[4], t[5], t[6], t[7], t[8]
+        c0, c1, c2 = t[9], t[10], t[11]  # M_ij = sum_k R_ik R*^T_kj
         m00 = r00 * a0 + r01 * b0 + r02 * c0
         m11 = r10 * a1 + r11 * b1 + r12 * c1
         m22 = r20 * a2 + r21 * b2 + r22 * c2
@@ -188,17 +228,18 @@ def _pose_errors(prob: _Problem, H: np.ndarray) -> tuple[float | None, float | N
         v2 = (r10 * a0 + r11 * b0 + r12 * c0) - (r00 * a1 + r01 * b1 + r02 * c1)  # M10 - M01
         nv = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
         th = math.atan2(0.5 * nv, min(max(0.5 * (m00 + m11 + m22 - 1.0), -1.0), 1.0))
-        if len(prob.rot_rows) == 3:
+        if len(rot_rows) == 3:
             oe = th  # |log3(M)|
         elif th > math.pi - 1e-3:
-            R = H[:3, :3]
-            dr = pin.log3(R.dot(prob.R_target_T))[prob.rot_index]
-            oe = math.sqrt(dr.dot(dr))
+            near_pi = True
         else:
             k = 0.5 + th * th / 12.0 if th < 1e-4 else th / (2.0 * math.sin(th))
-            w = (k * v0, k * v1, k * v2)
-            oe = math.sqrt(sum(w[i - 3] * w[i - 3] for i in prob.rot_rows))
-    return pe, oe
+            acc = 0.0
+            for i in rot_rows:
+                w = k * (v0 if i == 3 else (v1 if i == 4 else v2))
+                acc += w * w
+            oe = math.sqrt(acc)
+    return pe, oe, near_pi
 
 
 def local_minimum(prob: _Problem, theta: np.ndarray) -> bool:

@@ -146,14 +146,16 @@ def out_of_turn(it: int, cap: int, heading: bool) -> bool:
 
 
 def rules_digest() -> str:
-    """SHA-256 of the rules the compiled kernel inlines (their source) and of this module's
-    constants: ``robojac.ik._numba.RULES_SHA256`` must equal it (numba's cache is keyed to that
-    file alone)."""
+    """SHA-256 of the rules the compiled kernel inlines (their source, and that of the check's
+    ``pose_errors``) and of this module's constants: ``robojac.ik._numba.RULES_SHA256`` must
+    equal it (numba's cache is keyed to that file alone)."""
     import hashlib
     import inspect
 
+    from robojac.ik.check import pose_errors  # compiled too (the check's arithmetic)
+
     rules = (initial_damping, damping, freeze, lm_update, at_floor, heading_to_zero, on_plateau)
-    rules += (lm_stalled, dls_progress, out_of_turn, final_reason)
+    rules += (lm_stalled, dls_progress, out_of_turn, final_reason, pose_errors)
     text = "".join(inspect.getsource(f) for f in rules)
     text += repr(sorted((k, v) for k, v in globals().items() if k.isupper() or k[1:].isupper()))
     return hashlib.sha256(text.encode()).hexdigest()

@@ -9,11 +9,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from robojac.ik.damped import _PLATEAU_WINDOW
+from robojac.ik.damped import _ATTEMPT_CAP, _PLATEAU_WINDOW
 from robojac.ik.restarts import _SEED_RESTARTS
 from robojac.screws import skew
 
 if TYPE_CHECKING:
+    from robojac.ik.options import IKOptions
     from robojac.ik.problem import _Problem, _Static
 
 
@@ -81,6 +82,7 @@ class _Kernel:
         self.ws = np.empty(mod.workspace_shape(self.n, st.dof, 6, _PLATEAU_WINDOW))
         self._cfgs: dict[tuple, np.ndarray] = {}
         self._seeding: dict[tuple[str, ...], tuple] = {}
+        self._singles: dict[tuple, np.ndarray] = {}
         self.no_pool = np.empty((0, st.dof))  # solve_one's pool before any random start
         self.best_theta = np.zeros(st.dof)  # solve_one's best end point (one solve at a time)
 
@@ -99,6 +101,20 @@ class _Kernel:
             support = st.support.astype(float)
             hit = self._seeding[task["axes"]] = (seeds, poses_T, w, support, K)
         return hit
+
+    def single(self, st: _Static, task: dict, opts: IKOptions) -> np.ndarray:
+        """``solve_one``'s packed settings, model and seeds for a task and options
+        (``_numba.pack_single``), cached."""
+        key = (task["axes"], opts.lm, opts.tol, opts.accept, opts.budget, opts.restarts)
+        single = self._singles.get(key)
+        if single is None:
+            cfg = self.cfg(task, opts.lm, opts.tol, opts.accept)
+            seeds, poses_T, w, support, K = self.seeding(st, task)
+            single = self._singles[key] = self.mod.pack_single(
+                cfg, self.mf, seeds, poses_T, w, support, K, int(opts.budget), _ATTEMPT_CAP,
+                int(opts.restarts),
+            )  # fmt: skip
+        return single
 
     def cfg(self, task: dict, lm: bool, tol: float, accept: float) -> np.ndarray:
         """The kernel's settings: tol, accept, lm, has rotation rows, m, the task rows."""

@@ -168,15 +168,13 @@ def _kernel_restarts(
     caller's to overwrite."""
     k, st = prob.kernel, prob.st
     budget = opts.budget
-    cfg = k.cfg(prob.task_info, opts.lm, opts.tol, opts.accept)
-    seeds, poses_T, w, support, K = k.seeding(st, prob.task_info)
+    single = k.single(st, prob.task_info, opts)
     th = theta if own else np.array(theta, dtype=float)  # clipped into the limits by solve_one
     pool = k.no_pool
     while True:
         status, iterations, n_restarts, code, err = k.mod.solve_one(
-            th, pool, prob.target_vec, cfg, iterations, n_restarts, int(budget), _ATTEMPT_CAP,
-            int(opts.restarts), k.mf, k.ws, seeds, poses_T, w, support, K, k.best_theta,
-        )  # fmt: skip
+            th, pool, prob.target_vec, single, k.ws, k.best_theta, iterations, n_restarts
+        )
         if status != 4:
             break
         drawn = _random_starts(st, rng, 8, theta)  # the Python loop's draws, in its order
