@@ -1004,6 +1004,7 @@ def test_single_check_errors_equal_pinocchio_log3(axes):
                 ok, pe, oe, inside = verify(prob, q, 1e-6, 1e-6)
             assert inside == robot.within_limits(q)
             assert (pe is None) == (not pos) and (oe is None) == (not rot)
+            assert ok == (inside and (pe or 0.0) <= 1e-6 and (oe or 0.0) <= 1e-6)
             if pos:
                 assert pe == pytest.approx(np.linalg.norm(e[pos]), rel=1e-12, abs=1e-15), k
             if rot:
