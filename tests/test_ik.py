@@ -1690,7 +1690,18 @@ def test_a_solve_with_remembered_setup_equals_one_without(name, axes):
     for t, s in zip(targets, starts):
         solve_mod._PLANS.clear()
         fresh.append(solve_ik(robot, t, q0=s, axes=axes, kinematics=NUMBA))
-    for a, b in zip(planned, fresh):
+    # a pin.SE3 target takes the kernel's solve_pose first (solve._posed); a (4, 4) matrix
+    # and a default start the other remembered path
+    matrices = [solve_ik(robot, t.homogeneous, q0=s, axes=axes, kinematics=NUMBA)
+                for t, s in zip(targets, starts)]  # fmt: skip
+    neutral = [solve_ik(robot, t, axes=axes, kinematics=NUMBA) for t in targets[:4]]
+    solve_mod._PLANS.clear()
+    neutral_fresh = []
+    for t in targets[:4]:
+        solve_mod._PLANS.clear()
+        neutral_fresh.append(solve_ik(robot, t, axes=axes, kinematics=NUMBA))
+    pairs = [*zip(planned, fresh), *zip(matrices, fresh), *zip(neutral, neutral_fresh)]
+    for a, b in pairs:
         np.testing.assert_array_equal(a.q, b.q)
         assert (a.iterations, a.restarts, a.status, a.success) == (
             b.iterations,
@@ -1698,4 +1709,30 @@ def test_a_solve_with_remembered_setup_equals_one_without(name, axes):
             b.status,
             b.success,
         )
+        assert a.position_error == b.position_error
+        assert a.orientation_error == b.orientation_error
     assert planned[-1].restarts > 0 and sum(r.success for r in planned) >= len(targets) - 1
+
+
+def test_a_remembered_setup_still_refuses_bad_targets_and_starts():
+    """The kernel's solve_pose refuses what the general path refuses (a pin.SE3 without a
+    rotation, or not finite; a start not finite or of the wrong size), and the general path then
+    says what is wrong, as without a remembered set-up."""
+    from robojac.ik import solve as solve_mod
+
+    robot = cached_robot("ur5")
+    good = robot.transform_frame_to_world(robot.random_configuration(3))
+    q0 = robot.random_configuration(4)
+    solve_ik(robot, good, q0=q0, kinematics=NUMBA)
+    solve_ik(robot, good, q0=q0, kinematics=NUMBA)
+    assert any(k[0] == id(robot) for k in solve_mod._PLANS)
+    sheared = pin.SE3(good.rotation @ np.diag([1.0, 1.0, 1.01]), good.translation)
+    flipped = pin.SE3(good.rotation @ np.diag([1.0, 1.0, -1.0]), good.translation)
+    far = pin.SE3(good.rotation, np.array([np.nan, 0.0, 0.0]))
+    for bad in (sheared, flipped, far):
+        with pytest.raises(InvalidArgument, match="rotation matrix"):
+            solve_ik(robot, bad, q0=q0, kinematics=NUMBA)
+    for start in (np.full(robot.dof, np.nan), np.append(q0, 0.0), np.array([np.inf, *q0[1:]])):
+        with pytest.raises(InvalidConfiguration):
+            solve_ik(robot, good, q0=start, kinematics=NUMBA)
+    assert solve_ik(robot, good, q0=q0, kinematics=NUMBA).success  # still planned and fine

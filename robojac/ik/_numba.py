@@ -44,6 +44,7 @@ from numba.extending import intrinsic, overload
 
 from robojac.ik import check as _check
 from robojac.ik import damped as _rules
+from robojac.ik import targets as _targets
 
 CONVERGED, STALLED, BUDGET = 0, 1, 2
 
@@ -734,7 +735,7 @@ _final_reason = _rule(_rules.final_reason)
 # file names their source and damped's constants (:func:`robojac.ik.damped.rules_digest`;
 # tests/test_ik.py fails until it is updated after an edit of a rule, and the edit here makes
 # numba compile afresh)
-RULES_SHA256 = "7522d569feb6856033a58a6cbc50ee4b04020144f028c404bb5831b0d48786ca"
+RULES_SHA256 = "f4e469cbd220ee9dc2808aad4fe6bd6094116b13d1a946cd5d5eeb628a3b61f8"
 _LAM_UP = _rules._LAM_UP
 _HISTORY = _rules._HISTORY
 _WINDOW = _rules._PLATEAU_WINDOW
@@ -1103,17 +1104,9 @@ def pack_single(
     return np.concatenate([np.asarray(a, dtype=float).reshape(-1) for a in parts])
 
 
-@njit(**_JIT)
-def solve_one(th, pool, target, single, ws, best_theta, its, n_restarts):
-    """:func:`_restart_loop` for one target (12,) in this thread: a single solve's starts in one
-    call, with the settings, model and seeds of ``single`` (:func:`pack_single`). ``th`` is first
-    clipped into the limits; ``its``, ``n_restarts``: spent so far; ``best_theta`` (dof,) out:
-    the best end point.
-
-    Returns:
-        (the loop's status, iterations, restarts, the best start's reason code, its |f|).
-    """
-    single = _borrowed(single)
+@njit(inline="always", **_JIT)
+def _solve_single(th, pool, target, single, ws, best_theta, its, n_restarts):
+    """The body of :func:`solve_one` (``single`` borrowed)."""
     budget, cap, restarts, K = int(single[0]), int(single[1]), int(single[2]), int(single[3])
     n_cfg, S, dof, n_mf = int(single[4]), int(single[5]), int(single[6]), int(single[7])
     o = 8
@@ -1142,6 +1135,53 @@ def solve_one(th, pool, target, single, ws, best_theta, its, n_restarts):
         seeds, poses_T, w, support, np.empty(K, dtype=np.int64), np.empty(S),
     )  # fmt: skip
     return status, it[0], nr[0], code[0], err[0]
+
+
+@njit(**_JIT)
+def solve_one(th, pool, target, single, ws, best_theta, its, n_restarts):
+    """:func:`_restart_loop` for one target (12,) in this thread: a single solve's starts in one
+    call, with the settings, model and seeds of ``single`` (:func:`pack_single`). ``th`` is first
+    clipped into the limits; ``its``, ``n_restarts``: spent so far; ``best_theta`` (dof,) out:
+    the best end point.
+
+    Returns:
+        (the loop's status, iterations, restarts, the best start's reason code, its |f|).
+    """
+    return _solve_single(th, pool, target, _borrowed(single), ws, best_theta, its, n_restarts)
+
+
+BAD_TARGET, BAD_START = -1, -2  # solve_pose's refusals (the caller's general path says why)
+_is_rotation = _rule(_targets._is_rotation)  # the target check's rule, also in the digest
+
+
+@njit(**_JIT)
+def solve_pose(H, q0, th, pool, target, single, ws, best_theta):
+    """A single solve's first :func:`solve_one` call straight from the target pose H (4, 4) and
+    the start q0 (dof,): H checked as ``robojac.ik.targets._check_se3`` checks it (its rule
+    compiled), its target vector written into ``target`` (12,), q0 (finite) copied into ``th``;
+    saves the Python steps that would do this (~7 us of a ~45 us UR5 solve in the benchmark).
+
+    Returns:
+        :func:`solve_one`'s tuple, or status BAD_TARGET when H does not hold a finite position
+        and a rotation, BAD_START when q0 is not finite or not (dof,) (nothing else done: the
+        caller's general path then says what is wrong).
+    """
+    single = _borrowed(single)
+    H = _borrowed(H)
+    if not (_is_rotation(H[0], H[1], H[2]) and math.isfinite(H[0, 3] + H[1, 3] + H[2, 3])):
+        return BAD_TARGET, 0, 0, -1, np.inf
+    dof = th.shape[0]
+    acc = 0.0
+    for j in range(q0.shape[0]):
+        acc += q0[j] * q0[j]  # as solve_ik's check of q0: NaN and inf propagate
+    if q0.shape[0] != dof or not math.isfinite(acc):
+        return BAD_START, 0, 0, -1, np.inf
+    for i in range(3):
+        target[i] = H[i, 3]
+        for j in range(3):
+            target[3 + 3 * i + j] = H[j, i]  # R^T row-major
+    th[:] = q0
+    return _solve_single(th, pool, target, single, ws, best_theta, 0, 0)
 
 
 def solve_many(
@@ -1211,6 +1251,15 @@ def _exercise_solve_one() -> None:
     solve_one(np.zeros(1), np.zeros((1, 1)), target, single, ws, np.zeros(1), 0, 0)
 
 
+def _exercise_solve_pose() -> None:
+    mf, cfg, ws, _target = _probe_chain()
+    single = pack_single(
+        cfg, mf, np.zeros((4, 1)), np.zeros((12, 4)), np.ones(12), np.ones(1), 3, 3, 3, 1
+    )
+    th, pool = np.zeros(1), np.zeros((0, 1))
+    solve_pose(np.eye(4), np.zeros(1), th, pool, np.empty(12), single, ws, np.zeros(1))
+
+
 def _exercise_pose_check() -> None:
     mf, _cfg, _ws, target = _probe_chain()
     pose_check(np.eye(4), target, np.arange(6, dtype=np.int64), np.zeros(1), mf)
@@ -1227,6 +1276,7 @@ _EXERCISES = {
     "solve_many": _exercise_solve_many,
     "solve_one": _exercise_solve_one,
     "pose_check": _exercise_pose_check,
+    "solve_pose": _exercise_solve_pose,
 }
 ENTRY_POINTS = frozenset(_EXERCISES)
 

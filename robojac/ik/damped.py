@@ -147,15 +147,17 @@ def out_of_turn(it: int, cap: int, heading: bool) -> bool:
 
 def rules_digest() -> str:
     """SHA-256 of the rules the compiled kernel inlines (their source, and that of the check's
-    ``pose_errors``) and of this module's constants: ``robojac.ik._numba.RULES_SHA256`` must
-    equal it (numba's cache is keyed to that file alone)."""
+    ``pose_errors`` and the target's ``_is_rotation``) and of this module's constants:
+    ``robojac.ik._numba.RULES_SHA256`` must equal it (numba's cache is keyed to that file
+    alone)."""
     import hashlib
     import inspect
 
-    from robojac.ik.check import pose_errors  # compiled too (the check's arithmetic)
+    from robojac.ik.check import pose_errors  # compiled too: the check's arithmetic,
+    from robojac.ik.targets import _is_rotation  # and the target's rotation test
 
     rules = (initial_damping, damping, freeze, lm_update, at_floor, heading_to_zero, on_plateau)
-    rules += (lm_stalled, dls_progress, out_of_turn, final_reason, pose_errors)
+    rules += (lm_stalled, dls_progress, out_of_turn, final_reason, pose_errors, _is_rotation)
     text = "".join(inspect.getsource(f) for f in rules)
     text += repr(sorted((k, v) for k, v in globals().items() if k.isupper() or k[1:].isupper()))
     return hashlib.sha256(text.encode()).hexdigest()

@@ -85,6 +85,7 @@ class _Kernel:
         self._singles: dict[tuple, np.ndarray] = {}
         self.no_pool = np.empty((0, st.dof))  # solve_one's pool before any random start
         self.best_theta = np.zeros(st.dof)  # solve_one's best end point (one solve at a time)
+        self.th = np.zeros(st.dof)  # solve_pose's start, then its iterates (one solve at a time)
 
     def seeding(self, st: _Static, task: dict) -> tuple:
         """The seeds' arguments of ``solve_one`` / ``solve_many`` for a task, cached per axes:

@@ -160,26 +160,34 @@ def _kernel_restarts(
     *,
     own: bool = False,
     polish: bool = True,
+    first: tuple | None = None,
 ) -> tuple[np.ndarray, int, int, str]:
     """:func:`_with_restarts` with the compiled kernel and no clock: the starts (seeded, then
     random ones drawn 8 at a time from ``rng`` as the Python loop draws them) run in one call
     of ``_numba.solve_one`` (its ``_restart_loop`` is the batches' too) until it needs more
     random starts; then the polish (unless ``polish`` is False). ``own``: ``theta`` is the
-    caller's to overwrite."""
+    caller's to overwrite. ``first``: what that first call returned when the caller made it
+    (``_numba.solve_pose``, from ``theta``)."""
     k, st = prob.kernel, prob.st
     budget = opts.budget
-    single = k.single(st, prob.task_info, opts)
     th = theta if own else np.array(theta, dtype=float)  # clipped into the limits by solve_one
+    single = None
     pool = k.no_pool
+    out = first
     while True:
-        status, iterations, n_restarts, code, err = k.mod.solve_one(
-            th, pool, prob.target_vec, single, k.ws, k.best_theta, iterations, n_restarts
-        )
+        if out is None:
+            if single is None:
+                single = k.single(st, prob.task_info, opts)
+            out = k.mod.solve_one(
+                th, pool, prob.target_vec, single, k.ws, k.best_theta, iterations, n_restarts
+            )
+        status, iterations, n_restarts, code, err = out
         if status != 4:
             break
         drawn = _random_starts(st, rng, 8, theta)  # the Python loop's draws, in its order
         th, pool = drawn[0].copy(), drawn[1:]
         n_restarts += 1
+        out = None
     reason = _BATCH_REASONS[status]
     theta_best = k.best_theta.copy()
     if polish and status == 1 and needs_polish(reason, _KERNEL_REASONS[code], iterations, budget):

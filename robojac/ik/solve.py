@@ -101,6 +101,9 @@ def solve_ik(
         except TypeError:  # an unhashable argument (axes as a list): no plan
             plan, key = None, None
         if plan is not None and plan.robot() is robot:
+            posed = _posed(plan, target, q0, seed)
+            if posed is not None:
+                return posed
             H, has_rotation = _as_target_matrix(target)
             if has_rotation == plan.has_rotation:
                 return _planned(plan, robot, H, q0, seed)
@@ -154,6 +157,8 @@ class _Plan(NamedTuple):
     opts: IKOptions
     kernel: _Kernel
     has_rotation: bool
+    single: np.ndarray  # solve_one's packed settings (_Kernel.single)
+    neutral: np.ndarray  # the default start (dof,)
 
 
 # solve_ik's plans by their arguments (id(robot), frame, method, axes, tol, ...): a loop of
@@ -167,7 +172,36 @@ def _remember(
 ) -> None:
     if len(_PLANS) >= _MAX_PLANS:
         _PLANS.clear()
-    _PLANS[key] = _Plan(weakref.ref(robot), type(prob), opts, prob.kernel, has_rotation)
+    k = prob.kernel
+    single = k.single(prob.st, prob.task_info, opts)
+    neutral = robot.as_array(robot.neutral())
+    _PLANS[key] = _Plan(weakref.ref(robot), type(prob), opts, k, has_rotation, single, neutral)
+
+
+def _posed(
+    plan: _Plan, target: object, q0: JointPositions | None, seed: int | None
+) -> IKResult | None:
+    """:func:`_planned` for a ``pin.SE3`` target and a float array ``q0`` (or None), its first
+    steps (checking the target, the problem's target vector, checking and copying the start)
+    done by the kernel's ``solve_pose`` in its first call; None for other arguments, or when
+    ``solve_pose`` refuses them (the general path then says what is wrong)."""
+    if type(target) is not pin.SE3 or not plan.has_rotation:
+        return None
+    if q0 is None:
+        q0 = plan.neutral
+    elif type(q0) is not np.ndarray or q0.dtype != np.float64 or q0.ndim != 1:
+        return None
+    k = plan.kernel
+    prob = object.__new__(plan.problem)
+    prob.kernel = k
+    prob.target_vec = np.empty(12)
+    first = k.mod.solve_pose(
+        target.homogeneous, q0, k.th, k.no_pool, prob.target_vec, plan.single, k.ws, k.best_theta
+    )
+    if first[0] < 0:  # BAD_TARGET, BAD_START
+        return None
+    out = _kernel_restarts(prob, k.th, plan.opts, _LazyRng(seed), own=True, first=first)
+    return _finish(prob, plan.opts, *out, None)
 
 
 def _planned(
