@@ -1558,6 +1558,12 @@ def test_kernel_load_covers_every_signature_solves_use():
     near = robot.transform_frame_to_world(robot.random_configuration(2))
     solve_ik(robot, far, restarts=5, kinematics="numba")
     solve_ik(robot, near, kinematics="numba")
+    starts = robot.random_configurations(2, np.random.default_rng(3))
+    frozen = starts[0].copy()
+    frozen.setflags(write=False)
+    for q0 in (starts[0], starts[:, ::1][1], frozen, np.repeat(starts[1], 2)[::2]):  # strided
+        solve_ik(robot, near, q0=q0, kinematics="numba")  # remembered: solve_pose, or not
+        solve_ik(robot, near.homogeneous, q0=q0, kinematics="numba")
     solve_ik_batch(robot, [far, near] * 3, restarts=12, kinematics="numba")
     solve_ik_batch(robot, [[1.5, 0.0, 0.5]] * 2, method="dls", restarts=2, kinematics="numba")
     assert {f: set(f.signatures) for f in entry} == before

@@ -191,6 +191,10 @@ def _posed(
         q0 = plan.neutral
     elif type(q0) is not np.ndarray or q0.dtype != np.float64 or q0.ndim != 1:
         return None
+    else:
+        flags = q0.flags  # another layout, or read-only, would be another signature to compile
+        if not (flags.c_contiguous and flags.writeable):
+            return None
     k = plan.kernel
     prob = object.__new__(plan.problem)
     prob.kernel = k
