@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Write the unrolled 6-row damped solve of ``robojac/ik/_numba.py`` (``_damped_solve6``).
 
-The compiled lm / dls spends a quarter of an iteration in the (m, m) Cholesky solve of
+The compiled lm / dls spends a fifth of an iteration in the (m, m) Cholesky (L D L^T) solve of
 ``(J J^T + damping I) y = f``. For the full-pose task (m = 6) the loop version keeps its
 matrices in memory; written out with every entry a local variable, numba (LLVM) holds them in
 registers and the solve takes about two thirds of the time. The unrolled code performs the loop
@@ -37,7 +37,7 @@ def generate() -> str:
         '@njit(inline="always", **_JIT)',
         "def _damped_solve6(J, frozen, use_frozen, damping, f, y):",
         '    """:func:`_damped_solve` for m = 6 rows, unrolled: the same operations in the same',
-        "    order with the matrices in local variables (``L`` holds 1 / its diagonal in ``i*``).",
+        "    order with the matrices in local variables (1 / D in ``e*``, U = L D in ``u*``).",
         '    Returns False when the matrix is not positive definite."""',
         "    dof = J.shape[1]",
     ]
@@ -53,19 +53,20 @@ def generate() -> str:
         out.append(f"        a{i}{j} += j{i} * j{j}")
     for i in range(M):
         out.append(f"    a{i}{i} += damping")
-    for j in range(M):  # L L^T = A, column by column
-        out.append(f"    d = {_minus(f'a{j}{j}', [f'l{j}{k} * l{j}{k}' for k in range(j)], False)}")
+    for j in range(M):  # L D L^T = A, column by column (u = l d)
+        out.append(f"    d = {_minus(f'a{j}{j}', [f'l{j}{k} * u{j}{k}' for k in range(j)], False)}")
         out.append("    if not d > 0.0:")
         out.append("        return False")
-        out.append(f"    i{j} = 1.0 / math.sqrt(d)")
+        out.append(f"    e{j} = 1.0 / d")
         for i in range(j + 1, M):
-            terms = [f"l{i}{k} * l{j}{k}" for k in range(j)]
-            out.append(f"    l{i}{j} = {_minus(f'a{i}{j}', terms)} * i{j}")
+            terms = [f"l{i}{k} * u{j}{k}" for k in range(j)]
+            out.append(f"    u{i}{j} = {_minus(f'a{i}{j}', terms, False)}")
+            out.append(f"    l{i}{j} = u{i}{j} * e{j}")
     for i in range(M):  # L z = f
-        out.append(f"    z{i} = {_minus(f'f[{i}]', [f'l{i}{k} * z{k}' for k in range(i)])} * i{i}")
-    for i in range(M - 1, -1, -1):  # L^T y = z
-        terms = [f"l{k}{i} * w{k}" for k in range(i + 1, M)]
-        out.append(f"    w{i} = {_minus(f'z{i}', terms)} * i{i}")
+        out.append(f"    z{i} = {_minus(f'f[{i}]', [f'l{i}{k} * z{k}' for k in range(i)], False)}")
+    for i in range(M - 1, -1, -1):  # D L^T y = z: y_i = (z_i - sum_k u_ki y_k) / d_i
+        terms = [f"u{k}{i} * w{k}" for k in range(i + 1, M)]
+        out.append(f"    w{i} = {_minus(f'z{i}', terms)} * e{i}")
     for i in range(M):
         out.append(f"    y[{i}] = w{i}")
     out.append("    return True")

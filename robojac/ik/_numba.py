@@ -525,7 +525,8 @@ def _task_into(theta, target, rows, has_rot, mf, ws, f, J):
 @njit(inline="always", **_JIT)
 def _damped_solve(J, frozen, use_frozen, damping, f, A, L, y):
     """y <- (Jf Jf^T + damping I)^-1 f with Jf = J without the ``frozen`` columns (when
-    ``use_frozen``), by Cholesky. Returns False when the matrix is not positive definite."""
+    ``use_frozen``), by Cholesky (L D L^T). Returns False when the matrix is not positive
+    definite."""
     m, dof = J.shape
     for i in range(m):
         for j in range(i + 1):
@@ -539,29 +540,33 @@ def _damped_solve(J, frozen, use_frozen, damping, f, A, L, y):
                     acc += J[i, c] * J[j, c]
             A[i, j] = acc
         A[i, i] += damping
-    # L L^T = A (lower triangle of A), with 1 / L[j, j] kept on the diagonal
+    # L D L^T = A (lower triangle of A), no square roots: L unit lower triangular below the
+    # diagonal, 1 / D on it, and U = L D above it (U[i, j] at L[j, i]). L L^T's square roots
+    # on the diagonal are each in the critical path: without them a UR5 iteration (m = 6)
+    # takes ~6 % less (443 -> 415 ns, the same iterations)
     for j in range(m):
         d = A[j, j]
         for k in range(j):
-            d -= L[j, k] * L[j, k]
+            d -= L[j, k] * L[k, j]
         if not d > 0.0:
             return False
-        inv = 1.0 / math.sqrt(d)
+        inv = 1.0 / d
         L[j, j] = inv
         for i in range(j + 1, m):
-            acc = A[i, j]
+            u = A[i, j]
             for k in range(j):
-                acc -= L[i, k] * L[j, k]
-            L[i, j] = acc * inv
+                u -= L[i, k] * L[k, j]
+            L[j, i] = u
+            L[i, j] = u * inv
     for i in range(m):  # L z = f
         acc = f[i]
         for k in range(i):
             acc -= L[i, k] * y[k]
-        y[i] = acc * L[i, i]
-    for i in range(m - 1, -1, -1):  # L^T y = z
-        acc = y[i]
+        y[i] = acc
+    for i in range(m - 1, -1, -1):  # D L^T y = z, as (z_i - sum_k U[k, i] y_k) / D_i: one
+        acc = y[i]  # product a term, so that a multiply-add fuses the same way unrolled
         for k in range(i + 1, m):
-            acc -= L[k, i] * y[k]
+            acc -= L[i, k] * y[k]
         y[i] = acc * L[i, i]
     return True
 
@@ -572,7 +577,7 @@ def _damped_solve(J, frozen, use_frozen, damping, f, A, L, y):
 @njit(inline="always", **_JIT)
 def _damped_solve6(J, frozen, use_frozen, damping, f, y):
     """:func:`_damped_solve` for m = 6 rows, unrolled: the same operations in the same
-    order with the matrices in local variables (``L`` holds 1 / its diagonal in ``i*``).
+    order with the matrices in local variables (1 / D in ``e*``, U = L D in ``u*``).
     Returns False when the matrix is not positive definite."""
     dof = J.shape[1]
     a00 = 0.0
@@ -635,54 +640,69 @@ def _damped_solve6(J, frozen, use_frozen, damping, f, y):
     d = a00
     if not d > 0.0:
         return False
-    i0 = 1.0 / math.sqrt(d)
-    l10 = a10 * i0
-    l20 = a20 * i0
-    l30 = a30 * i0
-    l40 = a40 * i0
-    l50 = a50 * i0
-    d = a11 - l10 * l10
+    e0 = 1.0 / d
+    u10 = a10
+    l10 = u10 * e0
+    u20 = a20
+    l20 = u20 * e0
+    u30 = a30
+    l30 = u30 * e0
+    u40 = a40
+    l40 = u40 * e0
+    u50 = a50
+    l50 = u50 * e0
+    d = a11 - l10 * u10
     if not d > 0.0:
         return False
-    i1 = 1.0 / math.sqrt(d)
-    l21 = (a21 - l20 * l10) * i1
-    l31 = (a31 - l30 * l10) * i1
-    l41 = (a41 - l40 * l10) * i1
-    l51 = (a51 - l50 * l10) * i1
-    d = a22 - l20 * l20 - l21 * l21
+    e1 = 1.0 / d
+    u21 = a21 - l20 * u10
+    l21 = u21 * e1
+    u31 = a31 - l30 * u10
+    l31 = u31 * e1
+    u41 = a41 - l40 * u10
+    l41 = u41 * e1
+    u51 = a51 - l50 * u10
+    l51 = u51 * e1
+    d = a22 - l20 * u20 - l21 * u21
     if not d > 0.0:
         return False
-    i2 = 1.0 / math.sqrt(d)
-    l32 = (a32 - l30 * l20 - l31 * l21) * i2
-    l42 = (a42 - l40 * l20 - l41 * l21) * i2
-    l52 = (a52 - l50 * l20 - l51 * l21) * i2
-    d = a33 - l30 * l30 - l31 * l31 - l32 * l32
+    e2 = 1.0 / d
+    u32 = a32 - l30 * u20 - l31 * u21
+    l32 = u32 * e2
+    u42 = a42 - l40 * u20 - l41 * u21
+    l42 = u42 * e2
+    u52 = a52 - l50 * u20 - l51 * u21
+    l52 = u52 * e2
+    d = a33 - l30 * u30 - l31 * u31 - l32 * u32
     if not d > 0.0:
         return False
-    i3 = 1.0 / math.sqrt(d)
-    l43 = (a43 - l40 * l30 - l41 * l31 - l42 * l32) * i3
-    l53 = (a53 - l50 * l30 - l51 * l31 - l52 * l32) * i3
-    d = a44 - l40 * l40 - l41 * l41 - l42 * l42 - l43 * l43
+    e3 = 1.0 / d
+    u43 = a43 - l40 * u30 - l41 * u31 - l42 * u32
+    l43 = u43 * e3
+    u53 = a53 - l50 * u30 - l51 * u31 - l52 * u32
+    l53 = u53 * e3
+    d = a44 - l40 * u40 - l41 * u41 - l42 * u42 - l43 * u43
     if not d > 0.0:
         return False
-    i4 = 1.0 / math.sqrt(d)
-    l54 = (a54 - l50 * l40 - l51 * l41 - l52 * l42 - l53 * l43) * i4
-    d = a55 - l50 * l50 - l51 * l51 - l52 * l52 - l53 * l53 - l54 * l54
+    e4 = 1.0 / d
+    u54 = a54 - l50 * u40 - l51 * u41 - l52 * u42 - l53 * u43
+    l54 = u54 * e4
+    d = a55 - l50 * u50 - l51 * u51 - l52 * u52 - l53 * u53 - l54 * u54
     if not d > 0.0:
         return False
-    i5 = 1.0 / math.sqrt(d)
-    z0 = f[0] * i0
-    z1 = (f[1] - l10 * z0) * i1
-    z2 = (f[2] - l20 * z0 - l21 * z1) * i2
-    z3 = (f[3] - l30 * z0 - l31 * z1 - l32 * z2) * i3
-    z4 = (f[4] - l40 * z0 - l41 * z1 - l42 * z2 - l43 * z3) * i4
-    z5 = (f[5] - l50 * z0 - l51 * z1 - l52 * z2 - l53 * z3 - l54 * z4) * i5
-    w5 = z5 * i5
-    w4 = (z4 - l54 * w5) * i4
-    w3 = (z3 - l43 * w4 - l53 * w5) * i3
-    w2 = (z2 - l32 * w3 - l42 * w4 - l52 * w5) * i2
-    w1 = (z1 - l21 * w2 - l31 * w3 - l41 * w4 - l51 * w5) * i1
-    w0 = (z0 - l10 * w1 - l20 * w2 - l30 * w3 - l40 * w4 - l50 * w5) * i0
+    e5 = 1.0 / d
+    z0 = f[0]
+    z1 = f[1] - l10 * z0
+    z2 = f[2] - l20 * z0 - l21 * z1
+    z3 = f[3] - l30 * z0 - l31 * z1 - l32 * z2
+    z4 = f[4] - l40 * z0 - l41 * z1 - l42 * z2 - l43 * z3
+    z5 = f[5] - l50 * z0 - l51 * z1 - l52 * z2 - l53 * z3 - l54 * z4
+    w5 = z5 * e5
+    w4 = (z4 - u54 * w5) * e4
+    w3 = (z3 - u43 * w4 - u53 * w5) * e3
+    w2 = (z2 - u32 * w3 - u42 * w4 - u52 * w5) * e2
+    w1 = (z1 - u21 * w2 - u31 * w3 - u41 * w4 - u51 * w5) * e1
+    w0 = (z0 - u10 * w1 - u20 * w2 - u30 * w3 - u40 * w4 - u50 * w5) * e0
     y[0] = w0
     y[1] = w1
     y[2] = w2
