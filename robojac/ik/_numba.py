@@ -13,9 +13,13 @@ may fuse into multiply-adds), ``robojac.ik.damped._descend`` with the residual a
   followers through ``q = multiplier * theta[leader] + offset`` with the multiplier in the
   leader's Jacobian column; tested against Pinocchio to 1e-12 (``tests/test_ik.py``);
 * ``f = (p - p*, log3(R R*^T))`` and the rotation rows ``Jl^-1(f_rot) omega``;
-* the damped system ``(J J^T + damping I) y = f`` (m <= 6) by a Cholesky factorisation written
-  out here, the step ``h = J^T y``, the joint-limit freeze and clip, the gain ratio, the plateau
-  and stall rules.
+* the damped system ``(J J^T + damping I) y = f`` (m <= 6) by a Cholesky (L D L^T)
+  factorisation written out here, the step ``h = J^T y``, the joint-limit freeze and clip, the
+  gain ratio, the plateau and stall rules;
+* the target check, the start and the independent check's error arithmetic of a single solve
+  (:func:`solve_pose`, :func:`pose_check`: the rules of ``robojac.ik.targets`` and
+  ``robojac.ik.check``, compiled from there), on views without reference counts
+  (:func:`_borrowed`).
 
 Functions are compiled with ``cache=True`` (numba writes the machine code next to this file in
 ``__pycache__``, or where ``NUMBA_CACHE_DIR`` says), so a machine pays the compilation once;
