@@ -770,10 +770,10 @@ _pose_errors = _rule(_check.pose_errors)  # the independent check's arithmetic, 
 def pose_check(H, target, rows, q, mf):
     """The arithmetic of a single solve's independent check, on Pinocchio's frame pose H (4, 4)
     at joint positions q (dof,), against target (12,), on the task rows ``rows`` (int, x y z rx
-    ry rz order): ``robojac.ik.check.pose_errors`` compiled (~0.5 us a call against ~4 us in
-    Python floats, most of a solve's check) and the joint limits. -> (position error, orientation
-    error (NaN for a task without such rows), take the orientation error from pin.log3, within
-    the limits)."""
+    ry rz order): ``robojac.ik.check.pose_errors`` compiled, and the joint limits (~1.5 us a
+    call, dispatch included, against ~6 us for both in Python floats). -> (position error,
+    orientation error (NaN for a task without such rows), take the orientation error from
+    pin.log3, within the limits)."""
     limits = _unpack(mf)[4]
     H = _borrowed(H)
     target = _borrowed(target)
@@ -1182,8 +1182,8 @@ _is_rotation = _rule(_targets._is_rotation)  # the target check's rule, also in 
 def solve_pose(H, q0, th, pool, target, single, ws, best_theta):
     """A single solve's first :func:`solve_one` call straight from the target pose H (4, 4) and
     the start q0 (dof,): H checked as ``robojac.ik.targets._check_se3`` checks it (its rule
-    compiled), its target vector written into ``target`` (12,), q0 (finite) copied into ``th``;
-    saves the Python steps that would do this (~7 us of a ~45 us UR5 solve in the benchmark).
+    compiled), its target vector written into ``target`` (12,), q0 (finite) copied into ``th``,
+    instead of Python steps (~8 us of a UR5 solve in the benchmark: 41-46 -> 34-39 us).
 
     Returns:
         :func:`solve_one`'s tuple, or status BAD_TARGET when H does not hold a finite position
