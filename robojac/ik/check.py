@@ -158,31 +158,20 @@ def verify(
     k = prob.kernel
     if k is not None:
         pe, oe, near_pi, inside = k.mod.pose_check(H, prob.target_vec, prob.rows, q, k.mf)
-        if near_pi:  # the rare case pose_errors leaves to pin.log3
-            oe = _log3_error(prob, H)
-        pe = pe if prob.has_pos else None
-        oe = oe if prob.has_rot else None
-    else:
-        pe, oe = _pose_errors(prob, H)
+    else:  # Python floats: numpy spends microseconds on each 3-vector
+        t = prob.target_vec.tolist()
+        pe, oe, near_pi = pose_errors(H.tolist(), t, prob.pos_rows, prob.rot_rows)
         inside = prob.inside(q)
+    if near_pi:  # the rare case pose_errors leaves to pin.log3
+        oe = _log3_error(prob, H)
+    pe = pe if prob.has_pos else None
+    oe = oe if prob.has_rot else None
     ok = (
         inside
         and (pe is None or pe <= position_tolerance)
         and (oe is None or oe <= orientation_tolerance)
     )
     return bool(ok), pe, oe, bool(inside)
-
-
-def _pose_errors(prob: _Problem, H: np.ndarray) -> tuple[float | None, float | None]:
-    """(position error [m], orientation error [rad]) on the task's axes of the frame pose H
-    (4, 4) against the problem's target (:func:`pose_errors` in Python floats: numpy spends
-    microseconds on each 3-vector), None for a task without such axes."""
-    pe, oe, near_pi = pose_errors(
-        H.tolist(), prob.target_vec.tolist(), prob.pos_rows, prob.rot_rows
-    )
-    if near_pi:
-        oe = _log3_error(prob, H)
-    return (pe if prob.has_pos else None), (oe if prob.has_rot else None)
 
 
 def _log3_error(prob: _Problem, H: np.ndarray) -> float:
