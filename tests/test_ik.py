@@ -1012,6 +1012,67 @@ def test_single_check_errors_equal_pinocchio_log3(axes):
     assert "pose_check" in dir(_numba_module())  # the compiled twin ran
 
 
+@pytest.mark.parametrize("name", ["ur5", "panda"])
+@pytest.mark.parametrize("axes", [AXES6, ("x", "y", "z"), ("x", "rz"), ("rx", "ry"), ("ry",)])
+def test_batch_check_errors_equal_pinocchio_log3(axes, name):
+    """The batch's independent check, both ways it runs (numpy with _log3_batch, and
+    pose_errors compiled in _numba.pose_check_many), against pin.log3 of R R*^T on the task's
+    rows at Pinocchio's frame poses: random targets, tiny angles, angles near a half turn, and
+    answers outside a limit (Panda) or beyond a full turn (UR5, whose joints all turn fully:
+    brought back into the limits first)."""
+    from robojac.ik.check import _batch_finish
+    from robojac.ik.options import options
+    from robojac.ik.problem import _static
+
+    robot = cached_robot(name)
+    st = _static(robot, None)
+    rng = np.random.default_rng(8)
+    rels = [*rng.normal(size=(20, 3)), np.array([1e-9, -2e-9, 0.0]), np.zeros(3)]
+    rels += [np.array([0.3, -0.4, math.sqrt(1 - 0.25)]) * (math.pi - t) for t in (1e-2, 1e-4, 1e-7)]
+    n = len(rels)
+    Q = robot.random_configurations(n, rng)
+    if name == "panda":
+        Q[1, 2] = robot.upper[2] + 0.1  # outside a limit
+    else:
+        Q[1, 0] = robot.lower[0] - 0.5  # a full-turn joint beyond its limit: wrapped
+        Q[2, 0] = robot.upper[0] + 1e-3
+    frames = [robot.transform_frame_to_world(q) for q in Q]
+    P = np.array([T.translation + 1e-3 * rng.normal(size=3) for T in frames])
+    Rt = np.array([pin.exp3(-rel) @ T.rotation for rel, T in zip(rels, frames)])
+    P[0], Rt[0] = frames[0].translation, frames[0].rotation  # an exact answer
+    opts = options(method="lm")
+    zeros = np.zeros(n, dtype=np.int64)
+    rows = [AXES6.index(a) for a in axes]
+    pos, rot = [i for i in rows if i < 3], [i for i in rows if i >= 3]
+    results = [
+        _batch_finish(st, axes, opts, NUMBA, P, Rt, Q, zeros, zeros, zeros, classify=False,
+                      kernel=kernel)
+        for kernel in (None, st.kernel())
+    ]  # fmt: skip
+    for res in results:
+        for k in range(n):
+            T = robot.transform_frame_to_world(res.q[k])
+            e = np.concatenate([T.translation - P[k], pin.log3(T.rotation @ Rt[k].T)])
+            pe, oe = np.linalg.norm(e[pos]), np.linalg.norm(e[rot])
+            inside = robot.within_limits(res.q[k])
+            assert res.within_limits[k] == inside
+            if pos:
+                assert res.position_error[k] == pytest.approx(pe, rel=1e-12, abs=1e-15), k
+            if rot:
+                assert res.orientation_error[k] == pytest.approx(oe, rel=1e-9, abs=1e-12), k
+            assert res.success[k] == (inside and pe <= 1e-6 and oe <= 1e-6), k
+    numpy, compiled = results
+    np.testing.assert_array_equal(numpy.q, compiled.q)
+    assert numpy.success[0]  # the exact answer
+    if name == "panda":
+        assert not numpy.within_limits[1] and numpy.within_limits[2:].all()
+    else:
+        assert numpy.within_limits.all()
+        turns = (numpy.q[1:3, 0] - Q[1:3, 0]) / (2 * math.pi)  # whole turns, not none
+        np.testing.assert_allclose(turns, np.round(turns), atol=1e-12)
+        assert np.all(np.abs(turns) > 0.5)
+
+
 @pytest.mark.parametrize("kinematics", ["pinocchio", NUMBA])
 def test_batch_solves_many_targets(kinematics):
     robot = cached_robot("ur5")
@@ -1551,7 +1612,7 @@ def test_kernel_load_covers_every_signature_solves_use():
 
     _numba.load()
     entry = [_numba.descend, _numba.nearest_seeds, _numba._descend_many, _numba._solve_many]
-    entry += [_numba.solve_one, _numba.workspace_shape, _numba.pose_check]
+    entry += [_numba.solve_one, _numba.workspace_shape, _numba.pose_check, _numba.pose_check_many]
     before = {f: set(f.signatures) for f in entry}
     robot = cached_robot("panda")
     far = target_pose([1.5, 0.0, 0.5])
@@ -1639,8 +1700,9 @@ def test_fresh_process_batch_loads_its_entry_point_and_numba_keeps_blas():
     assert run.returncode == 0, run.stderr
     out = json.loads(run.stdout.splitlines()[-1])
     assert out["ok"]
-    assert "solve_many" in out["loaded"]
-    assert set(out["loaded"]) <= {"workspace_shape", "solve_many", "descend_many"}
+    assert {"solve_many", "pose_check_many"} <= set(out["loaded"])  # the solver, the check
+    batch = {"workspace_shape", "solve_many", "descend_many", "pose_check_many"}
+    assert set(out["loaded"]) <= batch
     if importlib.util.find_spec("scipy") is not None:
         assert not out["scipy_linalg"]
     assert out["matrix_error"] <= 1e-12

@@ -52,7 +52,8 @@ from robojac.ik import targets as _targets
 
 CONVERGED, STALLED, BUDGET = 0, 1, 2
 
-# no nogil: a single solve reuses its kernel's workspace, so two threads must not run it at once.
+# no nogil: a single solve reuses its kernel's workspace, so two threads must not run it at once
+# (the batches, _solve_many and _descend_many, allocate their own and release the GIL).
 # fastmath "contract" only: a * b + c may become one fused multiply-add (one rounding instead of
 # two: ~7 % faster, as accurate or more); no reassociation, NaN and inf keep their meaning.
 _JIT = {"cache": True, "error_model": "numpy", "fastmath": {"contract"}}
@@ -777,14 +778,45 @@ def pose_check(H, target, rows, q, mf):
     limits = _unpack(mf)[4]
     H = _borrowed(H)
     target = _borrowed(target)
+    npos = _position_rows(rows)
+    pe, oe, near_pi = _pose_errors(H, target, rows[:npos], rows[npos:])
+    return pe, oe, near_pi, _within(limits, q)
+
+
+@njit(**_JIT)
+def pose_check_many(H, targets, rows, Q, mf):
+    """:func:`pose_check` for the N answers of a batch: H (N, 4, 4) Pinocchio's frame poses at
+    Q (N, dof), targets (N, 12) (~0.05 us an answer, against ~0.7 us for numpy's log3 of all
+    of them at once and the limits). -> (N,) each: position errors, orientation errors, take
+    it from pin.log3, within the limits."""
+    N = H.shape[0]
+    pe, oe = np.empty(N), np.empty(N)
+    near_pi, inside = np.empty(N, dtype=np.bool_), np.empty(N, dtype=np.bool_)
+    limits = _unpack(mf)[4]
+    H, targets, Q = _borrowed(H), _borrowed(targets), _borrowed(Q)
+    npos = _position_rows(rows)
+    for k in range(N):
+        pe[k], oe[k], near_pi[k] = _pose_errors(H[k], targets[k], rows[:npos], rows[npos:])
+        inside[k] = _within(limits, Q[k])
+    return pe, oe, near_pi, inside
+
+
+@njit(inline="always", **_JIT)
+def _position_rows(rows):
+    """The number of position rows (0 1 2, first) among the task rows."""
     npos = 0
     for i in range(rows.shape[0]):
         npos += rows[i] < 3
-    pe, oe, near_pi = _pose_errors(H, target, rows[:npos], rows[npos:])
+    return npos
+
+
+@njit(inline="always", **_JIT)
+def _within(limits, q):
+    """Whether q (dof,) is within the limits' lower (row 0) and upper (row 1) bounds."""
     inside = True
     for j in range(q.shape[0]):
         inside = inside and limits[0, j] <= q[j] <= limits[1, j]
-    return pe, oe, near_pi, inside
+    return inside
 
 
 @njit(inline="always", **_JIT)
@@ -958,7 +990,7 @@ def descend_many(thetas, targets, budgets, cfg, mf, plateau):
         return _descend_many(thetas, targets, budgets, cfg, mf, plateau)
 
 
-@njit(parallel=True, **_JIT)
+@njit(parallel=True, nogil=True, **_JIT)
 def _descend_many(thetas, targets, budgets, cfg, mf, plateau):
     """One start for each of N targets, in parallel threads: thetas (N, dof) (overwritten with
     the end points), targets (N, 12), budgets (N,) -> (|f| (N,), iterations (N,), reason
@@ -1076,7 +1108,7 @@ def _restart_loop(
         n_restarts[k] += 1
 
 
-@njit(parallel=True, **_JIT)
+@njit(parallel=True, nogil=True, **_JIT)
 def _solve_many(
     starts, pool, targets, its, n_restarts, best_theta, best_err, best_code, status,
     budget, cap, restarts, cfg, mf, seeds, poses_T, w, K, support,
@@ -1289,6 +1321,12 @@ def _exercise_pose_check() -> None:
     pose_check(np.eye(4), target, np.arange(6, dtype=np.int64), np.zeros(1), mf)
 
 
+def _exercise_pose_check_many() -> None:
+    mf, _cfg, _ws, target = _probe_chain()
+    rows = np.arange(6, dtype=np.int64)
+    pose_check_many(np.eye(4)[None], target[None], rows, np.zeros((1, 1)), mf)
+
+
 # every entry point ``robojac.ik`` calls, and a call of it on a one-joint chain with the argument
 # types of its real calls (``tests/test_ik.py`` checks that solves add no other signature): numba
 # loads a function's cached machine code on its first call, or compiles it
@@ -1300,6 +1338,7 @@ _EXERCISES = {
     "solve_many": _exercise_solve_many,
     "solve_one": _exercise_solve_one,
     "pose_check": _exercise_pose_check,
+    "pose_check_many": _exercise_pose_check_many,
     "solve_pose": _exercise_solve_pose,
 }
 ENTRY_POINTS = frozenset(_EXERCISES)
@@ -1340,6 +1379,7 @@ for _entry in (
     _solve_many,
     solve_one,
     pose_check,
+    pose_check_many,
 ):
     _load_without_refresh(_entry)
 

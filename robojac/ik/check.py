@@ -5,7 +5,7 @@ of an answer it refuses.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -14,7 +14,10 @@ from robojac.ik.options import IKOptions
 from robojac.ik.problem import _frame_poses, _Problem, _Static
 from robojac.ik.restarts import _BATCH_REASONS
 from robojac.ik.results import IKBatchResult, IKResult, TraceStep
-from robojac.ik.targets import _log3_batch
+from robojac.ik.targets import _log3_batch, _target_vectors
+
+if TYPE_CHECKING:
+    from robojac.ik.kernel import _Kernel
 
 _REASON_STATUS = {
     "budget": "max_iterations",
@@ -79,11 +82,15 @@ def _batch_finish(
     reasons: np.ndarray,
     *,
     classify: bool = True,
+    kernel: _Kernel | None = None,
+    vectors: np.ndarray | None = None,
 ) -> IKBatchResult:
     """The independent check of every answer: Pinocchio's forward kinematics
     (``forwardKinematics``, ``updateFramePlacement``) target by target in ``st.check_data``,
     the ``pin.Data`` no solver uses, then the errors for all targets at once, the rotation's
-    with :func:`_log3_batch` (tested against ``pin.log3``). ``classify=False`` gives a refused
+    with :func:`_log3_batch` (tested against ``pin.log3``), or, given the compiled ``kernel``
+    (loaded already), with :func:`pose_errors` compiled (``_numba.pose_check_many``; ``vectors``
+    (N, 12): the targets as the kernel takes them). ``classify=False`` gives a refused
     answer the status ``"failed"`` instead of seeking its reason (a Jacobian per target for the
     ``unreachable`` / ``stalled`` evidence)."""
     N = len(theta)
@@ -95,21 +102,34 @@ def _batch_finish(
         w = st.wraps
         lo, hi = st.lower[w], st.upper[w]
         Qw = Q[:, w]
-        outside = (Qw < lo) | (Qw > hi)  # rare: the rest of the work only when some are
-        if outside.any():
-            Q[:, w] = np.where(outside, np.clip(lo + np.mod(Qw - lo, 2 * math.pi), lo, hi), Qw)
+        outside = (Qw < lo) | (Qw > hi)
+        rows = np.flatnonzero(outside.any(axis=1))  # few: the rest of the work on those only
+        if len(rows):
+            Qr = Qw[rows]
+            wrapped = np.clip(lo + np.mod(Qr - lo, 2 * math.pi), lo, hi)
+            Q[np.ix_(rows, w)] = np.where(outside[rows], wrapped, Qr)
     task = st.task(axes)
     has_pos, has_rot = task["has_pos"], task["has_rot"]
-    pe = np.full(N, np.nan)
-    oe = np.full(N, np.nan)
-    inside = np.all((st.lower <= Q) & (st.upper >= Q), axis=1)
     H = _frame_poses(st, st.q_pin(Q), st.check_data)  # the pin.Data no solver uses
-    if has_pos:
-        dp = (H[:, :3, 3] - P)[:, task["pos_index"]]
-        pe = np.sqrt(np.einsum("ni,ni->n", dp, dp))
-    if has_rot:
-        dr = _log3_batch(H[:, :3, :3] @ np.transpose(Rt, (0, 2, 1)))[:, task["rot_index"]]
-        oe = np.sqrt(np.einsum("ni,ni->n", dr, dr))
+    if kernel is not None:  # pose_errors compiled, as verify runs it for a single solve
+        if vectors is None:
+            vectors = _target_vectors(P, Rt)
+        pe, oe, near_pi, inside = kernel.mod.pose_check_many(
+            H, np.ascontiguousarray(vectors), task["rows"], Q, kernel.mf
+        )
+        for k in np.flatnonzero(near_pi):  # the rare case pose_errors leaves to pin.log3
+            dr = pin.log3(H[k, :3, :3] @ Rt[k].T)[task["rot_index"]]
+            oe[k] = math.sqrt(dr.dot(dr))
+    else:
+        pe = np.full(N, np.nan)
+        oe = np.full(N, np.nan)
+        inside = np.all((st.lower <= Q) & (st.upper >= Q), axis=1)
+        if has_pos:
+            dp = (H[:, :3, 3] - P)[:, task["pos_index"]]
+            pe = np.sqrt(np.einsum("ni,ni->n", dp, dp))
+        if has_rot:
+            dr = _log3_batch(H[:, :3, :3] @ np.transpose(Rt, (0, 2, 1)))[:, task["rot_index"]]
+            oe = np.sqrt(np.einsum("ni,ni->n", dr, dr))
     ok = inside.copy()
     if has_pos:
         ok &= pe <= opts.position_tolerance

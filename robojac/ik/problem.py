@@ -438,8 +438,9 @@ def _frame_poses(st: _Static, Qp: np.ndarray, data: Any) -> np.ndarray:
     ``data``: ``forwardKinematics`` and ``updateFramePlacement`` row by row."""
     model, fid = st.model, st.fid
     fk, place = pin.forwardKinematics, pin.updateFramePlacement
-    poses = []  # a list, one array at the end: ~10 % less than writing H[k] row by row
+    poses: list[np.ndarray] = []  # one array at the end: ~10 % less than writing H[k] by rows
+    add = poses.append
     for q in Qp:
         fk(model, data, q)
-        poses.append(place(model, data, fid).homogeneous)  # one conversion per pose
-    return np.array(poses).reshape(len(Qp), 4, 4)
+        add(place(model, data, fid).homogeneous)  # one conversion per pose
+    return np.concatenate(poses).reshape(len(Qp), 4, 4)  # ~0.1 us a pose less than np.array
