@@ -391,7 +391,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="seed of targets and starts (0)")
     parser.add_argument("--ikpy-n", type=int, default=200, help="targets given to ikpy (200)")
     parser.add_argument(
-        "--repeats", type=int, default=5, help="timed calls of the compiled batch (5)"
+        "--repeats",
+        type=int,
+        default=9,
+        help="timed calls of the compiled batch, spread over the single-solve pass (9: a call "
+        "takes ~10 ms, and the machine's load changes within seconds)",
     )
     args = parser.parse_args(argv)
     if args.n < 1:

@@ -61,9 +61,11 @@ and ``scripts/test`` pay it after installing). A trace always comes from the Pyt
 
 Success is never the solver's word: the returned ``q`` is evaluated again by a separate
 Pinocchio forward kinematics pass (``forwardKinematics`` and ``updateFramePlacement`` in a
-``pin.Data`` no solver uses; the orientation error from ``pin.log3`` in ``solve_ik``, from
-``_log3_batch``, the same rotation vector for all targets at once, tested against
-``pin.log3``, in ``solve_ik_batch``) and ``success`` is true only when the position error <=
+``pin.Data`` no solver uses; the errors of that pose by :func:`~robojac.ik.check.pose_errors`,
+the rotation vector of R R*^T as ``pin.log3`` gives it (tested against it; ``pin.log3`` itself
+near a half turn on a task with fewer rotation axes), compiled when the kernel is loaded
+(``_numba.pose_check``, and ``pose_check_many`` for a batch), otherwise in Python floats, or
+for a batch in numpy (``_log3_batch``)) and ``success`` is true only when the position error <=
 ``position_tolerance``, the orientation error <= ``orientation_tolerance`` (both on the task
 axes) and ``q`` is within the joint limits.
 
