@@ -378,7 +378,7 @@ def _descend_damped(
     error; dls: damping ``|f|^2 + 1e-4 max diag(J J^T)``, every step taken, the best point kept).
     Each step ``h = J^T (J J^T + damping I)^-1 f`` is taken in the actuators (clipped to their
     limits) and the loops closed again from the last assembly; a step whose loops cannot be
-    closed is rejected (lm) or halved (dls). A start whose ``|f|^2`` does not halve in five
+    closed is rejected (lm) or halved (dls). A start whose ``|f|^2`` does not halve in four
     steps, unless it still heads for zero, has stalled (the same plateau rule);
     ``plateau=False`` keeps going while lm's or dls's own rules let it (to polish a best effort
     into its minimum)."""

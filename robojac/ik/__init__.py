@@ -36,7 +36,7 @@ limit is frozen for that step and the step re-solved without it); continuous joi
 and a revolute joint whose range spans a full turn is not stopped at its limits: its angle is
 brought back into them by a multiple of 2 pi (the same pose) in the answer (the trace shows the
 iterates as the solver had them). A start that stalls (the damping blows up, ``|f|^2`` does not
-halve in 5 iterations, or 200 iterations pass, unless the error still heads for zero: a steady, slow
+halve in 4 iterations, or 200 iterations pass, unless the error still heads for zero: a steady, slow
 fall, as near a singular root, runs on to the budget) is restarted: the first three restarts from
 the configurations of a fixed table of 512 (per robot and frame) whose frame poses are nearest the
 target (when the task has a position axis or all three rotation axes to measure by; otherwise every

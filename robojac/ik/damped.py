@@ -20,8 +20,14 @@ if TYPE_CHECKING:
 
 _ITERATIONS_PER_START = 50  # lm/dls: default budget, per start allowed
 _ATTEMPT_CAP = 200  # lm/dls: iterations a start may run unless it is still heading for zero
-_PLATEAU_WINDOW = 5  # a start whose |f|^2 does not halve in this many iterations has stalled,
+_PLATEAU_WINDOW = 4  # a start whose |f|^2 does not halve in this many iterations has stalled,
 _PLATEAU_FACTOR = 0.5  # unless it is heading for zero (see heading_to_zero)
+# 4 rather than 5: over random reachable targets and starts (lm, the Pinocchio loop, which runs
+# the kernel's iterates), mean iterations per target ur5 15.16 -> 14.72, panda 20.67 -> 19.35,
+# kinova 16.17 -> 16.04 (4000 each), xarm7 15.60 -> 15.23, talos_arm 18.73 -> 18.01,
+# tiago_no_hand 12.94 -> 12.25 (3000 each), none more left unsolved; on poses drawn in a 2 m box
+# (most out of reach) the same ones solved and 15 % fewer iterations on the others (ur5 507 ->
+# 431, panda 547 -> 460); a window of 3 left some reachable targets unsolved
 _LAM0 = 1e-2  # initial lm damping, relative to max diag(J J^T)
 _LAMBDA_MAX = 1e10  # lm: damping (relative to the initial scale) that means "stalled"
 # lm: an accepted step multiplies the damping by max(_LAM_DOWN, 1 - (2 rho - 1)^3) (Nielsen's
