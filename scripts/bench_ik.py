@@ -60,6 +60,12 @@ from robojac.ik import solve_ik, solve_ik_batch
 # a mobile manipulator, its torso's prismatic joint in the tool's chain)
 ROBOTS = ("ur5", "panda", "kinova", "xarm7", "z1", "talos_arm", "ur10", "tiago_no_hand")
 POSITION_TOL = 1e-6  # [m]
+# the batch's one-thread control: with two cores free the same call on one thread takes
+# 1.3-1.5x as long on this project's 2-core machine (the kernel, ~55 % of a UR5 batch, runs
+# 1.65-1.8x faster on two threads; the check and the conversions are serial); below this, a core
+# was missing for part of the run and the batched row is not what the code does on two cores
+_CORE_MISSING = 1.25
+_CONTROL_N = 500  # targets below which the batch is too short for the control to tell
 ORIENTATION_TOL = 1e-6  # [rad]
 
 
@@ -365,8 +371,9 @@ def summarise(name: str, runs: list[Runs], first_calls: dict[str, float]) -> Non
             print(
                 f"one thread: {1e6 * control.total / len(control.success):.1f} us per target, "
                 f"{ratio:.2f}x the threaded call's time"
-                + (" (below 1: the threads lacked a core for part of the run)" if ratio < 1 else "")
-            )
+                + (f" (below {_CORE_MISSING}x: the threads lacked a core for part of the run)"
+                   if ratio < _CORE_MISSING and len(batched.success) >= _CONTROL_N else "")
+            )  # fmt: skip
     if first_calls:
         print(
             "first call in this process (not in the table; loading the kernel's cached "
@@ -425,11 +432,12 @@ def main(argv: list[str] | None = None) -> int:
 
 def overview(rows: list[tuple[str, list[Runs]]]) -> None:
     """One line per robot: success and time of robojac (compiled single, batched) and RTB
-    ``ik_LM`` (tol=1e-14), and the three ratios, all from this run."""
+    ``ik_LM`` (tol=1e-14), the three ratios, and the batch's one-thread control, all from this
+    run."""
     print("\n## all robots (this run; a shared machine: compare ratios, not absolute times)\n")
     head = (
         f"{'robot':14} {'robojac single':>22} {'batched':>9} {'RTB ik_LM (1e-14)':>24} "
-        f"{'single/RTB':>10} {'batch/RTB':>9} {'single/batch':>12}"
+        f"{'single/RTB':>10} {'batch/RTB':>9} {'single/batch':>12} {'1 thread':>9}"
     )
     print(head)
     print(f"{'':14} {'success, median [us]':>22} {'[us]':>9} {'success, median [us]':>24}")
@@ -448,7 +456,18 @@ def overview(rows: list[tuple[str, list[Runs]]]) -> None:
         else:
             r_txt, ratios = f"{'skipped':>24}", f"{'-':>10} {'-':>9}"
         b_txt = f"{1e6 * b_per:9.1f}"
-        print(f"{name:14} {s_txt:>22} {b_txt} {r_txt:>24} {ratios} {s_med / b_per:11.1f}x")
+        control = next((r for r in runs if r.name.endswith("1 thread)")), None)
+        c_txt = "-"
+        if control is not None and control.total:
+            ratio = control.total / batched.total
+            missing = ratio < _CORE_MISSING and len(batched.success) >= _CONTROL_N
+            c_txt = f"{ratio:.2f}x" + ("*" if missing else "")
+        line = f"{name:14} {s_txt:>22} {b_txt} {r_txt:>24} {ratios} {s_med / b_per:11.1f}x"
+        print(f"{line} {c_txt:>9}")
+    print(
+        "1 thread: the batch's one-thread control, its time over the threaded call's; "
+        f"* below {_CORE_MISSING}x (N >= {_CONTROL_N}): a core was missing for part of the run"
+    )
     for name, runs in rows:
         rtb = next(r for r in runs if r.name.startswith("RTB ik_LM (tol"))
         if not rtb.times:
