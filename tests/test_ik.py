@@ -1655,6 +1655,52 @@ def test_slow_kernel_loading_says_so_on_stderr(monkeypatch, capsys):
     assert _numba._loaded == {"a"}
 
 
+_THREADED_BATCHES = """if True:
+    import json
+    import threading
+
+    import numba
+    import numpy as np
+
+    import robojac
+
+    robot = robojac.load("ur5")
+    Q = robot.random_configurations(300, np.random.default_rng(3))
+    targets = [robot.transform_frame_to_world(q) for q in Q]
+    solved = {}
+
+    def batch(k):
+        res = robojac.solve_ik_batch(robot, targets, kinematics="numba", seed=k)
+        solved[k] = int(res.success.sum())
+
+    threads = [threading.Thread(target=batch, args=(k,)) for k in range(3)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    print(json.dumps({"layer": numba.threading_layer(), "solved": solved}))
+"""
+
+
+def test_batches_from_several_threads_on_numbas_fallback_threading_layer():
+    """Three Python threads solving batches at once, on numba's fallback threading layer
+    (workqueue, where neither TBB nor OpenMP is found), which aborts the process when two
+    threads launch parallel code at the same time: the batches hold the GIL, so they take
+    turns, and each solves every target."""
+    import json
+    import os
+    import subprocess
+
+    env = {**os.environ, "NUMBA_THREADING_LAYER": "workqueue"}
+    run = subprocess.run(
+        [sys.executable, "-c", _THREADED_BATCHES], capture_output=True, text=True, env=env
+    )
+    assert run.returncode == 0, run.stderr[-2000:]
+    out = json.loads(run.stdout.splitlines()[-1])
+    assert out["layer"] == "workqueue"
+    assert out["solved"] == {"0": 300, "1": 300, "2": 300}
+
+
 _FRESH_BATCH = """if True:
     import json
     import sys

@@ -53,7 +53,7 @@ from robojac.ik import targets as _targets
 CONVERGED, STALLED, BUDGET = 0, 1, 2
 
 # no nogil: a single solve reuses its kernel's workspace, so two threads must not run it at once
-# (the batches, _solve_many and _descend_many, allocate their own and release the GIL).
+# (the batches' parallel code releases the GIL while its threads run: see _parallel).
 # fastmath "contract" only: a * b + c may become one fused multiply-add (one rounding instead of
 # two: ~7 % faster, as accurate or more); no reassociation, NaN and inf keep their meaning.
 _JIT = {"cache": True, "error_model": "numpy", "fastmath": {"contract"}}
@@ -982,15 +982,22 @@ def descend(theta_io, kvec, mf, ws, budget, cap, plateau):
     return _descend(theta_io, kvec[:12], kvec[12:], mf, ws, budget, cap, plateau)
 
 
+# numba's parallel code releases the GIL while its threads run, and its fallback threading
+# layer, workqueue (where neither TBB nor OpenMP is found), aborts the process when two Python
+# threads launch parallel code at once (tested): the batches' launches take turns (each uses
+# every core already)
+_parallel = threading.Lock()
+
+
 def descend_many(thetas, targets, budgets, cfg, mf, plateau):
     """:func:`_descend_many` with its chunks of targets handed to the threads one at a time
     (numba's default splits the range evenly in advance, so a thread the OS has put aside,
-    on a busy machine, holds up the whole batch)."""
-    with numba.parallel_chunksize(1):
+    on a busy machine, holds up the whole batch); one launch at a time."""
+    with _parallel, numba.parallel_chunksize(1):
         return _descend_many(thetas, targets, budgets, cfg, mf, plateau)
 
 
-@njit(parallel=True, nogil=True, **_JIT)
+@njit(parallel=True, **_JIT)
 def _descend_many(thetas, targets, budgets, cfg, mf, plateau):
     """One start for each of N targets, in parallel threads: thetas (N, dof) (overwritten with
     the end points), targets (N, 12), budgets (N,) -> (|f| (N,), iterations (N,), reason
@@ -1108,7 +1115,7 @@ def _restart_loop(
         n_restarts[k] += 1
 
 
-@njit(parallel=True, nogil=True, **_JIT)
+@njit(parallel=True, **_JIT)
 def _solve_many(
     starts, pool, targets, its, n_restarts, best_theta, best_err, best_code, status,
     budget, cap, restarts, cfg, mf, seeds, poses_T, w, K, support,
@@ -1244,8 +1251,9 @@ def solve_many(
     starts, pool, targets, its, n_restarts, best_theta, best_err, best_code, status,
     budget, cap, restarts, cfg, mf, seeds, poses_T, w, K, support,
 ):  # fmt: skip
-    """:func:`_solve_many` with its chunks of targets handed to the threads one at a time."""
-    with numba.parallel_chunksize(1):
+    """:func:`_solve_many` with its chunks of targets handed to the threads one at a time; one
+    launch at a time."""
+    with _parallel, numba.parallel_chunksize(1):
         _solve_many(
             starts, pool, targets, its, n_restarts, best_theta, best_err, best_code, status,
             budget, cap, restarts, cfg, mf, seeds, poses_T, w, K, support,
