@@ -1655,6 +1655,47 @@ def test_slow_kernel_loading_says_so_on_stderr(monkeypatch, capsys):
     assert _numba._loaded == {"a"}
 
 
+@pytest.mark.parametrize("kinematics", ["pinocchio", NUMBA])
+def test_solves_from_two_threads_on_one_robot_judge_their_own_answers(kinematics):
+    """Two threads solving targets on one robot at once, Python switching threads every
+    microsecond (a solve's steps share the robot's IK data, the check's and the kernel's
+    buffers): every verdict agrees with a fresh Pinocchio forward kinematics of the answer
+    returned (without the lock of _Static a few of 600 did not)."""
+    robot = robojac.load("ur5")  # its own: the threads and nothing else use it
+    frame = robot.model.getFrameId(robot.tool_frame)
+    Q = robot.random_configurations(600, np.random.default_rng(3))
+    targets = [robot.transform_frame_to_world(q) for q in Q]
+    far = target_pose([3.0, 0.0, 0.0])  # refused: a verdict of the other kind
+    targets[::50] = [far] * len(targets[::50])
+    solve_ik(robot, targets[1], kinematics=kinematics)  # the plan, the kernel, the seeds
+    wrong: list[tuple[int, bool, float, float]] = []
+
+    def solve(first: int) -> None:
+        data = robot.model.createData()  # this thread's own judge
+        for k in range(first, len(targets), 2):
+            res = solve_ik(robot, targets[k], restarts=3, kinematics=kinematics)
+            pin.forwardKinematics(robot.model, data, robot.to_pinocchio(res.q))
+            M = pin.updateFramePlacement(robot.model, data, frame)
+            pe = float(np.linalg.norm(M.translation - targets[k].translation))
+            oe = float(np.linalg.norm(pin.log3(M.rotation @ targets[k].rotation.T)))
+            if res.success != (pe <= 1e-6 and oe <= 1e-6 and robot.within_limits(res.q)):
+                wrong.append((k, res.success, pe, oe))
+
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)
+    try:
+        import threading
+
+        threads = [threading.Thread(target=solve, args=(j,)) for j in range(2)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    finally:
+        sys.setswitchinterval(interval)
+    assert wrong == []
+
+
 _THREADED_BATCHES = """if True:
     import json
     import threading

@@ -69,6 +69,10 @@ for a batch in numpy (``_log3_batch``)) and ``success`` is true only when the po
 ``position_tolerance``, the orientation error <= ``orientation_tolerance`` (both on the task
 axes) and ``q`` is within the joint limits.
 
+Threads: the solves of one (robot, frame) take turns (``_Static.lock``: they share its
+``pin.Data``, the check's and the kernel's buffers), and so do the batches' parallel launches
+(``_numba._parallel``).
+
 Modules: :mod:`~robojac.ik.targets` (poses and task axes), :mod:`~robojac.ik.problem` (the
 residual and its Jacobian on Pinocchio), :mod:`~robojac.ik.damped` (lm and dls: one start, each
 rule a named function), :mod:`~robojac.ik.newton` (the chapter's), :mod:`~robojac.ik.restarts`

@@ -126,16 +126,17 @@ def solve_ik_batch(
     deadline = opts.deadline()
     rng = _LazyRng(seed)
     vectors = None
-    if kernel is not None:
-        task, vectors = st.task(task_axes), _target_vectors(P, Rt)
-        solved = _kernel_batch(st, kernel, task, vectors, theta, opts, deadline, rng, polish)
-    else:
-        solved = _loop_batch(st, task_axes, P, Rt, theta, opts, deadline, rng, polish)
     kin_name = "pinocchio" if kernel is None else kernel.name
-    return _batch_finish(
-        st, task_axes, opts, kin_name, P, Rt, *solved, classify=classify, kernel=kernel,
-        vectors=vectors,
-    )  # fmt: skip
+    with st.lock:  # one solve of (robot, frame) at a time: its data and buffers are shared
+        if kernel is not None:
+            task, vectors = st.task(task_axes), _target_vectors(P, Rt)
+            solved = _kernel_batch(st, kernel, task, vectors, theta, opts, deadline, rng, polish)
+        else:
+            solved = _loop_batch(st, task_axes, P, Rt, theta, opts, deadline, rng, polish)
+        return _batch_finish(
+            st, task_axes, opts, kin_name, P, Rt, *solved, classify=classify, kernel=kernel,
+            vectors=vectors,
+        )  # fmt: skip
 
 
 def _starts(robot: Robot, st: _Static, q0: Any, N: int) -> np.ndarray:

@@ -76,6 +76,7 @@ class _Kernel:
 
     def __init__(self, st: _Static, mod: Any, chain: _ChainKinematics):
         self.mod = mod
+        self.lock = st.lock  # its (robot, frame)'s: one solve at a time
         self.n = len(chain.steps)
         limits = np.vstack([st.lower, st.upper, st.clip_lower, st.clip_upper])
         self.mf = mod.pack_model(chain.steps, chain.R_frame, chain.t_frame, limits, st.has_clipped)
@@ -84,8 +85,8 @@ class _Kernel:
         self._seeding: dict[tuple[str, ...], tuple] = {}
         self._singles: dict[tuple, np.ndarray] = {}
         self.no_pool = np.empty((0, st.dof))  # solve_one's pool before any random start
-        self.best_theta = np.zeros(st.dof)  # solve_one's best end point (one solve at a time)
-        self.th = np.zeros(st.dof)  # solve_pose's start, then its iterates (one solve at a time)
+        self.best_theta = np.zeros(st.dof)  # solve_one's best end point (one solve at a time: lock)
+        self.th = np.zeros(st.dof)  # solve_pose's start, then its iterates (one at a time: lock)
 
     def seeding(self, st: _Static, task: dict) -> tuple:
         """The seeds' arguments of ``solve_one`` / ``solve_many`` for a task, cached per axes:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import operator
+import threading
 import weakref
 from typing import Any
 
@@ -94,6 +95,10 @@ class _Static:
         self.data = robot.model.createData()
         # the independent check's own pin.Data (check.verify, _batch_finish): no solver uses it
         self.check_data = robot.model.createData()
+        # one solve of this (robot, frame) at a time (solve_ik, solve_ik_batch hold it): the data
+        # above, the kernel's workspace and the problems' buffers are shared by its solves, and
+        # Python may switch threads between any two of their steps
+        self.lock = threading.RLock()
         self._kernel: _Kernel | bool | None = False  # False: not built yet
         self._planar: bool | None = None
         self._seeds: tuple[np.ndarray, np.ndarray, float, np.ndarray] | None = None

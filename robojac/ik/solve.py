@@ -101,12 +101,13 @@ def solve_ik(
         except TypeError:  # an unhashable argument (axes as a list): no plan
             plan, key = None, None
         if plan is not None and plan.robot() is robot:
-            posed = _posed(plan, target, q0, seed)
-            if posed is not None:
-                return posed
-            H, has_rotation = _as_target_matrix(target)
-            if has_rotation == plan.has_rotation:
-                return _planned(plan, robot, H, q0, seed)
+            with plan.kernel.lock:  # its (robot, frame)'s buffers: one solve at a time
+                posed = _posed(plan, target, q0, seed)
+                if posed is not None:
+                    return posed
+                H, has_rotation = _as_target_matrix(target)
+                if has_rotation == plan.has_rotation:
+                    return _planned(plan, robot, H, q0, seed)
     opts = options(
         method=method,
         tol=tol,
@@ -130,21 +131,24 @@ def solve_ik(
     start = _start(robot, prob, q0)
     deadline = opts.deadline()
     rng = _LazyRng(seed)
-    rows: list[TraceStep] | None = [] if trace else None
-    if all_solutions:
-        return _all_solutions(prob, start, opts, deadline, rng, rows)
-    if opts.method == "newton":
-        att = _newton(prob, start, tol=tol, budget=opts.budget, deadline=deadline, trace=rows)
-        theta, iterations, reason, n_restarts = att.theta, att.iterations, att.reason, 0
-    elif prob.kernel is not None and rows is None and deadline is None:  # one kernel call
-        if planned:  # the next solve with these arguments skips the set-up
-            _remember(key, robot, prob, opts, has_rotation)
-        theta, iterations, n_restarts, reason = _kernel_restarts(prob, start, opts, rng, own=True)
-    else:
-        theta, iterations, n_restarts, reason = _with_restarts(
-            prob, prob.clip(start), opts, deadline, rng, rows
-        )
-    return _finish(prob, opts, theta, iterations, n_restarts, reason, rows)
+    with st.lock:  # one solve of (robot, frame) at a time: its data and buffers are shared
+        rows: list[TraceStep] | None = [] if trace else None
+        if all_solutions:
+            return _all_solutions(prob, start, opts, deadline, rng, rows)
+        if opts.method == "newton":
+            att = _newton(prob, start, tol=tol, budget=opts.budget, deadline=deadline, trace=rows)
+            theta, iterations, reason, n_restarts = att.theta, att.iterations, att.reason, 0
+        elif prob.kernel is not None and rows is None and deadline is None:  # one kernel call
+            if planned:  # the next solve with these arguments skips the set-up
+                _remember(key, robot, prob, opts, has_rotation)
+            theta, iterations, n_restarts, reason = _kernel_restarts(
+                prob, start, opts, rng, own=True
+            )
+        else:
+            theta, iterations, n_restarts, reason = _with_restarts(
+                prob, prob.clip(start), opts, deadline, rng, rows
+            )
+        return _finish(prob, opts, theta, iterations, n_restarts, reason, rows)
 
 
 class _Plan(NamedTuple):
