@@ -956,18 +956,6 @@ def test_to_dict_matches_the_cli_json_schema():
 # -- many targets at once ----------------------------------------------------------------------
 
 
-def test_batched_log3_equals_pinocchio():
-    from robojac.ik.targets import _log3_batch
-
-    rng = np.random.default_rng(0)
-    vecs = list(rng.normal(size=(50, 3)))
-    vecs += [np.array([0, 0, math.pi - 1e-7]), np.array([1e-9, 0, 0]), np.zeros(3)]
-    vecs += [np.array([1.0, 1.0, 0.0]) / math.sqrt(2) * (math.pi - 1e-5)]
-    Rs = np.array([pin.exp3(v) for v in vecs])
-    logs = _log3_batch(Rs)
-    np.testing.assert_allclose(logs, [pin.log3(R) for R in Rs], atol=1e-10)
-
-
 @pytest.mark.parametrize(
     "axes", [AXES6, ("x", "y", "z"), ("x", "rz"), ("rx", "ry"), ("y", "rx", "ry", "rz"), ("ry",)]
 )
@@ -1015,8 +1003,8 @@ def test_single_check_errors_equal_pinocchio_log3(axes):
 @pytest.mark.parametrize("name", ["ur5", "panda"])
 @pytest.mark.parametrize("axes", [AXES6, ("x", "y", "z"), ("x", "rz"), ("rx", "ry"), ("ry",)])
 def test_batch_check_errors_equal_pinocchio_log3(axes, name):
-    """The batch's independent check, both ways it runs (numpy with _log3_batch, and
-    pose_errors compiled in _numba.pose_check_many), against pin.log3 of R R*^T on the task's
+    """The batch's independent check, both ways it runs (check.pose_errors in Python floats,
+    and compiled in _numba.pose_check_many), against pin.log3 of R R*^T on the task's
     rows at Pinocchio's frame poses: random targets, tiny angles, angles near a half turn, and
     answers outside a limit (Panda) or beyond a full turn (UR5, whose joints all turn fully:
     brought back into the limits first)."""

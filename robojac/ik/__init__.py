@@ -64,8 +64,8 @@ Pinocchio forward kinematics pass (``forwardKinematics`` and ``updateFramePlacem
 ``pin.Data`` no solver uses; the errors of that pose by :func:`~robojac.ik.check.pose_errors`,
 the rotation vector of R R*^T as ``pin.log3`` gives it (tested against it; ``pin.log3`` itself
 near a half turn on a task with fewer rotation axes), compiled when the kernel is loaded
-(``_numba.pose_check``, and ``pose_check_many`` for a batch), otherwise in Python floats, or
-for a batch in numpy (``_log3_batch``)) and ``success`` is true only when the position error <=
+(``_numba.pose_check``, and ``pose_check_many`` for a batch), otherwise in Python floats)
+and ``success`` is true only when the position error <=
 ``position_tolerance``, the orientation error <= ``orientation_tolerance`` (both on the task
 axes) and ``q`` is within the joint limits.
 

@@ -760,7 +760,7 @@ _final_reason = _rule(_rules.final_reason)
 # file names their source and damped's constants (:func:`robojac.ik.damped.rules_digest`;
 # tests/test_ik.py fails until it is updated after an edit of a rule, and the edit here makes
 # numba compile afresh)
-RULES_SHA256 = "646705bbd81be27429013b149533b1d1dd97f0e5217884e6dfcfcb68e613f529"
+RULES_SHA256 = "8e7a17a286b806cd267e74af22329e9ac8fd6af95a3bdf71b4bb6cdeed967384"
 _LAM_UP = _rules._LAM_UP
 _HISTORY = _rules._HISTORY
 _WINDOW = _rules._PLATEAU_WINDOW

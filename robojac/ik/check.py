@@ -14,7 +14,7 @@ from robojac.ik.options import IKOptions
 from robojac.ik.problem import _frame_poses, _Problem, _Static
 from robojac.ik.restarts import _BATCH_REASONS
 from robojac.ik.results import IKBatchResult, IKResult, TraceStep
-from robojac.ik.targets import _log3_batch, _target_vectors
+from robojac.ik.targets import _target_vectors
 
 if TYPE_CHECKING:
     from robojac.ik.kernel import _Kernel
@@ -87,10 +87,10 @@ def _batch_finish(
 ) -> IKBatchResult:
     """The independent check of every answer: Pinocchio's forward kinematics
     (``forwardKinematics``, ``updateFramePlacement``) target by target in ``st.check_data``,
-    the ``pin.Data`` no solver uses, then the errors for all targets at once, the rotation's
-    with :func:`_log3_batch` (tested against ``pin.log3``), or, given the compiled ``kernel``
-    (loaded already), with :func:`pose_errors` compiled (``_numba.pose_check_many``; ``vectors``
-    (N, 12): the targets as the kernel takes them). ``classify=False`` gives a refused
+    the ``pin.Data`` no solver uses, then the errors of every answer by :func:`pose_errors`, as
+    :func:`verify` computes them: compiled for all at once given the ``kernel`` (loaded
+    already; ``_numba.pose_check_many``), else in Python floats (``vectors`` (N, 12): the
+    targets as the kernel takes them, made when not given). ``classify=False`` gives a refused
     answer the status ``"failed"`` instead of seeking its reason (a Jacobian per target for the
     ``unreachable`` / ``stalled`` evidence)."""
     N = len(theta)
@@ -111,25 +111,18 @@ def _batch_finish(
     task = st.task(axes)
     has_pos, has_rot = task["has_pos"], task["has_rot"]
     H = _frame_poses(st, st.q_pin(Q), st.check_data)  # the pin.Data no solver uses
+    vectors = np.ascontiguousarray(_target_vectors(P, Rt) if vectors is None else vectors)
     if kernel is not None:  # pose_errors compiled, as verify runs it for a single solve
-        if vectors is None:
-            vectors = _target_vectors(P, Rt)
-        pe, oe, near_pi, inside = kernel.mod.pose_check_many(
-            H, np.ascontiguousarray(vectors), task["rows"], Q, kernel.mf
-        )
-        for k in np.flatnonzero(near_pi):  # the rare case pose_errors leaves to pin.log3
-            dr = pin.log3(H[k, :3, :3] @ Rt[k].T)[task["rot_index"]]
-            oe[k] = math.sqrt(dr.dot(dr))
-    else:
-        pe = np.full(N, np.nan)
-        oe = np.full(N, np.nan)
+        pe, oe, near_pi, inside = kernel.mod.pose_check_many(H, vectors, task["rows"], Q, kernel.mf)
+    else:  # in Python floats, answer by answer (~3 us each; the Pinocchio loop took ~0.5 ms)
+        pos_rows, rot_rows = task["pos_rows"], task["rot_rows"]
+        errors = [
+            pose_errors(h, t, pos_rows, rot_rows) for h, t in zip(H.tolist(), vectors.tolist())
+        ]
+        pe, oe, near_pi = (np.array(column) for column in zip(*errors))
         inside = np.all((st.lower <= Q) & (st.upper >= Q), axis=1)
-        if has_pos:
-            dp = (H[:, :3, 3] - P)[:, task["pos_index"]]
-            pe = np.sqrt(np.einsum("ni,ni->n", dp, dp))
-        if has_rot:
-            dr = _log3_batch(H[:, :3, :3] @ np.transpose(Rt, (0, 2, 1)))[:, task["rot_index"]]
-            oe = np.sqrt(np.einsum("ni,ni->n", dr, dr))
+    for k in np.flatnonzero(near_pi):  # the rare case pose_errors leaves to pin.log3
+        oe[k] = _log3_error(H[k], Rt[k].T, task["rot_index"])
     ok = inside.copy()
     if has_pos:
         ok &= pe <= opts.position_tolerance
@@ -183,7 +176,7 @@ def verify(
         pe, oe, near_pi = pose_errors(H.tolist(), t, prob.pos_rows, prob.rot_rows)
         inside = prob.inside(q)
     if near_pi:  # the rare case pose_errors leaves to pin.log3
-        oe = _log3_error(prob, H)
+        oe = _log3_error(H, prob.R_target_T, prob.rot_index)
     pe = pe if prob.has_pos else None
     oe = oe if prob.has_rot else None
     ok = (
@@ -194,9 +187,11 @@ def verify(
     return bool(ok), pe, oe, bool(inside)
 
 
-def _log3_error(prob: _Problem, H: np.ndarray) -> float:
-    """The orientation error on the task's rotation rows by ``pin.log3`` of R R*^T."""
-    dr = pin.log3(H[:3, :3].dot(prob.R_target_T))[prob.rot_index]
+def _log3_error(H: np.ndarray, R_target_T: np.ndarray, rot_index: np.ndarray) -> float:
+    """The orientation error on the task's rotation rows (``rot_index``, of 0 1 2) of the frame
+    pose H (4, 4) against the target rotation R* (given transposed), by ``pin.log3`` of
+    R R*^T."""
+    dr = pin.log3(H[:3, :3].dot(R_target_T))[rot_index]
     return math.sqrt(dr.dot(dr))
 
 
@@ -208,7 +203,7 @@ def pose_errors(H: Any, t: Any, pos_rows: Any, rot_rows: Any) -> tuple[float, fl
     One definition, run two ways: here in Python floats (H a (4, 4) nested list, t a list: the
     position, then R*^T row-major) and compiled into the kernel (``robojac.ik._numba.pose_check``,
     H and t arrays; ``robojac.ik.damped.rules_digest`` names this source). The rotation vector
-    of M = R R*^T as :func:`_log3_batch` computes it (tested against ``pin.log3``), its angle
+    of M = R R*^T as ``pin.log3`` gives it (tested against it), its angle
     alone for all three rotation rows; near a half turn, where the vector part of M no longer
     fixes the axis, a task with fewer rotation rows asks for ``pin.log3``."""
     r00, r01, r02, x = H[0][0], H[0][1], H[0][2], H[0][3]

@@ -194,29 +194,6 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out
 
 
-def _log3_batch(R: np.ndarray) -> np.ndarray:
-    """Rotation vectors (n, 3) [rad] of rotations (n, 3, 3), robust near 0 and pi."""
-    tr = R[:, 0, 0] + R[:, 1, 1] + R[:, 2, 2]
-    cos = np.clip(0.5 * (tr - 1.0), -1.0, 1.0)
-    v = np.stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0], R[:, 1, 0] - R[:, 0, 1]], 1)
-    th = np.arctan2(0.5 * np.sqrt(np.einsum("ni,ni->n", v, v)), cos)  # accurate near 0 and pi
-    small = th < 1e-4
-    with np.errstate(divide="ignore", invalid="ignore"):
-        k = np.where(small, 0.5 + th * th / 12.0, th / (2.0 * np.sin(th)))
-    out = k[:, None] * v
-    near_pi = th > math.pi - 1e-3
-    if near_pi.any():
-        for i in np.flatnonzero(near_pi):
-            B = 0.5 * (R[i] + R[i].T) - cos[i] * np.eye(3)  # (1 - cos) a a^T
-            col = int(np.argmax(np.diag(B)))
-            a = B[:, col] / math.sqrt(max(B[col, col], 1e-300))
-            a /= np.linalg.norm(a)
-            if a @ v[i] < 0:
-                a = -a
-            out[i] = th[i] * a
-    return out
-
-
 def _target_vectors(P: np.ndarray, R: np.ndarray) -> np.ndarray:
     """(n, 12) target vectors of positions P (n, 3) and rotations R (n, 3, 3): the position,
     then R^T row-major (the kernel's layout of a target, and of the seed table's poses;
