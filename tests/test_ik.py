@@ -1600,7 +1600,8 @@ def test_kernel_load_covers_every_signature_solves_use():
 
     _numba.load()
     entry = [_numba.descend, _numba.nearest_seeds, _numba._descend_many, _numba._solve_many]
-    entry += [_numba.solve_one, _numba.workspace_shape, _numba.pose_check, _numba.pose_check_many]
+    entry += [_numba.solve_one, _numba.solve_pose, _numba.workspace_shape, _numba.pose_check]
+    entry += [_numba.pose_check_many]
     before = {f: set(f.signatures) for f in entry}
     robot = cached_robot("panda")
     far = target_pose([1.5, 0.0, 0.5])
@@ -1783,6 +1784,38 @@ def test_fresh_process_batch_loads_its_entry_point_and_numba_keeps_blas():
     assert out["matrix_error"] <= 1e-12
     assert out["vv"] == pytest.approx(0.25 + 1.0 + 4.0, abs=1e-12)
     assert out["single"] and "solve_one" in out["loaded_after"]
+
+
+_FRESH_SINGLES = """if True:
+    import json
+    import sys
+
+    import robojac
+    from robojac.ik import _numba
+
+    robot = robojac.load("ur5")
+    targets = [robot.transform_frame_to_world(q) for q in robot.random_configurations(3, 4)]
+    ok = [robojac.solve_ik(robot, T, kinematics="numba").success for T in targets]
+    print(json.dumps({"ok": all(ok), "loaded": sorted(_numba._loaded),
+                      "scipy_linalg": "scipy.linalg" in sys.modules}))
+"""
+
+
+def test_fresh_process_single_solves_load_their_entry_points_without_numbas_registries():
+    """In a fresh process a loop of single solves (the first sets up, the next are remembered
+    and start with solve_pose) loads the machine code it calls without numba's typing
+    registries (they import scipy.linalg: ~0.25 s more on the second solve)."""
+    import importlib.util
+    import json
+    import subprocess
+
+    run = subprocess.run([sys.executable, "-c", _FRESH_SINGLES], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    out = json.loads(run.stdout.splitlines()[-1])
+    assert out["ok"]
+    assert {"solve_one", "solve_pose", "pose_check"} <= set(out["loaded"])
+    if importlib.util.find_spec("scipy") is not None:
+        assert not out["scipy_linalg"]
 
 
 def test_batch_check_tidies_full_turn_joints_as_single_solves_do():

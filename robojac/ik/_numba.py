@@ -786,9 +786,9 @@ def pose_check(H, target, rows, q, mf):
 @njit(**_JIT)
 def pose_check_many(H, targets, rows, Q, mf):
     """:func:`pose_check` for the N answers of a batch: H (N, 4, 4) Pinocchio's frame poses at
-    Q (N, dof), targets (N, 12) (~0.05 us an answer, against ~0.7 us for numpy's log3 of all
-    of them at once and the limits). -> (N,) each: position errors, orientation errors, take
-    it from pin.log3, within the limits."""
+    Q (N, dof), targets (N, 12) (~0.05 us an answer; numpy's log3 of all of them at once and
+    the limits took ~0.7 us). -> (N,) each: position errors, orientation errors, take it from
+    pin.log3, within the limits."""
     N = H.shape[0]
     pe, oe = np.empty(N), np.empty(N)
     near_pi, inside = np.empty(N, dtype=np.bool_), np.empty(N, dtype=np.bool_)
@@ -1307,19 +1307,21 @@ def _exercise_solve_many() -> None:
     )  # fmt: skip
 
 
+def _probe_single(cfg: np.ndarray, mf: np.ndarray) -> np.ndarray:
+    """:func:`pack_single` of the probe chain, with four seeds."""
+    seeds, poses_T = np.zeros((4, 1)), np.zeros((12, 4))
+    return pack_single(cfg, mf, seeds, poses_T, np.ones(12), np.ones(1), 3, 3, 3, 1)
+
+
 def _exercise_solve_one() -> None:
     mf, cfg, ws, target = _probe_chain()
-    single = pack_single(
-        cfg, mf, np.zeros((4, 1)), np.zeros((12, 4)), np.ones(12), np.ones(1), 3, 3, 3, 1
-    )
+    single = _probe_single(cfg, mf)
     solve_one(np.zeros(1), np.zeros((1, 1)), target, single, ws, np.zeros(1), 0, 0)
 
 
 def _exercise_solve_pose() -> None:
     mf, cfg, ws, _target = _probe_chain()
-    single = pack_single(
-        cfg, mf, np.zeros((4, 1)), np.zeros((12, 4)), np.ones(12), np.ones(1), 3, 3, 3, 1
-    )
+    single = _probe_single(cfg, mf)
     th, pool = np.zeros(1), np.zeros((0, 1))
     solve_pose(np.eye(4), np.zeros(1), th, pool, np.empty(12), single, ws, np.zeros(1))
 
@@ -1386,6 +1388,7 @@ for _entry in (
     _descend_many,
     _solve_many,
     solve_one,
+    solve_pose,
     pose_check,
     pose_check_many,
 ):
