@@ -1049,14 +1049,14 @@ def test_batch_check_errors_equal_pinocchio_log3(axes, name):
             if rot:
                 assert res.orientation_error[k] == pytest.approx(oe, rel=1e-9, abs=1e-12), k
             assert res.success[k] == (inside and pe <= 1e-6 and oe <= 1e-6), k
-    numpy, compiled = results
-    np.testing.assert_array_equal(numpy.q, compiled.q)
-    assert numpy.success[0]  # the exact answer
+    floats, compiled = results
+    np.testing.assert_array_equal(floats.q, compiled.q)
+    assert floats.success[0]  # the exact answer
     if name == "panda":
-        assert not numpy.within_limits[1] and numpy.within_limits[2:].all()
+        assert not floats.within_limits[1] and floats.within_limits[2:].all()
     else:
-        assert numpy.within_limits.all()
-        turns = (numpy.q[1:3, 0] - Q[1:3, 0]) / (2 * math.pi)  # whole turns, not none
+        assert floats.within_limits.all()
+        turns = (floats.q[1:3, 0] - Q[1:3, 0]) / (2 * math.pi)  # whole turns, not none
         np.testing.assert_allclose(turns, np.round(turns), atol=1e-12)
         assert np.all(np.abs(turns) > 0.5)
 
@@ -1715,8 +1715,8 @@ _THREADED_BATCHES = """if True:
 def test_batches_from_several_threads_on_numbas_fallback_threading_layer():
     """Three Python threads solving batches at once, on numba's fallback threading layer
     (workqueue, where neither TBB nor OpenMP is found), which aborts the process when two
-    threads launch parallel code at the same time: the batches hold the GIL, so they take
-    turns, and each solves every target."""
+    threads launch parallel code at the same time: the batches' launches take turns
+    (``_numba._parallel``; without it the process aborted), and each solves every target."""
     import json
     import os
     import subprocess
