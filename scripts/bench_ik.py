@@ -66,6 +66,15 @@ POSITION_TOL = 1e-6  # [m]
 # was missing for part of the run and the batched row is not what the code does on two cores
 _CORE_MISSING = 1.25
 _CONTROL_N = 500  # targets below which the batch is too short for the control to tell
+
+
+def control_ratio(control: Runs, batched: Runs) -> tuple[float, bool]:
+    """(the one-thread control's time over the threaded call's, whether that says a core was
+    missing)."""
+    ratio = control.total / batched.total
+    return ratio, ratio < _CORE_MISSING and len(batched.success) >= _CONTROL_N
+
+
 ORIENTATION_TOL = 1e-6  # [rad]
 
 
@@ -367,12 +376,12 @@ def summarise(name: str, runs: list[Runs], first_calls: dict[str, float]) -> Non
         )
         control = next((r for r in batches if r.name.endswith("1 thread)")), None)
         if control is not None and control is not batched:
-            ratio = control.total / batched.total
+            ratio, missing = control_ratio(control, batched)
             print(
                 f"one thread: {1e6 * control.total / len(control.success):.1f} us per target, "
                 f"{ratio:.2f}x the threaded call's time"
                 + (f" (below {_CORE_MISSING}x: the threads lacked a core for part of the run)"
-                   if ratio < _CORE_MISSING and len(batched.success) >= _CONTROL_N else "")
+                   if missing else "")
             )  # fmt: skip
     if first_calls:
         print(
@@ -459,8 +468,7 @@ def overview(rows: list[tuple[str, list[Runs]]]) -> None:
         control = next((r for r in runs if r.name.endswith("1 thread)")), None)
         c_txt = "-"
         if control is not None and control.total:
-            ratio = control.total / batched.total
-            missing = ratio < _CORE_MISSING and len(batched.success) >= _CONTROL_N
+            ratio, missing = control_ratio(control, batched)
             c_txt = f"{ratio:.2f}x" + ("*" if missing else "")
         line = f"{name:14} {s_txt:>22} {b_txt} {r_txt:>24} {ratios} {s_med / b_per:11.1f}x"
         print(f"{line} {c_txt:>9}")
